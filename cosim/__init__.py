@@ -1,0 +1,1 @@
+"""The singletrack co-simulation side: the command line and FMU runs through fmpy."""

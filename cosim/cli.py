@@ -1,0 +1,94 @@
+"""The ``singletrack`` command."""
+
+import argparse
+import sys
+from pathlib import Path
+
+from fmus import FMU_NAMES
+from fmus.build import BuildError, build_all, default_build_dir, fmu_path
+from fmus.catalog import describe, format_markdown, format_table
+
+from . import standalone
+from .errors import UserError
+
+
+def main(argv=None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if not hasattr(args, "command"):
+        parser.print_help()
+        return 2
+    try:
+        return args.command(args)
+    except (UserError, BuildError) as error:
+        if args.debug:
+            raise
+        print(f"singletrack: {error}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("singletrack: interrupted", file=sys.stderr)
+        return 130
+
+
+def _parser():
+    parser = argparse.ArgumentParser(prog="singletrack", description=__doc__)
+    parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    commands = parser.add_subparsers(metavar="COMMAND")
+
+    build = commands.add_parser("build-fmus", help="build the FMUs (only those whose source changed)")
+    build.add_argument("-o", "--output", type=Path, default=None,
+                       help=f"folder for the FMUs (default: {default_build_dir()})")
+    build.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    build.set_defaults(command=_build_fmus)
+
+    listing = commands.add_parser("fmus", help="list the FMUs with their variables")
+    listing.add_argument("names", nargs="*", metavar="NAME", help=f"one of {', '.join(FMU_NAMES)}")
+    listing.add_argument("--markdown", action="store_true", help="print Markdown tables")
+    listing.set_defaults(command=_list_fmus)
+
+    sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
+    sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
+    sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                     help="start value of a parameter, input or state (repeatable)")
+    sim.add_argument("--stop-time", type=float, default=None, help="stop time in s (default: the FMU's)")
+    sim.add_argument("--output-interval", type=float, default=1e-3,
+                     help="communication step in s (default 0.001)")
+    sim.add_argument("-o", "--output", type=Path, default=None,
+                     help="result folder (default: results/FMU)")
+    sim.set_defaults(command=_simulate)
+    return parser
+
+
+def _build_fmus(args) -> int:
+    for path in build_all(args.output, force=args.force):
+        print(path)
+    return 0
+
+
+def _list_fmus(args) -> int:
+    unknown = [name for name in args.names if name not in FMU_NAMES]
+    if unknown:
+        raise UserError(f"unknown FMU '{unknown[0]}'; the FMUs are {', '.join(FMU_NAMES)}")
+    tables = []
+    for name in args.names or FMU_NAMES:
+        path = fmu_path(name)
+        description, rows = describe(path)
+        if args.markdown:
+            tables.append(format_markdown(name, description, rows))
+        else:
+            tables.append(format_table(f"{name} ({path})", description, rows))
+    print("\n\n".join(tables))
+    return 0
+
+
+def _simulate(args) -> int:
+    fmu = standalone.resolve_fmu(args.fmu)
+    start_values = standalone.parse_assignments(fmu, args.set)
+    out_dir = args.output or Path("results") / fmu.stem
+    run = standalone.simulate(fmu, out_dir, start_values, args.stop_time, args.output_interval)
+    print(f"{len(run.result)} rows written to {run.csv}; plot in {run.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,25 @@
+"""Plots of simulated signals, one panel per signal, units on the axes."""
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402 (the backend must be chosen first)
+
+
+def plot_signals(time, signals: dict, units: dict, path: Path, title: str = ""):
+    """Write a PNG with a panel per signal against ``time`` (s)."""
+    fig, axes = plt.subplots(len(signals), 1, sharex=True, squeeze=False,
+                             figsize=(8, 1.6 + 1.4 * len(signals)))
+    for axis, (name, values) in zip(axes[:, 0], signals.items()):
+        axis.plot(time, values, linewidth=1.0)
+        unit = units.get(name)
+        axis.set_ylabel(f"{name} [{unit}]" if unit and unit != "1" else name, fontsize=8)
+        axis.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,103 @@
+"""One FMI 2.0 co-simulation FMU, driven through fmpy, with variables by name.
+
+The call sequence, as in libcosim's slave: :meth:`FmuSlave.initialize` (start values,
+setup, initialisation mode), then :meth:`set` / :meth:`step` / :meth:`get` as often as
+needed, then :meth:`close`. :meth:`get_state` and :meth:`set_state` roll back.
+"""
+
+import shutil
+from pathlib import Path
+
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.simulation import instantiate_fmu
+
+from .errors import FmuLog
+
+_GETTERS = {"Real": "getReal", "Integer": "getInteger", "Boolean": "getBoolean", "Enumeration": "getInteger"}
+_SETTERS = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean", "Enumeration": "setInteger"}
+
+
+class FmuError(Exception):
+    """An FMU call failed; the message names the FMU, the call, the time and the FMU's reason."""
+
+
+class FmuSlave:
+    """An instance of a co-simulation FMU."""
+
+    def __init__(self, path, instance_name: str | None = None):
+        self.path = Path(path)
+        self.model = read_model_description(self.path)
+        if self.model.coSimulation is None:
+            raise FmuError(f"{self.path.name} is not a co-simulation FMU")
+        self.name = instance_name or self.model.modelName
+        self.variables = {v.name: v for v in self.model.modelVariables}
+        self.log = FmuLog()
+        self.time = 0.0
+        self._unzip_dir = extract(self.path)
+        self._fmu = instantiate_fmu(self._unzip_dir, self.model, fmi_type="CoSimulation",
+                                    debug_logging=True, logger=self.log)
+
+    def initialize(self, start_time: float = 0.0, start_values: dict | None = None):
+        """Apply start values and run the FMU's initialisation."""
+        self.time = start_time
+        self._call("setting start values", self.set, start_values or {})
+        self._call("setupExperiment", self._fmu.setupExperiment, startTime=start_time)
+        self._call("enterInitializationMode", self._fmu.enterInitializationMode)
+        self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+        return self
+
+    def set(self, values: dict):
+        """Set variables by name."""
+        for name, value in values.items():
+            variable = self.variables[name]
+            getattr(self._fmu, _SETTERS[variable.type])([variable.valueReference], [value])
+
+    def get(self, name: str):
+        """The present value of one variable."""
+        variable = self.variables[name]
+        return getattr(self._fmu, _GETTERS[variable.type])([variable.valueReference])[0]
+
+    def get_many(self, names) -> list:
+        return [self.get(name) for name in names]
+
+    def step(self, step_size: float):
+        """Advance by one communication step."""
+        self._call("doStep", self._fmu.doStep, currentCommunicationPoint=self.time,
+                   communicationStepSize=step_size)
+        self.time += step_size
+
+    def get_state(self):
+        """A snapshot of the FMU (and of its time) to come back to."""
+        return self._fmu.getFMUstate(), self.time
+
+    def set_state(self, snapshot):
+        state, self.time = snapshot
+        self._fmu.setFMUstate(state)
+
+    def free_state(self, snapshot):
+        self._fmu.freeFMUstate(snapshot[0])
+
+    def close(self):
+        """Terminate and free the instance; remove the extracted files."""
+        if self._fmu is not None:
+            try:
+                self._fmu.terminate()
+            except FMICallException:
+                pass  # a failed FMU may refuse to terminate; it is freed all the same
+            self._fmu.freeInstance()
+            self._fmu = None
+            shutil.rmtree(self._unzip_dir, ignore_errors=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def _call(self, what, function, *args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        except FMICallException as error:
+            reason = self.log.reason() or str(error)
+            raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s: {reason}") from None

@@ -1,0 +1,16 @@
+"""The singletrack FMUs: physics sources, the shared FMI plumbing and their builder.
+
+Each FMU's physics is one module here; :mod:`fmus.build` packages it with pythonfmu.
+"""
+
+#: FMU name -> physics module in this package (the class in it has the FMU's name).
+FMU_MODULES = {
+    "DCMotor": "dc_motor",
+    "ReactionWheelBody": "reaction_wheel_body",
+    "GyroGimbal": "gyro_gimbal",
+    "PlanarKinematics": "planar_kinematics",
+    "GyroSensor": "gyro_sensor",
+    "Encoder": "encoder",
+}
+
+FMU_NAMES = tuple(FMU_MODULES)

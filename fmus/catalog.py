@@ -1,0 +1,51 @@
+"""What the FMUs offer: their variables as the built modelDescription declares them."""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from fmpy import read_model_description
+
+
+@dataclass
+class VariableRow:
+    name: str
+    causality: str
+    variability: str
+    type: str
+    unit: str
+    start: str
+    description: str
+
+
+def describe(fmu: Path) -> tuple[str, list[VariableRow]]:
+    """The FMU's description and one row per variable, in declaration order."""
+    model = read_model_description(fmu)
+    rows = [VariableRow(v.name, v.causality, v.variability, v.type, v.unit or "",
+                        "" if v.start is None else str(v.start), v.description or "")
+            for v in model.modelVariables]
+    return model.description or "", rows
+
+
+def format_table(name: str, description: str, rows: list[VariableRow]) -> str:
+    """A plain-text table of an FMU's variables."""
+    header = VariableRow("variable", "causality", "variability", "type", "unit", "start",
+                         "description")
+    columns = list(VariableRow.__dataclass_fields__)
+    table = [header] + rows
+    widths = {c: max(len(getattr(r, c)) for r in table) for c in columns[:-1]}
+    lines = [f"{name}: {description}"]
+    for row in table:
+        cells = [getattr(row, c).ljust(widths[c]) for c in columns[:-1]]
+        lines.append("  " + "  ".join(cells + [row.description]))
+    return "\n".join(lines)
+
+
+def format_markdown(name: str, description: str, rows: list[VariableRow]) -> str:
+    """A Markdown table of an FMU's variables (the README's FMU reference)."""
+    lines = [f"### {name}", "", description, "",
+             "| variable | causality | type | unit | start | description |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    for row in rows:
+        lines.append(f"| `{row.name}` | {row.causality} | {row.type} | {row.unit} | {row.start} "
+                     f"| {row.description} |")
+    return "\n".join(lines)

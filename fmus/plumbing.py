@@ -1,0 +1,305 @@
+"""FMI plumbing shared by every singletrack FMU.
+
+Each FMU bundles a copy of this module inside a package of its own name
+(``singletrack_<fmu>_model.plumbing``), so FMUs loaded into one Python process
+never share it. The physics modules only declare variables and implement
+:meth:`SingletrackSlave.advance`; everything FMI-specific lives here:
+
+- variable declaration with unit, description, range and output dependencies;
+- the modelDescription additions pythonfmu does not write (units, min/max,
+  ModelStructure dependencies, InitialUnknowns);
+- parameter range checks at initialisation and after tunable changes;
+- the step guard (non-positive step, non-finite inputs or states);
+- get/set FMU state covering internal state that is not a registered variable.
+"""
+
+import copy
+import math
+from dataclasses import dataclass, field
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
+
+#: SI base-unit exponents of every unit the FMUs use (FMI 2.0 BaseUnit attributes).
+UNITS = {
+    "1": {},
+    "s": {"s": 1},
+    "m": {"m": 1},
+    "kg": {"kg": 1},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "rad/s2": {"rad": 1, "s": -2},
+    "m/s": {"m": 1, "s": -1},
+    "m/s2": {"m": 1, "s": -2},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+    "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1},
+    "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
+    "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
+    "V/(N.m)": {"s": -1, "A": -1},
+    "V/(N.m)3": {"kg": -2, "m": -4, "s": 3, "A": -1},
+    "rad/(s.V)": {"kg": -1, "m": -2, "s": 2, "A": 1, "rad": 1},
+    "A": {"A": 1},
+    "Ohm": {"kg": 1, "m": 2, "s": -3, "A": -2},
+    "H": {"kg": 1, "m": 2, "s": -2, "A": -2},
+    "s/rad": {"s": 1, "rad": -1},
+    "1/A": {"A": -1},
+    "1/s": {"s": -1},
+}
+
+#: Display units offered to tools (name, factor from the SI unit).
+DISPLAY_UNITS = {
+    "rad": ("deg", 180.0 / math.pi),
+    "rad/s": ("deg/s", 180.0 / math.pi),
+}
+
+
+class ParameterError(ValueError):
+    """A parameter is outside its physical range."""
+
+
+@dataclass
+class VariableInfo:
+    """What pythonfmu's variable classes do not carry."""
+
+    unit: str | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+    above: float | None = None  # strict lower bound (exclusive)
+    depends_on: tuple = field(default_factory=tuple)
+
+
+class SingletrackSlave(Fmi2Slave):
+    """Base of all singletrack FMUs: declare variables, implement :meth:`advance`."""
+
+    #: Attributes that are state but not registered variables (saved by get FMU state).
+    internal_state: tuple = ()
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.author = "singletrack"
+        self.license = "MIT"
+        self._info: dict[str, VariableInfo] = {}
+        self._parameters_changed = False
+        self._real_inputs: list = []  # (name, getter) pairs checked for NaN/Inf at every step
+        self._real_outputs: list = []
+
+    # --- declaring variables -------------------------------------------------
+
+    def parameter(self, name, start, unit, description, *, minimum=None, maximum=None,
+                  above=None, tunable=True):
+        """A Real parameter, checked against its range at initialisation."""
+        setattr(self, name, float(start))
+        self._register(Real(name, causality=Fmi2Causality.parameter,
+                            variability=Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
+                            description=description,
+                            setter=lambda value: self._set_parameter(name, float(value))),
+                       VariableInfo(unit, minimum, maximum, above))
+
+    def integer_parameter(self, name, start, description, *, minimum=None, maximum=None):
+        """An Integer parameter (a selector, a count or a seed), fixed after initialisation."""
+        setattr(self, name, int(start))
+        self._register(Integer(name, causality=Fmi2Causality.parameter,
+                               variability=Fmi2Variability.fixed, description=description,
+                               setter=lambda value: self._set_parameter(name, int(value))),
+                       VariableInfo(None, minimum, maximum))
+
+    def boolean_parameter(self, name, start, description):
+        """A Boolean parameter (a switch), fixed after initialisation."""
+        setattr(self, name, bool(start))
+        self._register(Boolean(name, causality=Fmi2Causality.parameter,
+                               variability=Fmi2Variability.fixed, description=description,
+                               setter=lambda value: self._set_parameter(name, bool(value))),
+                       VariableInfo())
+
+    def input(self, name, start, unit, description):
+        """A continuous Real input."""
+        setattr(self, name, float(start))
+        self._register(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                            description=description), VariableInfo(unit))
+
+    def output(self, name, unit, description, *, start=None, depends_on=(), getter=None,
+               kind=Real, variability=Fmi2Variability.continuous):
+        """An output.
+
+        With ``start`` the output is a state whose start value the importer may set
+        (``initial="exact"``); without it the output is calculated from the state and
+        the inputs named in ``depends_on`` (its direct feedthrough).
+        """
+        if start is not None:
+            setattr(self, name, start)
+        initial = Fmi2Initial.exact if start is not None else Fmi2Initial.calculated
+        self._register(kind(name, causality=Fmi2Causality.output, variability=variability,
+                            initial=initial, description=description, getter=getter),
+                       VariableInfo(unit, depends_on=tuple(depends_on)))
+
+    def _register(self, variable, info):
+        self._info[variable.name] = info
+        self.register_variable(variable)
+
+    def _set_parameter(self, name, value):
+        setattr(self, name, value)
+        self._parameters_changed = True
+
+    # --- lifecycle -------------------------------------------------------------
+
+    def exit_initialization_mode(self):
+        self._check_parameters()
+        self._real_inputs = self._real_getters(Fmi2Causality.input)
+        self._real_outputs = self._real_getters(Fmi2Causality.output)
+        self.initialize()
+
+    def initialize(self):
+        """Compute what depends on parameters and start values (override as needed)."""
+
+    def do_step(self, current_time, step_size):
+        if not step_size > 0.0:
+            return self._refuse(f"doStep at t={current_time} s with communication step "
+                                f"{step_size} s: the step must be positive")
+        if self._parameters_changed:
+            try:
+                self._check_parameters()
+            except ParameterError as error:
+                return self._refuse(str(error))
+        bad_input = _first_non_finite(self._real_inputs)
+        if bad_input:
+            return self._refuse(f"input {bad_input} is not finite at t={current_time} s")
+        self.advance(current_time, step_size)
+        bad_output = _first_non_finite(self._real_outputs)
+        if bad_output:
+            return self._refuse(f"output {bad_output} became non-finite in the step from "
+                                f"t={current_time} s")
+        return True
+
+    def advance(self, time, step):
+        """Advance the model from ``time`` by ``step`` seconds with the inputs held."""
+        raise NotImplementedError
+
+    def _refuse(self, reason):
+        self.log(reason, Fmi2Status.error)
+        return False
+
+    def _real_getters(self, causality):
+        return [(v.name, v.getter) for v in self.vars.values()
+                if v.causality == causality and isinstance(v, Real)]
+
+    def _check_parameters(self):
+        self._parameters_changed = False
+        for variable in self.vars.values():
+            if variable.causality != Fmi2Causality.parameter:
+                continue
+            info = self._info[variable.name]
+            value = variable.getter()
+            unit = f" {info.unit}" if info.unit not in (None, "1") else ""
+            where = f"parameter {variable.name} = {value}{unit}"
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ParameterError(f"{where} is not finite; it is the {variable.description}")
+            for violated, rule in ((info.above is not None and not value > info.above, f"> {info.above}"),
+                                   (info.minimum is not None and value < info.minimum, f">= {info.minimum}"),
+                                   (info.maximum is not None and value > info.maximum, f"<= {info.maximum}")):
+                if violated:
+                    raise ParameterError(f"{where} is out of range: it must be {rule} "
+                                         f"for the {variable.description}")
+
+    # --- FMU state (rollback) ----------------------------------------------------
+
+    def _get_fmu_state(self):
+        state = super()._get_fmu_state()
+        for name in self.internal_state + ("_parameters_changed",):
+            state[name] = copy.deepcopy(getattr(self, name))
+        return state
+
+    def _set_fmu_state(self, state):
+        super()._set_fmu_state(copy.deepcopy(state))
+
+    # --- modelDescription ------------------------------------------------------------
+
+    def to_xml(self, model_options=dict()):
+        root = super().to_xml(model_options)
+        used_units = set()
+        for element in root.find("ModelVariables"):
+            info = self._info[element.get("name")]
+            typed = element[0]
+            if info.unit is not None:
+                typed.set("unit", info.unit)
+                used_units.add(info.unit)
+                if info.unit in DISPLAY_UNITS:
+                    typed.set("displayUnit", DISPLAY_UNITS[info.unit][0])
+            lower = info.minimum if info.minimum is not None else info.above
+            if lower is not None:
+                typed.set("min", _number(lower))
+            if info.maximum is not None:
+                typed.set("max", _number(info.maximum))
+        root.insert(1, _unit_definitions(sorted(used_units)))
+        root.remove(root.find("ModelStructure"))
+        root.append(self._model_structure())
+        return root
+
+    def _model_structure(self):
+        index = {variable.name: position + 1 for position, variable in enumerate(self.vars.values())}
+        structure = Element("ModelStructure")
+        outputs = SubElement(structure, "Outputs")
+        initial_unknowns = []
+        for variable in self.vars.values():
+            if variable.causality != Fmi2Causality.output:
+                continue
+            dependencies = [index[name] for name in self._info[variable.name].depends_on]
+            attributes = {"index": str(index[variable.name]),
+                          "dependencies": " ".join(map(str, sorted(dependencies)))}
+            if dependencies:
+                attributes["dependenciesKind"] = " ".join(["dependent"] * len(dependencies))
+            SubElement(outputs, "Unknown", attributes)
+            if variable.initial == Fmi2Initial.calculated:
+                initial_unknowns.append(index[variable.name])
+        if initial_unknowns:
+            node = SubElement(structure, "InitialUnknowns")
+            for position in initial_unknowns:
+                SubElement(node, "Unknown", {"index": str(position)})
+        return structure
+
+
+def _first_non_finite(getters):
+    for name, getter in getters:
+        if not math.isfinite(getter()):
+            return name
+    return None
+
+
+def _number(value):
+    return f"{value:.16g}" if isinstance(value, float) else str(value)
+
+
+def _unit_definitions(names):
+    definitions = Element("UnitDefinitions")
+    for name in names:
+        unit = SubElement(definitions, "Unit", {"name": name})
+        SubElement(unit, "BaseUnit", {key: _number(value) for key, value in UNITS[name].items()})
+        if name in DISPLAY_UNITS:
+            display, factor = DISPLAY_UNITS[name]
+            SubElement(unit, "DisplayUnit", {"name": display, "factor": _number(factor)})
+    return definitions
+
+
+def rk4(derivative, state, step, max_step):
+    """Integrate ``state' = derivative(state)`` over ``step`` with classical RK4.
+
+    The step is split into equal substeps no longer than ``max_step``; the state is
+    a tuple of floats. Returns the new state.
+    """
+    count = max(1, math.ceil(step / max_step - 1e-9))
+    h = step / count
+    for _ in range(count):
+        state = rk4_step(derivative, state, h)
+    return state
+
+
+def rk4_step(derivative, state, h):
+    """One classical Runge-Kutta step of length ``h``."""
+    k1 = derivative(state)
+    k2 = derivative(tuple(x + 0.5 * h * k for x, k in zip(state, k1)))
+    k3 = derivative(tuple(x + 0.5 * h * k for x, k in zip(state, k2)))
+    k4 = derivative(tuple(x + h * k for x, k in zip(state, k3)))
+    return tuple(x + h / 6.0 * (a + 2.0 * b + 2.0 * c + d)
+                 for x, a, b, c, d in zip(state, k1, k2, k3, k4))

@@ -1,0 +1,88 @@
+"""The `singletrack` command (build-fmus, fmus, simulate) and rebuilding on source change."""
+
+import subprocess
+from pathlib import Path
+
+import pytest
+from fmpy.util import read_csv
+
+from conftest import console_script
+from fmus import FMU_NAMES, build
+
+
+def singletrack(*args, cwd=None):
+    return subprocess.run([console_script("singletrack"), *map(str, args)], capture_output=True,
+                          text=True, timeout=300, cwd=cwd)
+
+
+def assert_one_line_error(result, *fragments):
+    assert result.returncode != 0
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert "Traceback" not in result.stderr
+    for fragment in fragments:
+        assert fragment in lines[0]
+
+
+def test_build_fmus_writes_all_six(tmp_path):
+    result = singletrack("build-fmus", "-o", tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert sorted(p.stem for p in tmp_path.glob("*.fmu")) == sorted(FMU_NAMES)
+
+
+def test_build_fmus_into_a_folder_that_cannot_exist(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    assert_one_line_error(singletrack("build-fmus", "-o", blocker / "fmus"), "cannot create", "-o")
+
+
+def test_fmus_lists_variables_with_units():
+    result = singletrack("fmus", "ReactionWheelBody")
+    assert result.returncode == 0, result.stderr
+    assert "phi_B" in result.stdout and "kg.m2" in result.stdout and "0.04" in result.stdout
+    everything = singletrack("fmus")
+    assert all(name in everything.stdout for name in FMU_NAMES)
+
+
+def test_fmus_with_an_unknown_name():
+    assert_one_line_error(singletrack("fmus", "Bogus"), "unknown FMU 'Bogus'", "DCMotor")
+
+
+def test_simulate_writes_csv_and_plot(tmp_path):
+    result = singletrack("simulate", "ReactionWheelBody", "--set", "phi_B=0.0873", "--stop-time", "0.5",
+                         "-o", tmp_path)
+    assert result.returncode == 0, result.stderr
+    data = read_csv(tmp_path / "result.csv")
+    assert len(data) == 501 and data["phi_B"][0] == pytest.approx(0.0873)
+    assert data["phi_B"][-1] > 0.2, "the open-loop body falls"
+    assert (tmp_path / "result.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("setting, fragments", [
+    ("R=0", ["DCMotor.fmu", "parameter R = 0.0 Ohm is out of range", "> 0"]),
+    ("Rr=1", ["no variable 'Rr'", "did you mean R"]),
+    ("R=abc", ["'abc' is not a valid Real"]),
+])
+def test_simulate_with_bad_settings(tmp_path, setting, fragments):
+    assert_one_line_error(singletrack("simulate", "DCMotor", "--set", setting, "-o", tmp_path), *fragments)
+
+
+def test_negative_inertia_is_refused():
+    assert_one_line_error(singletrack("simulate", "ReactionWheelBody", "--set", "J_W=-1"),
+                          "parameter J_W = -1.0 kg.m2 is out of range")
+
+
+def test_fmu_is_rebuilt_only_when_its_source_changes(tmp_path, monkeypatch):
+    first = build.build_fmu("Encoder", tmp_path)
+    stamp = first.stat().st_mtime_ns
+    assert build.build_fmu("Encoder", tmp_path).stat().st_mtime_ns == stamp
+    monkeypatch.setattr(build, "source_hash", lambda name: "changed source")
+    assert build.build_fmu("Encoder", tmp_path).stat().st_mtime_ns != stamp
+    assert build._stored_hash(first) == "changed source"
+
+
+def test_readme_fmu_reference_is_current():
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    result = singletrack("fmus", "--markdown")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() in readme, "regenerate the README's FMU reference"

@@ -1,0 +1,121 @@
+"""Every FMU validates clean in fmpy and fmutool, declares units, descriptions and output
+dependencies, runs standalone with `fmpy simulate`, and loads many times in one process."""
+
+import subprocess
+
+import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+from conftest import console_script, run
+from cosim.slave import FmuError, FmuSlave
+from fmus import FMU_NAMES
+
+FEEDTHROUGH = {  # output -> inputs it depends on directly
+    "DCMotor": {"tau": {"U", "omega"}, "i": {"U", "omega"}, "U_applied": {"U"}},
+    "ReactionWheelBody": {},
+    "GyroGimbal": {"omega_G": {"omega_G_cmd"}, "tau_lean": {"omega_G_cmd"}},
+    "PlanarKinematics": {"alpha_dot": {"alpha_cmd"}, "v": {"v_cmd"}, "yaw_rate": {"v_cmd"}},
+    "GyroSensor": {},
+    "Encoder": {"count": {"phi"}, "angle": {"phi"}},
+}
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_fmpy_validate_finds_no_problem(fmu_dir, name):
+    assert validate_fmu(str(fmu_dir / f"{name}.fmu")) == []
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_fmutool_check_finds_no_problem(fmu_dir, name):
+    result = subprocess.run([console_script("fmutool"), "-input", str(fmu_dir / f"{name}.fmu"), "-check"],
+                            capture_output=True, text=True, timeout=120)
+    text = result.stdout + result.stderr
+    assert result.returncode == 0, text
+    assert "compliant with FMI-2.0" in text and "No semantic error" in text, text
+    assert "ERROR" not in text.upper().replace("NO SEMANTIC ERROR", ""), text
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_units_descriptions_and_dependencies(fmu_dir, name):
+    model = read_model_description(fmu_dir / f"{name}.fmu")
+    for variable in model.modelVariables:
+        assert variable.description, f"{variable.name} has no description"
+        if variable.type == "Real":
+            assert variable.unit, f"{variable.name} has no unit"
+    declared = {unknown.variable.name: {v.name for v in unknown.dependencies}
+                for unknown in model.outputs}
+    outputs = {v.name for v in model.modelVariables if v.causality == "output"}
+    assert set(declared) == outputs
+    assert declared == {o: FEEDTHROUGH[name].get(o, set()) for o in outputs}
+    assert model.coSimulation.canGetAndSetFMUstate
+
+
+@pytest.mark.parametrize("name", FMU_NAMES)
+def test_runs_standalone_with_fmpy_simulate(fmu_dir, tmp_path, name):
+    csv = tmp_path / "out.csv"
+    result = subprocess.run([console_script("fmpy"), "simulate",
+                             str(fmu_dir / f"{name}.fmu"), "--output-interval", "0.001",
+                             "--output-file", str(csv)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    stop = read_model_description(fmu_dir / f"{name}.fmu").defaultExperiment.stopTime
+    assert len(csv.read_text().splitlines()) == round(float(stop) / 1e-3) + 2  # header + rows
+
+
+def test_same_fmu_loads_many_times_in_one_process(fmu_dir):
+    """pythonfmu 0.7 loses the entry module's namespace on a second load; our entry script
+    compensates (fmus/build.py)."""
+    path = fmu_dir / "Encoder.fmu"
+    for _ in range(12):
+        with FmuSlave(path) as encoder:
+            encoder.initialize(start_values={"phi": 1.0})
+            assert encoder.get("count") == 57
+    together = [FmuSlave(path).initialize(start_values={"phi": float(k)}) for k in range(4)]
+    assert [e.get("count") for e in together] == [0, 57, 114, 171]
+    for encoder in together:
+        encoder.close()
+
+
+def test_all_fmus_share_one_process(load):
+    slaves = {name: load(name) for name in FMU_NAMES}
+    slaves["Encoder"].set({"phi": 0.1})
+    slaves["DCMotor"].set({"U": 5.0})
+    for slave in slaves.values():
+        slave.step(1e-3)
+    assert slaves["Encoder"].get("count") == 5
+    assert slaves["DCMotor"].get("tau") > 0.4
+    assert slaves["GyroSensor"].get("counts") > 500
+
+
+def test_non_positive_step_is_refused_with_a_reason(load):
+    body = load("ReactionWheelBody")
+    for step in (0.0, -1e-3):
+        with pytest.raises(FmuError, match="the step must be positive"):
+            body.step(step)
+
+
+def test_non_finite_input_is_refused(load):
+    motor = load("DCMotor")
+    motor.set({"U": float("nan")})
+    with pytest.raises(FmuError, match="input U is not finite"):
+        motor.step(1e-3)
+
+
+@pytest.mark.parametrize("name, values, bad", [
+    ("ReactionWheelBody", {"J_B": -0.04}, "J_B"),
+    ("DCMotor", {"R": 0.0}, "R"),
+    ("GyroSensor", {"sample_period": 0.0}, "sample_period"),
+    ("PlanarKinematics", {"a": -1.0}, "a"),
+])
+def test_parameter_out_of_range_fails_initialisation(fmu_dir, name, values, bad):
+    with FmuSlave(fmu_dir / f"{name}.fmu") as slave:
+        with pytest.raises(FmuError, match=rf"parameter {bad} = .* is out of range: it must be"):
+            slave.initialize(start_values=values)
+
+
+def test_tunable_parameter_change_is_checked_at_the_next_step(load):
+    motor = load("DCMotor")
+    run(motor, 1e-3, 5, ["tau"], {"U": 5.0})
+    motor.set({"R": -1.0})
+    with pytest.raises(FmuError, match="parameter R = -1.0 Ohm is out of range"):
+        motor.step(1e-3)
