@@ -15,7 +15,7 @@ eq. 29 counts it twice):
     tau_steer = M ((v^2 / a) alpha cos(phi_B) + (b v / a) alpha')
 
 When ``|phi_B|`` reaches ``phi_ground`` the body lies on the ground and the wheel is
-blocked (Fig. 19): both rates are zero until the lean torques lift the body again.
+blocked (Fig. 19; switch off with ``ground_contact`` for the robot hanging upside down): both rates are zero until the lean torques lift the body again.
 The contact instant is located inside the integration step, so the ground does not
 cost accuracy. Positive ``phi_B`` is a lean to the left, the side a positive
 steering angle turns to.
@@ -59,6 +59,8 @@ class ReactionWheelBody(SingletrackSlave):
                        "of mass (not given in the thesis; chosen)", minimum=0.0)
         self.parameter("phi_ground", math.pi / 2, "rad", "lean at which the body lies on the ground",
                        above=0.0, maximum=math.pi)
+        self.boolean_parameter("ground_contact", True, "the body lies down at phi_ground (off: "
+                               "the robot hangs free, e.g. upside down for identification)")
         self.parameter("max_step", 1e-3, "s", "longest internal integration step (RK4)", above=0.0)
         self.input("tau", 0.0, "N.m", "motor torque on the reaction wheel (the body feels -tau)")
         self.input("tau_ext", 0.0, "N.m", "external lean torque on the body (push, gyroscope)")
@@ -78,7 +80,7 @@ class ReactionWheelBody(SingletrackSlave):
         self._lying = False
 
     def initialize(self):
-        if abs(self.phi_B) >= self.phi_ground:
+        if self.ground_contact and abs(self.phi_B) >= self.phi_ground:
             self._lie_down(self.phi_B)
 
     def advance(self, time, step):
@@ -92,7 +94,7 @@ class ReactionWheelBody(SingletrackSlave):
         self._lying = False
         start = (self.phi_B, self.omega_B, self.omega_W, self.phi_W)
         end = rk4_step(self._derivative, start, h)
-        if abs(end[0]) >= self.phi_ground:
+        if self.ground_contact and abs(end[0]) >= self.phi_ground:
             fraction = self._contact_fraction(start, h)
             self.phi_W = rk4_step(self._derivative, start, fraction * h)[3]
             self._lie_down(end[0])

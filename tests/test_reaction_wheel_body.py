@@ -98,3 +98,13 @@ def test_outputs_relative_to_the_body(load):
     phi_B, omega_B, omega_W, phi_W = body.get_many(STATES)
     assert body.get("omega_rel") == pytest.approx(omega_W - omega_B, abs=1e-15)
     assert body.get("phi_rel") == pytest.approx(phi_W - phi_B, abs=1e-15)
+
+
+def test_hanging_upside_down_swings_without_ground(load):
+    """With ground contact off the robot hangs at pi, a stable equilibrium (identification set-up)."""
+    body = load("ReactionWheelBody", ground_contact=False, phi_B=math.pi + 0.1)
+    times, rows = run(body, 1e-3, 1000, STATES)
+    expected, _ = reference([math.pi + 0.1, 0.0, 0.0, 0.0], [times[0], times[-1]])
+    assert not body.get("on_ground")
+    assert body.get("phi_B") == pytest.approx(expected[-1][0], abs=1e-9)
+    assert abs(body.get("phi_B") - math.pi) < 0.1
