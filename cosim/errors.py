@@ -19,10 +19,12 @@ class FmuLog:
     def __call__(self, environment, instance, status, category, message):
         self.messages.append((status, message.decode(errors="replace") if message else ""))
 
-    def reason(self) -> str | None:
-        """The last warning-or-worse message, without pythonfmu's exception wrapping."""
-        for status, message in reversed(self.messages):
-            if status >= 1:
+    def reason(self, since: int = 0, at_least: int = 1) -> str | None:
+        """The first message from index ``since`` on with a status of at least ``at_least``
+        (1 warning, 3 error): the cause, not its consequences; without pythonfmu's
+        exception wrapping."""
+        for status, message in self.messages[since:]:
+            if status >= at_least:
                 match = _PYTHON_EXCEPTION.search(message)
                 return (match.group(2) if match else message.splitlines()[-1]).strip()
         return None

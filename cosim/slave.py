@@ -39,12 +39,19 @@ class FmuSlave:
                                     debug_logging=True, logger=self.log)
 
     def initialize(self, start_time: float = 0.0, start_values: dict | None = None):
-        """Apply start values and run the FMU's initialisation."""
+        """Apply start values and run the FMU's initialisation.
+
+        An FMU that logs an error while initialising has failed, whatever status it returns.
+        """
         self.time = start_time
+        first_message = len(self.log.messages)
         self._call("setting start values", self.set, start_values or {})
         self._call("setupExperiment", self._fmu.setupExperiment, startTime=start_time)
         self._call("enterInitializationMode", self._fmu.enterInitializationMode)
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+        error = self.log.reason(since=first_message, at_least=3)
+        if error:
+            raise FmuError(f"{self.name}: initialization failed: {error}")
         return self
 
     def set(self, values: dict):

@@ -76,10 +76,13 @@ def simulate(fmu: Path, out_dir: Path, start_values: dict, stop_time: float | No
         result = simulate_fmu(fmu, stop_time=stop_time, output_interval=output_interval,
                               start_values=start_values, logger=log, debug_logging=True)
     except FMICallException as error:
-        raise UserError(f"{fmu.name}: {log.reason() or error}") from None
+        raise UserError(f"{fmu.name}: {log.reason(at_least=3) or error}") from None
     out_dir.mkdir(parents=True, exist_ok=True)
     csv, png = out_dir / "result.csv", out_dir / "result.png"
     write_csv(csv, booleans_as_integers(result))
+    failure = log.reason(at_least=3)
+    if failure:  # fmpy ends a run quietly when the FMU refuses a step
+        raise UserError(f"{fmu.name}: {failure} (the {len(result)} rows computed are in {csv})")
     units = {v.name: v.unit or (v.declaredType.unit if v.declaredType else None)
              for v in read_model_description(fmu).modelVariables}
     signals = [name for name in result.dtype.names if name != "time"]

@@ -9,7 +9,8 @@ never share it. The physics modules only declare variables and implement
 - the modelDescription additions pythonfmu does not write (units, min/max,
   ModelStructure dependencies, InitialUnknowns);
 - parameter range checks at initialisation and after tunable changes;
-- the step guard (non-positive step, non-finite inputs or states);
+- the step guard (non-positive step, non-finite inputs or states) and the rule that
+  no exception leaves the FMU;
 - get/set FMU state covering internal state that is not a registered variable.
 """
 
@@ -56,10 +57,6 @@ DISPLAY_UNITS = {
 }
 
 
-class ParameterError(ValueError):
-    """A parameter is outside its physical range."""
-
-
 @dataclass
 class VariableInfo:
     """What pythonfmu's variable classes do not carry."""
@@ -83,6 +80,8 @@ class SingletrackSlave(Fmi2Slave):
         self.license = "MIT"
         self._info: dict[str, VariableInfo] = {}
         self._parameters_changed = False
+        self._parameter_problem: str | None = None  # the first parameter out of range
+        self._broken: str | None = None  # an internal failure; every later step is refused
         self._real_inputs: list = []  # (name, getter) pairs checked for NaN/Inf at every step
         self._real_outputs: list = []
 
@@ -144,48 +143,89 @@ class SingletrackSlave(Fmi2Slave):
         self._parameters_changed = True
 
     # --- lifecycle -------------------------------------------------------------
+    # No exception may leave this class: pythonfmu 0.7 turns it into fmi2Fatal and then
+    # releases the Python instance twice, which crashes the process later. Failures are
+    # logged at error level and reported by refusing the next step (fmi2Discard).
 
     def exit_initialization_mode(self):
-        self._check_parameters()
         self._real_inputs = self._real_getters(Fmi2Causality.input)
         self._real_outputs = self._real_getters(Fmi2Causality.output)
-        self.initialize()
+        self._parameter_problem = self._check_parameters()
+        if self._parameter_problem:
+            self.log(self._parameter_problem, Fmi2Status.error)
+        else:
+            self._guarded("initialization", self.initialize)
 
     def initialize(self):
         """Compute what depends on parameters and start values (override as needed)."""
 
     def do_step(self, current_time, step_size):
-        if not step_size > 0.0:
-            return self._refuse(f"doStep at t={current_time} s with communication step "
-                                f"{step_size} s: the step must be positive")
         if self._parameters_changed:
-            try:
-                self._check_parameters()
-            except ParameterError as error:
-                return self._refuse(str(error))
-        bad_input = _first_non_finite(self._real_inputs)
-        if bad_input:
-            return self._refuse(f"input {bad_input} is not finite at t={current_time} s")
-        self.advance(current_time, step_size)
+            self._parameter_problem = self._check_parameters()
+        problem = self._broken or self._parameter_problem
+        if problem is None and not step_size > 0.0:
+            problem = (f"doStep at t={current_time} s with communication step {step_size} s: "
+                       f"the step must be positive")
+        if problem is None:
+            bad_input = _first_non_finite(self._real_inputs)
+            if bad_input:
+                problem = f"input {bad_input} is not finite at t={current_time} s"
+        if problem is not None:
+            self.log(problem, Fmi2Status.error)
+            return False
+        if not self._guarded(f"the step from t={current_time} s", self.advance, current_time, step_size):
+            return False
         bad_output = _first_non_finite(self._real_outputs)
         if bad_output:
-            return self._refuse(f"output {bad_output} became non-finite in the step from "
-                                f"t={current_time} s")
+            self.log(f"output {bad_output} became non-finite in the step from t={current_time} s",
+                     Fmi2Status.error)
+            return False
         return True
 
     def advance(self, time, step):
         """Advance the model from ``time`` by ``step`` seconds with the inputs held."""
         raise NotImplementedError
 
-    def _refuse(self, reason):
-        self.log(reason, Fmi2Status.error)
-        return False
+    def _guarded(self, what, function, *args):
+        """Run ``function``; on an exception, log it, mark the FMU broken and return False."""
+        try:
+            function(*args)
+            return True
+        except Exception as error:  # noqa: BLE001 (see the note above: nothing may escape)
+            self._broken = f"{what} failed: {error!r}"
+            self.log(self._broken, Fmi2Status.error)
+            return False
+
+    def get_real(self, vrs):
+        return self._guarded_get(super().get_real, vrs, math.nan)
+
+    def get_integer(self, vrs):
+        return self._guarded_get(super().get_integer, vrs, 0)
+
+    def get_boolean(self, vrs):
+        return self._guarded_get(super().get_boolean, vrs, False)
+
+    def _guarded_get(self, getter, vrs, fallback):
+        values = []
+        if self._guarded("reading a variable", lambda: values.extend(getter(vrs))):
+            return values
+        return [fallback] * len(vrs)
+
+    def set_real(self, vrs, values):
+        self._guarded("setting a Real variable", super().set_real, vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._guarded("setting an Integer variable", super().set_integer, vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._guarded("setting a Boolean variable", super().set_boolean, vrs, values)
 
     def _real_getters(self, causality):
         return [(v.name, v.getter) for v in self.vars.values()
                 if v.causality == causality and isinstance(v, Real)]
 
     def _check_parameters(self):
+        """The first parameter outside its range, as a sentence, or None."""
         self._parameters_changed = False
         for variable in self.vars.values():
             if variable.causality != Fmi2Causality.parameter:
@@ -195,24 +235,28 @@ class SingletrackSlave(Fmi2Slave):
             unit = f" {info.unit}" if info.unit not in (None, "1") else ""
             where = f"parameter {variable.name} = {value}{unit}"
             if isinstance(value, float) and not math.isfinite(value):
-                raise ParameterError(f"{where} is not finite; it is the {variable.description}")
+                return f"{where} is not finite; it is the {variable.description}"
             for violated, rule in ((info.above is not None and not value > info.above, f"> {info.above}"),
                                    (info.minimum is not None and value < info.minimum, f">= {info.minimum}"),
                                    (info.maximum is not None and value > info.maximum, f"<= {info.maximum}")):
                 if violated:
-                    raise ParameterError(f"{where} is out of range: it must be {rule} "
-                                         f"for the {variable.description}")
+                    return f"{where} is out of range: it must be {rule} for the {variable.description}"
+        return None
 
     # --- FMU state (rollback) ----------------------------------------------------
 
     def _get_fmu_state(self):
-        state = super()._get_fmu_state()
-        for name in self.internal_state + ("_parameters_changed",):
-            state[name] = copy.deepcopy(getattr(self, name))
+        state = {}
+        self._guarded("getting the FMU state", self._snapshot, state)
         return state
 
+    def _snapshot(self, state):
+        state.update(super()._get_fmu_state())
+        for name in self.internal_state + ("_parameters_changed", "_parameter_problem"):
+            state[name] = copy.deepcopy(getattr(self, name))
+
     def _set_fmu_state(self, state):
-        super()._set_fmu_state(copy.deepcopy(state))
+        self._guarded("setting the FMU state", super()._set_fmu_state, copy.deepcopy(state))
 
     # --- modelDescription ------------------------------------------------------------
 

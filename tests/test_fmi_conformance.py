@@ -109,7 +109,7 @@ def test_non_finite_input_is_refused(load):
 ])
 def test_parameter_out_of_range_fails_initialisation(fmu_dir, name, values, bad):
     with FmuSlave(fmu_dir / f"{name}.fmu") as slave:
-        with pytest.raises(FmuError, match=rf"parameter {bad} = .* is out of range: it must be"):
+        with pytest.raises(FmuError, match=rf"initialization failed: parameter {bad} = .* is out of range"):
             slave.initialize(start_values=values)
 
 
@@ -119,3 +119,21 @@ def test_tunable_parameter_change_is_checked_at_the_next_step(load):
     motor.set({"R": -1.0})
     with pytest.raises(FmuError, match="parameter R = -1.0 Ohm is out of range"):
         motor.step(1e-3)
+
+
+def test_an_error_inside_the_fmu_does_not_crash_the_process(fmu_dir):
+    """pythonfmu 0.7 frees an instance twice once a Python exception escapes it; the plumbing
+    lets none escape. A division by zero in a getter gives NaN, a logged reason, a refused step."""
+    import gc
+
+    for _ in range(3):
+        with FmuSlave(fmu_dir / "PlanarKinematics.fmu") as kinematics:
+            kinematics.initialize(start_values={"alpha": 0.1})
+            kinematics.set({"v_cmd": 1.0, "a": 0.0})
+            assert kinematics.get("yaw_rate") != kinematics.get("yaw_rate"), "NaN expected"
+            with pytest.raises(FmuError, match="parameter a = 0.0 m is out of range"):
+                kinematics.step(1e-3)
+        gc.collect()
+    with FmuSlave(fmu_dir / "PlanarKinematics.fmu") as kinematics:
+        kinematics.initialize()
+        kinematics.step(1e-3)
