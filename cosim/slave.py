@@ -103,8 +103,9 @@ class FmuSlave:
         self.close()
 
     def _call(self, what, function, *args, **kwargs):
+        first_message = len(self.log.messages)
         try:
             return function(*args, **kwargs)
         except FMICallException as error:
-            reason = self.log.reason() or str(error)
+            reason = self.log.reason(since=first_message) or str(error)
             raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s: {reason}") from None

@@ -162,7 +162,7 @@ class SingletrackSlave(Fmi2Slave):
     def do_step(self, current_time, step_size):
         if self._parameters_changed:
             self._parameter_problem = self._check_parameters()
-        problem = self._broken or self._parameter_problem
+        problem = self._parameter_problem or self._broken
         if problem is None and not step_size > 0.0:
             problem = (f"doStep at t={current_time} s with communication step {step_size} s: "
                        f"the step must be positive")
