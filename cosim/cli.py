@@ -10,6 +10,11 @@ from fmus.catalog import describe, format_markdown, format_table
 
 from . import standalone
 from .errors import UserError
+from .execution import run
+from .scenario import load_scenario
+from .system import build_system
+
+SHIPPED_SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 
 
 def main(argv=None) -> int:
@@ -46,6 +51,20 @@ def _parser():
     listing.add_argument("--markdown", action="store_true", help="print Markdown tables")
     listing.set_defaults(command=_list_fmus)
 
+    run_parser = commands.add_parser("run", help="run a scenario through the co-simulation master")
+    run_parser.add_argument("scenario", nargs="?", type=Path, help="a scenario file (none: list the shipped ones)")
+    run_parser.add_argument("-o", "--output", type=Path, default=None,
+                            help="result folder (default: results/SCENARIO)")
+    run_parser.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
+                            help="start value of a parameter, input or state (repeatable)")
+    run_parser.add_argument("--stop-time", type=float, default=None, help="stop time in s")
+    run_parser.add_argument("--algorithm", choices=["jacobi", "gauss-seidel"], default=None)
+    run_parser.set_defaults(command=_run)
+
+    check = commands.add_parser("validate", help="check a scenario without running it")
+    check.add_argument("scenario", type=Path)
+    check.set_defaults(command=_validate)
+
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
     sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -78,6 +97,47 @@ def _list_fmus(args) -> int:
         else:
             tables.append(format_table(f"{name} ({path})", description, rows))
     print("\n\n".join(tables))
+    return 0
+
+
+def _run(args) -> int:
+    if args.scenario is None:
+        print(f"Shipped scenarios ({SHIPPED_SCENARIOS}):")
+        for path in sorted(SHIPPED_SCENARIOS.glob("*.yaml")):
+            print(f"  {path.name:<32} {load_scenario(path).description}")
+        return 0
+    values = dict(_assignment(text) for text in args.set)
+    results = run(args.scenario, args.output, set_values=values, stop_time=args.stop_time,
+                  algorithm=args.algorithm)
+    for warning in results.summary["warnings"]:
+        print(f"warning: {warning}", file=sys.stderr)
+    summary = results.summary
+    print(f"{summary['rows']} rows in {results.csv}; {len(results.plots)} plots; "
+          f"{summary['simulated_time_s']:g} s simulated in {summary['wall_time_s']:.2f} s "
+          f"(real-time factor {summary['real_time_factor']:.1f})")
+    return 0
+
+
+def _assignment(text):
+    name, sep, value = text.partition("=")
+    if not sep or "." not in name:
+        raise UserError(f"--set {text}: write COMPONENT.VARIABLE=VALUE, e.g. --set body.phi_B=0.1")
+    lowered = value.strip().lower()
+    if lowered in ("true", "false"):
+        return name.strip(), lowered == "true"
+    try:
+        return name.strip(), int(value) if value.strip().lstrip("-").isdigit() else float(value)
+    except ValueError:
+        raise UserError(f"--set {text}: '{value}' is not a number or true/false") from None
+
+
+def _validate(args) -> int:
+    system = build_system(load_scenario(args.scenario))
+    for warning in system.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    print(f"{args.scenario}: valid; {len(system.components)} components, {len(system.connections)} "
+          f"connections, {system.scenario.steps} steps of {system.scenario.step:g} s "
+          f"({system.scenario.algorithm})")
     return 0
 
 

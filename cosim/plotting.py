@@ -8,8 +8,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 (the backend must be chosen first)
 
 
-def plot_signals(time, signals: dict, units: dict, path: Path, title: str = ""):
-    """Write a PNG with a panel per signal against ``time`` (s)."""
+def plot_signals(time, signals: dict, units: dict, path: Path, title: str = "",
+                 x_label: str = "time [s]"):
+    """Write a PNG with a panel per signal against ``time`` (or another signal, ``x_label``)."""
     fig, axes = plt.subplots(len(signals), 1, sharex=True, squeeze=False,
                              figsize=(8, 1.6 + 1.4 * len(signals)))
     for axis, (name, values) in zip(axes[:, 0], signals.items()):
@@ -17,7 +18,7 @@ def plot_signals(time, signals: dict, units: dict, path: Path, title: str = ""):
         unit = units.get(name)
         axis.set_ylabel(f"{name} [{unit}]" if unit and unit != "1" else name, fontsize=8)
         axis.grid(True, alpha=0.3)
-    axes[-1, 0].set_xlabel("time [s]")
+    axes[-1, 0].set_xlabel(x_label)
     if title:
         fig.suptitle(title)
     fig.tight_layout()

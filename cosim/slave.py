@@ -6,16 +6,20 @@ needed, then :meth:`close`. :meth:`get_state` and :meth:`set_state` roll back.
 """
 
 import shutil
+import time
 from pathlib import Path
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2True, fmi2ValueReference
 from fmpy.simulation import instantiate_fmu
 
 from .errors import FmuLog
 
 _GETTERS = {"Real": "getReal", "Integer": "getInteger", "Boolean": "getBoolean", "Enumeration": "getInteger"}
 _SETTERS = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean", "Enumeration": "setInteger"}
+_C_TYPES = {"Real": (fmi2Real, "Real"), "Integer": (fmi2Integer, "Integer"),
+            "Enumeration": (fmi2Integer, "Integer"), "Boolean": (fmi2Boolean, "Boolean")}
 
 
 class FmuError(Exception):
@@ -34,6 +38,8 @@ class FmuSlave:
         self.variables = {v.name: v for v in self.model.modelVariables}
         self.log = FmuLog()
         self.time = 0.0
+        self.call_seconds = 0.0  # wall time spent in the FMU's calls made by reader/writer/step
+        self.can_roll_back = bool(self.model.coSimulation.canGetAndSetFMUstate)
         self._unzip_dir = extract(self.path)
         self._fmu = instantiate_fmu(self._unzip_dir, self.model, fmi_type="CoSimulation",
                                     debug_logging=True, logger=self.log)
@@ -70,9 +76,68 @@ class FmuSlave:
 
     def step(self, step_size: float):
         """Advance by one communication step."""
-        self._call("doStep", self._fmu.doStep, currentCommunicationPoint=self.time,
-                   communicationStepSize=step_size)
+        start = time.perf_counter()
+        try:
+            self._call("doStep", self._fmu.fmi2DoStep, self._fmu.component, self.time, step_size, fmi2True)
+        finally:
+            self.call_seconds += time.perf_counter() - start
         self.time += step_size
+
+    def reader(self, names):
+        """A function returning the values of ``names``, in order, with one FMI call per type.
+
+        The value arrays are made once, so the master's step loop allocates nothing for them.
+        """
+        batches = self._batches(names, "fmi2Get")
+        count = len(names)
+
+        def read():
+            values = [None] * count
+            mark = len(self.log.messages)
+            start = time.perf_counter()
+            try:
+                for call, positions, references, buffer in batches:
+                    call(self._fmu.component, references, len(positions), buffer)
+                    for position, value in zip(positions, buffer):
+                        values[position] = value
+            except FMICallException:
+                self._raise("reading " + ", ".join(names), mark)
+            finally:
+                self.call_seconds += time.perf_counter() - start
+            return values
+        return read
+
+    def writer(self, names):
+        """A function setting ``names`` to the values it is given, one FMI call per type."""
+        batches = self._batches(names, "fmi2Set")
+
+        def write(values):
+            mark = len(self.log.messages)
+            start = time.perf_counter()
+            try:
+                for call, positions, references, buffer in batches:
+                    for slot, position in enumerate(positions):
+                        buffer[slot] = values[position]
+                    call(self._fmu.component, references, len(positions), buffer)
+            except FMICallException:
+                self._raise("setting " + ", ".join(names), mark)
+            finally:
+                self.call_seconds += time.perf_counter() - start
+        return write
+
+    def _batches(self, names, prefix):
+        groups = {}
+        for position, name in enumerate(names):
+            variable = self.variables[name]
+            groups.setdefault(variable.type, []).append((position, variable.valueReference))
+        batches = []
+        for kind, members in groups.items():
+            c_type, suffix = _C_TYPES[kind]
+            positions = [p for p, _ in members]
+            references = (fmi2ValueReference * len(members))(*[r for _, r in members])
+            batches.append((getattr(self._fmu, prefix + suffix), positions, references,
+                            (c_type * len(members))()))
+        return batches
 
     def get_state(self):
         """A snapshot of the FMU (and of its time) to come back to."""
@@ -109,3 +174,7 @@ class FmuSlave:
         except FMICallException as error:
             reason = self.log.reason(since=first_message) or str(error)
             raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s: {reason}") from None
+
+    def _raise(self, what, since):
+        reason = self.log.reason(since=since) or "the FMU returned an error"
+        raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s: {reason}") from None

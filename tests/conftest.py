@@ -49,3 +49,18 @@ def console_script(name):
     """Path of an installed command, preferring the one beside this interpreter."""
     beside = Path(sys.executable).with_name(name)
     return str(beside) if beside.exists() else shutil.which(name)
+
+
+@pytest.fixture(scope="session")
+def lowpass_fmu(tmp_path_factory):
+    """The C test FMU, compiled with gcc against fmpy's FMI 2.0 headers."""
+    sys.path.insert(0, str(Path(__file__).parent / "foreign"))
+    from build import build_lowpass
+    return build_lowpass(tmp_path_factory.mktemp("lowpass"))
+
+
+def write_scenario(folder, text, name="scenario.yaml"):
+    """A scenario file in ``folder`` from YAML text."""
+    path = Path(folder) / name
+    path.write_text(text)
+    return path

@@ -1,0 +1,367 @@
+"""Scenario files: read YAML safely, keep every key's file and line, merge includes,
+check the structure against the shipped JSON Schema, and turn it into plain data.
+
+What needs the FMUs themselves (variables, causality, types, units) is checked in
+:mod:`cosim.system`.
+"""
+
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import jsonschema
+import yaml
+
+from .errors import UserError
+
+SCHEMA = json.loads(resources.files("cosim").joinpath("schema/scenario.schema.json").read_text())
+ALGORITHMS = ("gauss-seidel", "jacobi")
+
+
+class ScenarioError(UserError):
+    """A scenario is refused; the message names the file, line, key and the fix."""
+
+
+@dataclass(frozen=True)
+class Where:
+    """A place in a scenario file."""
+
+    file: Path
+    line: int | None
+    key: str
+
+    def __str__(self):
+        line = f":{self.line}" if self.line else ""
+        return f"{self.file}{line}: {self.key}"
+
+
+class Mapping(dict):
+    """A YAML mapping that remembers the (file, line) where each key was written."""
+
+    def __init__(self, *args, file=None, line=None, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.file, self.line = file, line
+        self.key_lines: dict = {}
+
+
+class Sequence(list):
+    """A YAML list that remembers the (file, line) where each item was written."""
+
+    def __init__(self, *args, file=None, line=None):
+        super().__init__(*args)
+        self.file, self.line = file, line
+        self.item_lines: list = []
+
+
+def _loader_for(path: Path):
+    class Loader(yaml.SafeLoader):
+        """Safe YAML (no code, no tags) with line numbers."""
+
+    def mapping(loader, node):
+        result = Mapping(file=path, line=node.start_mark.line + 1)
+        for key_node, value_node in node.value:
+            key = loader.construct_object(key_node, deep=True)
+            if key in result:
+                raise ScenarioError(f"{path}:{key_node.start_mark.line + 1}: {key}: the key is given "
+                                    f"twice; keep one")
+            result[key] = loader.construct_object(value_node, deep=True)
+            result.key_lines[key] = (path, key_node.start_mark.line + 1)
+        return result
+
+    def sequence(loader, node):
+        result = Sequence(file=path, line=node.start_mark.line + 1)
+        for item in node.value:
+            result.append(loader.construct_object(item, deep=True))
+            result.item_lines.append((path, item.start_mark.line + 1))
+        return result
+
+    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, mapping)
+    Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, sequence)
+    return Loader
+
+
+def read_yaml(path: Path):
+    """One YAML file as Mapping/Sequence trees; a clear error if it is missing or not YAML."""
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise ScenarioError(f"{path}: cannot read the scenario: {error.strerror}") from None
+    try:
+        document = yaml.load(text, Loader=_loader_for(path))  # noqa: S506 (a SafeLoader subclass)
+    except yaml.MarkedYAMLError as error:
+        mark = error.problem_mark
+        line = f":{mark.line + 1}" if mark else ""
+        raise ScenarioError(f"{path}{line}: not valid YAML: {error.problem}; fix the syntax") from None
+    except yaml.YAMLError as error:
+        raise ScenarioError(f"{path}: not valid YAML: {error}") from None
+    if not isinstance(document, Mapping):
+        raise ScenarioError(f"{path}: a scenario is a YAML mapping with components and experiment; "
+                            f"this file holds a {type(document).__name__}")
+    return document
+
+
+def load_document(path: Path, _seen=()):
+    """The scenario file with its includes merged under it (includes first, this file wins)."""
+    path = Path(path).resolve()
+    document = read_yaml(path)
+    includes = document.pop("include", [])
+    _, line = document.key_lines.pop("include", (path, None))
+    merged = Mapping(file=path, line=document.line)
+    for name in [includes] if isinstance(includes, str) else includes:
+        if not isinstance(name, str):
+            raise ScenarioError(f"{path}:{line}: include: give file names (strings)")
+        target = (path.parent / name).resolve()
+        if target in _seen or target == path:
+            raise ScenarioError(f"{path}:{line}: include: {name} includes itself; remove the cycle")
+        if not target.is_file():
+            raise ScenarioError(f"{path}:{line}: include: {name} does not exist (looked for {target}); "
+                                f"fix the path, relative to {path.parent}")
+        merged = merge(merged, load_document(target, _seen + (path,)))
+    return merge(merged, document)
+
+
+def merge(base, override):
+    """Mappings merge key by key, lists append, anything else is replaced by ``override``."""
+    if isinstance(base, Mapping) and isinstance(override, Mapping):
+        result = Mapping(base, file=override.file, line=override.line)
+        result.key_lines = {**base.key_lines, **override.key_lines}
+        for key, value in override.items():
+            result[key] = merge(base[key], value) if key in base else value
+        return result
+    if isinstance(base, Sequence) and isinstance(override, Sequence):
+        result = Sequence(base + override, file=override.file, line=override.line)
+        result.item_lines = base.item_lines + override.item_lines
+        return result
+    return override
+
+
+def where(node, key, path_text: str) -> Where:
+    """The file and line of ``node[key]`` (a key of a mapping or an index of a list)."""
+    origin = None
+    if isinstance(node, Mapping):
+        origin = node.key_lines.get(key)
+    elif isinstance(node, Sequence) and isinstance(key, int) and key < len(node.item_lines):
+        origin = node.item_lines[key]
+    if origin is None:
+        origin = (getattr(node, "file", None), getattr(node, "line", None))
+    return Where(origin[0], origin[1], path_text)
+
+
+def check_structure(document):
+    """Check ``document`` against the JSON Schema; raise the first problem as one line."""
+    validator = jsonschema.Draft202012Validator(SCHEMA)
+    errors = sorted(validator.iter_errors(document), key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
+    if not errors:
+        return
+    error = _most_specific(errors[0])
+    node, parent, key = document, None, None
+    for step in error.absolute_path:
+        parent, key, node = node, step, node[step]
+    path_text = ".".join(str(p) for p in error.absolute_path) or "(top level)"
+    place = where(parent, key, path_text) if parent is not None else Where(document.file, None, path_text)
+    raise ScenarioError(f"{place}: {_explain(error)}")
+
+
+def _most_specific(error):
+    """For anyOf/allOf failures, the deepest sub-error explains best."""
+    while error.context:
+        error = max(error.context, key=lambda e: len(e.absolute_path))
+    return error
+
+
+def _explain(error) -> str:
+    kind, value = error.validator, error.instance
+    if kind == "required":
+        missing = error.message.split("'")[1]
+        return f"missing key '{missing}'; add it (see cosim/schema/scenario.schema.json)"
+    if kind == "additionalProperties":
+        allowed = sorted(error.schema.get("properties", {}))
+        extra = sorted(set(value) - set(allowed))
+        hint = f"allowed: {', '.join(allowed)}" if allowed else "remove it"
+        return f"unknown key '{extra[0] if extra else '?'}'; {hint}"
+    if kind == "type":
+        expected = error.validator_value
+        if expected == "integer" and isinstance(value, float):
+            return f"{value} must be a whole number"
+        return f"{value!r} must be {' or '.join(expected) if isinstance(expected, list) else expected}"
+    if kind == "enum":
+        return f"{value!r} must be one of {', '.join(map(str, error.validator_value))}"
+    if kind in ("exclusiveMinimum", "minimum", "maximum"):
+        symbol = {"exclusiveMinimum": ">", "minimum": ">=", "maximum": "<="}[kind]
+        return f"{value} must be {symbol} {error.validator_value}"
+    if kind == "pattern":
+        if isinstance(value, str) and "->" in value:
+            return f"'{value}' must read 'component.output -> component.input'"
+        return f"'{value}' must name a variable as 'component.variable'"
+    if kind in ("minProperties", "minItems"):
+        return "must not be empty"
+    return error.message
+
+
+# --- the scenario as plain data -------------------------------------------------------------
+
+
+@dataclass
+class ComponentSpec:
+    name: str
+    fmu: str
+    parameters: dict
+    start: dict
+    step_multiple: int
+    where: Where
+    value_lines: dict = field(default_factory=dict)  # variable -> Where of its value
+
+
+@dataclass
+class ConnectionSpec:
+    source: tuple  # (component, variable)
+    target: tuple
+    gain: float
+    offset: float
+    where: Where
+
+
+@dataclass
+class SignalSpec:
+    target: tuple
+    options: dict
+    where: Where
+
+
+@dataclass
+class EventSpec:
+    time: float
+    values: dict  # (component, variable) -> value
+    where: Where
+
+
+@dataclass
+class PlotSpec:
+    title: str
+    file: str
+    signals: list
+    x: tuple | None
+    where: Where
+
+
+@dataclass
+class Scenario:
+    path: Path
+    description: str
+    components: dict  # name -> ComponentSpec, in file order
+    connections: list
+    start: float
+    stop: float
+    step: float
+    algorithm: str
+    loop_tolerance: float
+    max_iterations: int
+    inputs: list
+    events: list
+    record: list | None  # None: every output
+    decimation: int
+    plots: list
+    document: dict  # the merged document, for the run summary
+
+    @property
+    def steps(self) -> int:
+        return round((self.stop - self.start) / self.step)
+
+
+def split_path(text: str) -> tuple:
+    """'component.variable' -> ('component', 'variable'); the variable may contain dots."""
+    component, _, variable = text.strip().partition(".")
+    return component, variable
+
+
+def load_scenario(path, overrides: dict | None = None) -> Scenario:
+    """Read, merge and check a scenario file. ``overrides`` may hold ``stop`` and ``algorithm``."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"{path}: no such scenario file; see `singletrack run` for the shipped ones")
+    document = load_document(path)
+    check_structure(document)
+    overrides = overrides or {}
+    experiment = document["experiment"]
+    start = float(experiment.get("start", 0.0))
+    stop = float(overrides.get("stop", experiment["stop"]))
+    step = float(experiment["step"])
+    if not stop > start:
+        raise ScenarioError(f"{where(experiment, 'stop', 'experiment.stop')}: stop {stop} must be after "
+                            f"start {start}")
+    steps = (stop - start) / step
+    if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+        raise ScenarioError(f"{where(experiment, 'step', 'experiment.step')}: {stop - start} s is not a "
+                            f"whole number of {step} s steps; change stop or step")
+    algorithm_node = document.get("algorithm", "gauss-seidel")
+    if isinstance(algorithm_node, Mapping):
+        algorithm = algorithm_node.get("name", "gauss-seidel")
+        tolerance = float(algorithm_node.get("loop_tolerance", 1e-10))
+        iterations = int(algorithm_node.get("max_iterations", 100))
+    else:
+        algorithm, tolerance, iterations = algorithm_node, 1e-10, 100
+    algorithm = overrides.get("algorithm", algorithm)
+    record = document.get("record", {})
+    return Scenario(
+        path=path.resolve(),
+        description=document.get("description", ""),
+        components=_components(document["components"]),
+        connections=_connections(document.get("connections", [])),
+        start=start, stop=stop, step=step,
+        algorithm=algorithm, loop_tolerance=tolerance, max_iterations=iterations,
+        inputs=[SignalSpec(split_path(key), dict(value), where(document["inputs"], key, f"inputs.{key}"))
+                for key, value in document.get("inputs", {}).items()],
+        events=_events(document.get("events", [])),
+        record=[split_path(v) for v in record["variables"]] if "variables" in record else None,
+        decimation=int(record.get("decimation", 1)),
+        plots=_plots(document.get("plots", [])),
+        document=json.loads(json.dumps(document)),
+    )
+
+
+def _components(node):
+    components = {}
+    for name, spec in node.items():
+        place = where(node, name, f"components.{name}")
+        lines = {}
+        for section in ("parameters", "start"):
+            for variable in spec.get(section, {}):
+                lines[variable] = where(spec[section], variable, f"components.{name}.{section}.{variable}")
+        components[name] = ComponentSpec(name, spec["fmu"], dict(spec.get("parameters", {})),
+                                         dict(spec.get("start", {})), int(spec.get("step_multiple", 1)),
+                                         place, lines)
+    return components
+
+
+def _connections(node):
+    connections = []
+    for index, item in enumerate(node):
+        place = where(node, index, f"connections[{index}]")
+        if isinstance(item, str):
+            source, _, target = item.partition("->")
+            gain, offset = 1.0, 0.0
+        else:
+            source, target = item["from"], item["to"]
+            gain, offset = float(item.get("gain", 1.0)), float(item.get("offset", 0.0))
+        connections.append(ConnectionSpec(split_path(source), split_path(target), gain, offset, place))
+    return connections
+
+
+def _events(node):
+    events = []
+    for index, item in enumerate(node):
+        place = where(node, index, f"events[{index}]")
+        events.append(EventSpec(float(item["time"]), {split_path(k): v for k, v in item["set"].items()},
+                                place))
+    return sorted(events, key=lambda event: event.time)
+
+
+def _plots(node):
+    plots = []
+    for index, item in enumerate(node):
+        plots.append(PlotSpec(item.get("title", ""), item.get("file", f"plot_{index + 1}.png"),
+                              [split_path(s) for s in item["signals"]],
+                              split_path(item["x"]) if "x" in item else None,
+                              where(node, index, f"plots[{index}]")))
+    return plots

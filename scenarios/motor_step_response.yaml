@@ -1,0 +1,18 @@
+description: Step of 8 V on the two NXT motors spinning up the reaction wheel, body clamped upright
+include: params/robot.yaml
+components:
+  body:
+    # clamped in a vise: a huge inertia and friction hold the body still
+    parameters: {J_B: 1.0e+6, k_B: 1.0e+6}
+    start: {tau_ext: 0.0, v: 0.0, alpha: 0.0, alpha_dot: 0.0}
+  motor:
+    parameters: {torque_law: 1}
+inputs:
+  motor.U: {signal: step, time: 0.1, before: 0.0, after: 8.0}
+experiment: {start: 0.0, stop: 1.5, step: 0.001}
+record:
+  variables: [motor.U, motor.i, motor.tau, body.omega_W, body.omega_rel]
+plots:
+  - title: Motor step response, 8 V
+    file: step_response.png
+    signals: [motor.U, motor.i, motor.tau, body.omega_W]
