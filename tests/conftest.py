@@ -62,5 +62,6 @@ def lowpass_fmu(tmp_path_factory):
 def write_scenario(folder, text, name="scenario.yaml"):
     """A scenario file in ``folder`` from YAML text."""
     path = Path(folder) / name
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
     return path
