@@ -4,6 +4,12 @@
 the ``singletrack`` command (:mod:`cosim.cli`) does the same from a shell.
 """
 
-from .execution import Results, RunError, run
-
 __all__ = ["run", "Results", "RunError"]
+
+
+def __getattr__(name):
+    # Imported on first use: the CSV writer process imports cosim.observer alone, quickly.
+    if name in __all__:
+        from . import execution
+        return getattr(execution, name)
+    raise AttributeError(f"module 'cosim' has no attribute {name!r}")

@@ -90,6 +90,7 @@ class Execution:
         self.slaves: dict = {}
         self.cache: dict = {}  # (component, variable) -> latest value
         self.step_index = 0
+        self.loop_seconds = 0.0  # wall time of the step loop, set-up excluded
 
     # --- the run ------------------------------------------------------------------------
 
@@ -99,16 +100,23 @@ class Execution:
         except OSError as error:
             raise UserError(f"cannot create the result folder {self.folder}: {error.strerror}; "
                             f"pass -o with a folder you can write to") from None
+        started = time.perf_counter()
         columns = [f"{c}.{v}" for c, v in self.system.record]
-        recorder = CsvRecorder(self.folder / "result.csv", columns)
+        integers = {f"{c}.{v}" for c, v in self.system.record
+                    if self.system.components[c].variables[v].type != "Real"}
+        rows = self.scenario.steps // self.scenario.decimation + 2
+        recorder = CsvRecorder(self.folder / "result.csv", columns, integers, rows)
         history = ThinnedHistory()
         progress = Progress(self.scenario.steps, self.progress_enabled)
-        started = time.perf_counter()
         error = None
         try:
             self._instantiate()
             self._prepare()
-            self._loop(recorder, history, progress)
+            loop_started = time.perf_counter()
+            try:
+                self._loop(recorder, history, progress)
+            finally:
+                self.loop_seconds = time.perf_counter() - loop_started
         except (FmuError, RunError) as failure:
             error = failure
         finally:
@@ -135,50 +143,109 @@ class Execution:
             slave.initialize(self.scenario.start, component.start_values)
 
     def _prepare(self):
-        """Make the FMI accessors the step loop uses (no allocation in the loop)."""
+        """Compile the plan into closures over ready-made FMI accessors: the step loop then
+        allocates no arrays and looks nothing up by name."""
         system = self.system
-        self.plan = []
+        self.gauss_seidel = self._gauss_seidel_io() if self.scenario.algorithm == "gauss-seidel" else {}
+        self.plan = []  # (components the op belongs to, components whose last step makes it redundant, op)
         for op in system.plan:
             if isinstance(op, Read):
-                self.plan.append(("read", op.component, self.slaves[op.component].reader(op.variables),
-                                  [(op.component, v) for v in op.variables]))
+                self.plan.append(({op.component}, self._read_redundant_after(op),
+                                  self._read_op(op.component, op.variables)))
             elif isinstance(op, Write):
-                self.plan.append(("write", op.component) + self._writer(op.component, op.connections))
+                self.plan.append(({op.component}, self._write_redundant_after(op),
+                                  self._write_op(op.component, op.connections)))
             else:
-                self.plan.append(("loop", op, self._loop_accessors(op)))
+                self.plan.append((set(op.components), None, self._loop_op(op)))
         self.multiples = {name: c.step_multiple for name, c in system.components.items()}
         self.signals = self._grouped_signals()
         self.events = list(system.events)
-        self.step_io = {}  # for Gauss-Seidel: per component, its inputs' writer and outputs' reader
-        for name in system.components:
-            numbers = [i for i, c in enumerate(system.connections) if c.target[0] == name]
-            sources = sorted({c.source[1] for c in system.connections if c.source[0] == name})
-            reader = self.slaves[name].reader(sources) if sources else None
-            self.step_io[name] = (self._writer(name, numbers) if numbers else None,
-                                  (reader, [(name, v) for v in sources]))
-        outputs = {(c, v) for c, v in system.record if system.components[c].variables[v].causality == "output"}
+        outputs = {key for key in system.record if system.components[key[0]].variables[key[1]].causality == "output"}
         self.record_keys = list(system.record)
         others = {}
-        for c, v in system.record:
-            if (c, v) not in outputs:
-                others.setdefault(c, []).append(v)
-        self.record_readers = [(self.slaves[c].reader(vs), [(c, v) for v in vs]) for c, vs in others.items()]
+        for component, variable in system.record:
+            if (component, variable) not in outputs:
+                others.setdefault(component, []).append(variable)
+        self.record_ops = [self._read_op(c, vs, check=False) for c, vs in others.items()]
 
-    def _writer(self, component, numbers):
+    def _read_op(self, component, variables, check=True):
+        """A function reading outputs of ``component`` into the cache (and checking them)."""
+        read, keys, cache = self.slaves[component].reader(variables), [(component, v) for v in variables], self.cache
+
+        def op(t):
+            values = read()
+            if check and not math.isfinite(sum(values)):
+                self._non_finite(keys, values, t)
+            cache.update(zip(keys, values))
+        return op
+
+    def _write_op(self, component, numbers):
+        """A function writing connected inputs of ``component`` from the cache."""
         connections = [self.system.connections[n] for n in numbers]
-        writer = self.slaves[component].writer([c.target[1] for c in connections])
-        links = [(c.source, c.gain, c.offset, c.target_type == "Real") for c in connections]
-        return writer, links
+        write = self.slaves[component].writer([c.target[1] for c in connections])
+        links = [(c.source, c.gain, c.offset) if c.target_type == "Real" else (c.source, 1.0, 0.0)
+                 for c in connections]
+        cache = self.cache
 
-    def _loop_accessors(self, loop: Loop):
+        def op(t):
+            write([cache[source] * gain + offset for source, gain, offset in links])
+        return op
+
+    def _loop_op(self, loop: Loop):
         writers = {}
         for number in loop.connections:
             writers.setdefault(self.system.connections[number].target[0], []).append(number)
         readers = {}
         for component, variable in loop.outputs:
             readers.setdefault(component, []).append(variable)
-        return ([self._writer(c, numbers) for c, numbers in writers.items()],
-                [(self.slaves[c].reader(vs), [(c, v) for v in vs]) for c, vs in readers.items()])
+        writes = [self._write_op(c, numbers) for c, numbers in writers.items()]
+        reads = [self._read_op(c, variables) for c, variables in readers.items()]
+        return lambda t: self._solve_loop(loop, writes, reads, t)
+
+    def _gauss_seidel_io(self):
+        """Per component, in stepping order: the writes of inputs fed by components stepped
+        before it in the same macro step, and the reads after its step: the outputs that feed
+        later components and all its needed outputs without direct feedthrough. A multi-rate
+        component's outputs are read at its own communication points only."""
+        order = list(self.system.components)
+        position = {name: index for index, name in enumerate(order)}
+        needed = self.system.needed_outputs()
+        io = {}
+        for name in order:
+            if self.system.components[name].step_multiple > 1:
+                io[name] = (None, None)
+                continue
+            before = [n for n, c in enumerate(self.system.connections)
+                      if c.target[0] == name and position[c.source[0]] < position[name]
+                      and self.system.components[c.source[0]].step_multiple == 1]
+            later = {c.source[1] for c in self.system.connections
+                     if c.source[0] == name and position[c.target[0]] > position[name]}
+            later |= {v for c, v in needed if c == name and (c, v) in self.system.state_outputs}
+            io[name] = (self._write_op(name, before) if before else None,
+                        self._read_op(name, sorted(later)) if later else None)
+        return io
+
+    def _read_redundant_after(self, op: Read):
+        """Gauss-Seidel reads outputs without feedthrough right after a component's step; at
+        the next communication point they are unchanged: the components to have stepped."""
+        if self.gauss_seidel and self.gauss_seidel[op.component][1] is not None and \
+                all((op.component, v) in self.system.state_outputs for v in op.variables):
+            return {op.component}
+        return None
+
+    def _write_redundant_after(self, op: Write):
+        """Gauss-Seidel wrote these inputs just before the target's step, from outputs without
+        feedthrough of components stepped before it: unchanged if all of them stepped."""
+        if not self.gauss_seidel:
+            return None
+        order = list(self.system.components)
+        connections = [self.system.connections[n] for n in op.connections]
+        single_rate = {n for n, c in self.system.components.items() if c.step_multiple == 1}
+        if op.component in single_rate and all(
+                c.source in self.system.state_outputs and c.source[0] in single_rate
+                and order.index(c.source[0]) < order.index(op.component) for c in connections):
+            return {op.component} | {c.source[0] for c in connections}
+        return None
 
     def _grouped_signals(self):
         grouped = {}
@@ -191,86 +258,71 @@ class Execution:
         scenario, total = self.scenario, self.scenario.steps
         decimation, jacobi = scenario.decimation, scenario.algorithm == "jacobi"
         order = list(self.system.components)
+        everyone = set(order)
+        multi_rate = any(m > 1 for m in self.multiples.values())
+        stepped = set()  # the components that stepped in the last macro step
         for k in range(total + 1):
             self.step_index = k
             t = self._time(k)
-            active = {name for name in order if k % self.multiples[name] == 0}
-            self._apply_events(t)
+            active = {n for n in order if k % self.multiples[n] == 0} if multi_rate else everyone
+            if self.events and self.events[0][0] <= t + 1e-9 * scenario.step:
+                stepped = stepped - self._apply_events(t)
             for component, writer, signals in self.signals:
                 if component in active:
                     writer([signal(t) for signal in signals])
-            self._resolve(active, t)
+            for members, redundant_after, op in self.plan:
+                if (not multi_rate or members & active) and not (redundant_after and redundant_after <= stepped):
+                    op(t)
             if k % decimation == 0 or k == total:
                 row = self._record_row()
                 recorder.record(t, row)
                 history.record(t, row)
             if k == total:
                 break
-            stepping = [name for name in order if name in active]
-            if jacobi:
-                for name in stepping:
-                    self._step(name, k, total)
-            else:
-                for name in stepping:
-                    writer = self.step_io[name][0]
-                    if writer:
-                        self._write(*writer)
-                    self._step(name, k, total)
-                    reader, keys = self.step_io[name][1]
-                    if reader:
-                        self._store(reader(), keys, self._time(k + 1))
+            stepped = active
+            for name in order:
+                if name not in active:
+                    continue
+                write, read = (None, None) if jacobi else self.gauss_seidel[name]
+                if write:
+                    write(t)
+                self.slaves[name].step(min(self.multiples[name], total - k) * scenario.step)
+                if read:
+                    read(t + scenario.step)
             progress.update(k + 1, self._time(k + 1))
 
-    def _step(self, name, k, total):
-        multiple = self.multiples[name]
-        self.slaves[name].step(min(multiple, total - k) * self.scenario.step)
-
     def _apply_events(self, t):
+        """Apply the events due at ``t``; returns the components they touched."""
+        touched = set()
         while self.events and self.events[0][0] <= t + 1e-9 * self.scenario.step:
             _, values = self.events.pop(0)
             for (component, variable), value in values.items():
                 self.slaves[component].set({variable: value})
+                touched.add(component)
+        return touched
 
-    def _resolve(self, active, t):
-        for kind, component, *rest in self.plan:
-            if kind == "read":
-                if component in active:
-                    reader, keys = rest
-                    self._store(reader(), keys, t)
-            elif kind == "write":
-                if component in active:
-                    self._write(*rest)
-            else:
-                if any(name in active for name in component.components):
-                    self._solve_loop(component, rest[0], t)
-
-    def _write(self, writer, links):
-        cache = self.cache
-        writer([cache[source] * gain + offset if real else cache[source]
-                for source, gain, offset, real in links])
-
-    def _store(self, values, keys, t):
+    def _non_finite(self, keys, values, t):
         for key, value in zip(keys, values):
-            if value != value or value in (math.inf, -math.inf):
+            if not math.isfinite(value):
                 raise RunError(f"{key[0]}: output {key[1]} is {value} at t={t:g} s")
-            self.cache[key] = value
 
-    def _solve_loop(self, loop: Loop, accessors, t):
+    def _solve_loop(self, loop: Loop, writes, reads, t):
         """Fixed-point iteration at a communication point, each pass from the same FMU states."""
-        writers, readers = accessors
+        keys = loop.outputs
         slaves = [self.slaves[name] for name in loop.components]
         snapshots = [slave.get_state() for slave in slaves]
         tolerance = self.scenario.loop_tolerance
         try:
+            for key in keys:
+                self.cache.setdefault(key, 0.0)
             for _ in range(self.scenario.max_iterations):
-                previous = {key: self.cache.get(key, 0.0) for _, keys in readers for key in keys}
-                for key in previous:
-                    self.cache.setdefault(key, 0.0)
-                for writer in writers:
-                    self._write(*writer)
-                for reader, keys in readers:
-                    self._store(reader(), keys, t)
-                change = max(abs(self.cache[k] - previous[k]) / (1.0 + abs(self.cache[k])) for k in previous)
+                previous = [self.cache[key] for key in keys]
+                for write in writes:
+                    write(t)
+                for read in reads:
+                    read(t)
+                change = max(abs(self.cache[key] - old) / (1.0 + abs(self.cache[key]))
+                             for key, old in zip(keys, previous))
                 if change <= tolerance:
                     return
                 for slave, snapshot in zip(slaves, snapshots):
@@ -282,10 +334,10 @@ class Execution:
                 slave.free_state(snapshot)
 
     def _record_row(self):
-        for reader, keys in self.record_readers:
-            for key, value in zip(keys, reader()):
-                self.cache[key] = value
-        return [self.cache[key] for key in self.record_keys]
+        for op in self.record_ops:
+            op(None)
+        cache = self.cache
+        return [cache[key] for key in self.record_keys]
 
     # --- after the run ------------------------------------------------------------------
 
@@ -325,8 +377,9 @@ class Execution:
             "rows": rows,
             "wall_time_s": wall,
             "real_time_factor": simulated / wall if wall > 0 else None,
+            "step_loop_time_s": self.loop_seconds,
             "fmu_call_time_s": in_fmus,
-            "master_time_s": wall - fmu_total,
+            "master_time_s": self.loop_seconds - fmu_total,
             "warnings": self.system.warnings,
             "files": {"csv": "result.csv", "plots": [p.name for p in plots]},
             "versions": {"singletrack": _version(), "fmpy": fmpy.__version__,

@@ -95,9 +95,9 @@ def resolution_plan(connections, needed_outputs, feedthrough):
         for output in sorted(feedthrough.get(target, ())):
             if output in needed_outputs:
                 successors.setdefault(("in", number), []).append(("out",) + output)
-    groups = list(reversed(strongly_connected(nodes, successors)))
+    groups = strongly_connected(nodes, successors)
     plan = []
-    for group in groups:
+    for group in _batched_order(groups, successors, connections):
         looped = len(group) > 1 or group[0] in successors.get(group[0], ())
         if looped:
             plan.append(_loop(group, connections, successors))
@@ -107,6 +107,41 @@ def resolution_plan(connections, needed_outputs, feedthrough):
             number = group[0][1]
             _append(plan, Write, connections[number][1][0], number)
     return plan
+
+
+def _batched_order(groups, successors, connections):
+    """A topological order of the groups that keeps reads (or writes) of one component
+    together where the dependencies allow, so they become one FMI call."""
+    group_of = {node: index for index, group in enumerate(groups) for node in group}
+    after = [set() for _ in groups]
+    for index, group in enumerate(groups):
+        for node in group:
+            after[index] |= {group_of[s] for s in successors.get(node, ()) if group_of[s] != index}
+    waiting = [0] * len(groups)
+    for targets in after:
+        for target in targets:
+            waiting[target] += 1
+
+    def batch_key(index):
+        group = groups[index]
+        if len(group) > 1:
+            return ("loop", index)
+        node = group[0]
+        return ("out", node[1]) if node[0] == "out" else ("in", connections[node[1]][1][0])
+
+    ready = [i for i in reversed(range(len(groups))) if waiting[i] == 0]  # Tarjan's order reversed
+    order, last = [], None
+    while ready:
+        same = [i for i in ready if batch_key(i) == last]
+        chosen = same[0] if same else ready[0]
+        ready.remove(chosen)
+        order.append(groups[chosen])
+        last = batch_key(chosen)
+        for target in sorted(after[chosen]):
+            waiting[target] -= 1
+            if waiting[target] == 0:
+                ready.append(target)
+    return order
 
 
 def _append(plan, kind, component, item):

@@ -1,47 +1,80 @@
 """Observers of a run: the CSV written as the run goes, a thinned copy for the plots,
 the progress bar and the JSON summary."""
 
+import array
 import json
 import math
+import struct
+import subprocess
 import sys
 import time
 from pathlib import Path
 
 ROWS_PER_WRITE = 1000
+BACKGROUND_FROM_ROWS = 10_000  # from this many rows on, a second process formats the CSV
+ROWS_PER_BLOCK = 4096
 
 
 class CsvRecorder:
     """Time plus one column per recorded variable, readable by ``fmpy.util.read_csv``.
 
-    Rows are written in blocks of a thousand, and flushed when the run ends or fails.
+    Formatting full-precision numbers is the master's largest cost, so on long runs a
+    writer process (:mod:`cosim.csv_writer`) does it on the other core: rows go to it in
+    binary blocks. Either way the file grows as the run goes and is complete up to the
+    last row when the run ends or fails.
     """
 
-    def __init__(self, path: Path, columns: list):
+    def __init__(self, path: Path, columns: list, integer_columns: set, expected_rows: int):
         self.path = path
         self.rows = 0
-        self._file = path.open("w")
-        self._file.write(",".join(["time"] + columns) + "\n")
+        with path.open("w") as file:
+            file.write(",".join(["time"] + columns) + "\n")
+        self._width = len(columns) + 1
+        self._writer = None
         self._pending = []
+        if expected_rows >= BACKGROUND_FROM_ROWS:
+            integers = ",".join(str(i + 1) for i, name in enumerate(columns) if name in integer_columns)
+            self._writer = subprocess.Popen([sys.executable, "-m", "cosim.csv_writer", str(path),
+                                             str(self._width), integers], stdin=subprocess.PIPE)
+            self._block = array.array("d")
+        else:
+            self._file = path.open("a")
 
     def record(self, time_point: float, values: list):
-        self._pending.append(",".join(map(_text, [time_point] + values)))
+        """One row; the values are floats and ints (FMI Integer and Boolean)."""
         self.rows += 1
+        if self._writer is not None:
+            self._block.append(time_point)
+            self._block.extend(values)
+            if len(self._block) >= ROWS_PER_BLOCK * self._width:
+                self._send()
+            return
+        self._pending.append(repr(time_point) + "," + ",".join(map(repr, values)))
         if len(self._pending) >= ROWS_PER_WRITE:
-            self.flush()
+            self._flush()
 
-    def flush(self):
+    def _send(self):
+        data = self._block.tobytes()
+        self._writer.stdin.write(struct.pack("<Q", len(data)) + data)
+        self._block = array.array("d")
+
+    def _flush(self):
         if self._pending:
             self._file.write("\n".join(self._pending) + "\n")
             self._pending.clear()
         self._file.flush()
 
     def close(self):
-        self.flush()
-        self._file.close()
-
-
-def _text(value):
-    return repr(float(value)) if isinstance(value, float) else str(int(value))
+        """Write every row recorded so far and close the file."""
+        if self._writer is None:
+            self._flush()
+            self._file.close()
+            return
+        if self._block:
+            self._send()
+        self._writer.stdin.close()
+        if self._writer.wait() != 0:
+            raise OSError(f"the CSV writer process failed writing {self.path}")
 
 
 class ThinnedHistory:

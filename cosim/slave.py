@@ -89,40 +89,50 @@ class FmuSlave:
         The value arrays are made once, so the master's step loop allocates nothing for them.
         """
         batches = self._batches(names, "fmi2Get")
-        count = len(names)
+        component, count, clock = self._fmu.component, len(names), time.perf_counter
 
         def read():
-            values = [None] * count
             mark = len(self.log.messages)
-            start = time.perf_counter()
+            start = clock()
             try:
+                if len(batches) == 1:  # one type: the buffer is the answer
+                    call, _, references, buffer = batches[0]
+                    call(component, references, count, buffer)
+                    return buffer[:]
+                values = [None] * count
                 for call, positions, references, buffer in batches:
-                    call(self._fmu.component, references, len(positions), buffer)
+                    call(component, references, len(positions), buffer)
                     for position, value in zip(positions, buffer):
                         values[position] = value
+                return values
             except FMICallException:
                 self._raise("reading " + ", ".join(names), mark)
             finally:
-                self.call_seconds += time.perf_counter() - start
-            return values
+                self.call_seconds += clock() - start
         return read
 
     def writer(self, names):
         """A function setting ``names`` to the values it is given, one FMI call per type."""
         batches = self._batches(names, "fmi2Set")
+        component, count, clock = self._fmu.component, len(names), time.perf_counter
 
         def write(values):
             mark = len(self.log.messages)
-            start = time.perf_counter()
+            start = clock()
             try:
+                if len(batches) == 1:
+                    call, _, references, buffer = batches[0]
+                    buffer[:] = values
+                    call(component, references, count, buffer)
+                    return
                 for call, positions, references, buffer in batches:
                     for slot, position in enumerate(positions):
                         buffer[slot] = values[position]
-                    call(self._fmu.component, references, len(positions), buffer)
+                    call(component, references, len(positions), buffer)
             except FMICallException:
                 self._raise("setting " + ", ".join(names), mark)
             finally:
-                self.call_seconds += time.perf_counter() - start
+                self.call_seconds += clock() - start
         return write
 
     def _batches(self, names, prefix):

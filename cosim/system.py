@@ -45,6 +45,12 @@ class System:
     record: list  # (component, variable)
     plan: list
     warnings: list = field(default_factory=list)
+    state_outputs: set = field(default_factory=set)  # outputs with no direct feedthrough
+
+    def needed_outputs(self):
+        """Outputs the run reads: connected ones and recorded ones."""
+        needed = {(c, v) for c, v in self.record if self.components[c].variables[v].causality == "output"}
+        return needed | {connection.source for connection in self.connections}
 
     def unit(self, component, variable):
         return unit_of(self.components[component].variables[variable])
@@ -242,9 +248,7 @@ def _unconnected_inputs(components, driven):
 
 
 def _plan(system):
-    needed = {(c, v) for c, v in system.record
-              if system.components[c].variables[v].causality == "output"}
-    needed |= {connection.source for connection in system.connections}
+    needed = system.needed_outputs()
     feedthrough = {}
     for name, component in system.components.items():
         inputs = [v for v in component.model.modelVariables if v.causality == "input"]
@@ -257,6 +261,8 @@ def _plan(system):
                 [d for d in unknown.dependencies if d.causality == "input"]
             for dependency in depends:
                 feedthrough.setdefault((name, dependency.name), set()).add((name, variable.name))
+            if not depends:
+                system.state_outputs.add((name, variable.name))
     plan = resolution_plan([(c.source, c.target) for c in system.connections], needed, feedthrough)
     for step in plan:
         if isinstance(step, Loop):

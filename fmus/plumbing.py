@@ -173,8 +173,10 @@ class SingletrackSlave(Fmi2Slave):
         if problem is not None:
             self.log(problem, Fmi2Status.error)
             return False
-        if not self._guarded(f"the step from t={current_time} s", self.advance, current_time, step_size):
-            return False
+        try:
+            self.advance(current_time, step_size)
+        except Exception as error:  # noqa: BLE001 (see the note above: nothing may escape)
+            return self._break(f"the step from t={current_time} s", error)
         bad_output = _first_non_finite(self._real_outputs)
         if bad_output:
             self.log(f"output {bad_output} became non-finite in the step from t={current_time} s",
@@ -186,30 +188,40 @@ class SingletrackSlave(Fmi2Slave):
         """Advance the model from ``time`` by ``step`` seconds with the inputs held."""
         raise NotImplementedError
 
+    def _break(self, what, error):
+        """Log an internal failure and refuse every later step; returns False."""
+        self._broken = f"{what} failed: {error!r}"
+        self.log(self._broken, Fmi2Status.error)
+        return False
+
     def _guarded(self, what, function, *args):
         """Run ``function``; on an exception, log it, mark the FMU broken and return False."""
         try:
             function(*args)
             return True
-        except Exception as error:  # noqa: BLE001 (see the note above: nothing may escape)
-            self._broken = f"{what} failed: {error!r}"
-            self.log(self._broken, Fmi2Status.error)
-            return False
+        except Exception as error:  # noqa: BLE001
+            return self._break(what, error)
 
     def get_real(self, vrs):
-        return self._guarded_get(super().get_real, vrs, math.nan)
+        try:
+            return super().get_real(vrs)
+        except Exception as error:  # noqa: BLE001
+            self._break("reading a Real variable", error)
+            return [math.nan] * len(vrs)
 
     def get_integer(self, vrs):
-        return self._guarded_get(super().get_integer, vrs, 0)
+        try:
+            return super().get_integer(vrs)
+        except Exception as error:  # noqa: BLE001
+            self._break("reading an Integer variable", error)
+            return [0] * len(vrs)
 
     def get_boolean(self, vrs):
-        return self._guarded_get(super().get_boolean, vrs, False)
-
-    def _guarded_get(self, getter, vrs, fallback):
-        values = []
-        if self._guarded("reading a variable", lambda: values.extend(getter(vrs))):
-            return values
-        return [fallback] * len(vrs)
+        try:
+            return super().get_boolean(vrs)
+        except Exception as error:  # noqa: BLE001
+            self._break("reading a Boolean variable", error)
+            return [False] * len(vrs)
 
     def set_real(self, vrs, values):
         self._guarded("setting a Real variable", super().set_real, vrs, values)
