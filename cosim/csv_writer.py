@@ -16,7 +16,10 @@ def write_blocks(source, path: str, width: int, integer_columns: list):
             size = source.read(8)
             if len(size) < 8:
                 break
-            block = source.read(struct.unpack("<Q", size)[0])
+            length = struct.unpack("<Q", size)[0]
+            block = source.read(length)
+            if len(block) < length:  # the run's process died mid-block: keep the complete rows
+                block = block[:len(block) - len(block) % (8 * width)]
             values = array.array("d", block).tolist()
             lines = []
             for start in range(0, len(values) - width + 1, width):
@@ -27,6 +30,8 @@ def write_blocks(source, path: str, width: int, integer_columns: list):
             if lines:
                 file.write("\n".join(lines) + "\n")
                 file.flush()
+            if len(block) < length:
+                break
 
 
 def main():

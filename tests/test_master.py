@@ -257,3 +257,35 @@ def test_cli_run_lists_runs_and_validates(tmp_path):
     data = read_csv(str(tmp_path / "result.csv"))
     assert data["body.phi_B"][0] == 0.2 and data["time"][-1] == pytest.approx(0.3)
     assert (tmp_path / "lean.png").exists()
+
+
+def test_shipped_scenarios_validate_and_run(tmp_path):
+    for path in sorted((cosim_root() / "scenarios").glob("*.yaml")):
+        results = cosim.run(path, tmp_path / path.stem, progress=False)
+        assert results.summary["status"] == "completed", path.name
+        assert results.plots and all(p.stat().st_size > 5000 for p in results.plots), path.name
+
+
+def test_long_run_failure_keeps_every_row_before_it(tmp_path):
+    """Runs of 10 000 rows and more are written by a writer process; a failure keeps them all."""
+    text = "components:\n  body: {fmu: ReactionWheelBody, parameters: {ground_contact: false}, " \
+           "start: {phi_B: 3.14}}\nevents:\n  - {time: 12.0, set: {body.J_B: 0.0}}\n" \
+           "experiment: {stop: 15.0, step: 0.001}\nrecord: {variables: [body.phi_B, body.on_ground]}\n"
+    with pytest.raises(cosim.RunError, match="t=12 s"):
+        run(tmp_path, text)
+    data = read_csv(str(tmp_path / "out" / "result.csv"))
+    assert len(data) == 12001 and data["time"][-1] == pytest.approx(12.0)
+    assert set(data["body.on_ground"]) == {0}
+
+
+def test_csv_writer_keeps_complete_rows_when_its_input_stops(tmp_path):
+    import array
+    import io
+    import struct
+    from cosim.csv_writer import write_blocks
+    rows = array.array("d", [0.0, 1.5, 1, 0.001, 2.5, 0]).tobytes()
+    stream = io.BytesIO(struct.pack("<Q", len(rows)) + rows + struct.pack("<Q", 999) + b"trunc")
+    path = tmp_path / "out.csv"
+    path.write_text("time,a,flag\n")
+    write_blocks(stream, str(path), 3, [2])
+    assert path.read_text() == "time,a,flag\n0.0,1.5,1\n0.001,2.5,0\n"
