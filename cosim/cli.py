@@ -33,6 +33,8 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("singletrack: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of our output went away (e.g. `| head`)
+        return 0
 
 
 def _parser():
@@ -64,6 +66,21 @@ def _parser():
     check = commands.add_parser("validate", help="check a scenario without running it")
     check.add_argument("scenario", type=Path)
     check.set_defaults(command=_validate)
+
+    plan = commands.add_parser("design", help="state-feedback design (LQR, poles) for a linear model")
+    plan.add_argument("model", nargs="?", help="reaction-wheel (default), gyroscopic, planar, or a scenario "
+                                              "whose body parameters to use")
+    plan.add_argument("--Q", help="state weight: diagonal '1,100,0.01' or matrix '1 0 0; 0 100 0; 0 0 0.01'")
+    plan.add_argument("--R", help="input weight (default 1)")
+    plan.add_argument("--poles", help="closed-loop poles instead of LQR, e.g. '-20,-6+2j,-6-2j'")
+    plan.add_argument("--gain", help="evaluate a given gain vector K (u = -K x)")
+    plan.add_argument("--sample-period", type=float, default=0.01, help="controller period in s (default 0.01)")
+    plan.add_argument("--speed", type=float, default=1.0, help="forward speed for the planar model, m/s")
+    plan.add_argument("--thesis", action="store_true", help="the thesis's model (eq. 51) and gain (eq. 52)")
+    plan.add_argument("--json", action="store_true", help="print one JSON object")
+    plan.add_argument("-o", "--output", type=Path, help="write the gains to this parameter file")
+    plan.add_argument("--component", default="controller", help="component name in the parameter file")
+    plan.set_defaults(command=_design)
 
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
@@ -98,6 +115,11 @@ def _list_fmus(args) -> int:
             tables.append(format_table(f"{name} ({path})", description, rows))
     print("\n\n".join(tables))
     return 0
+
+
+def _design(args) -> int:
+    from .design.command import run_design  # python-control loads only for this command
+    return run_design(args)
 
 
 def _run(args) -> int:

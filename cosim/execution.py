@@ -119,6 +119,8 @@ class Execution:
                 self.loop_seconds = time.perf_counter() - loop_started
         except (FmuError, RunError) as failure:
             error = failure
+        except KeyboardInterrupt:
+            error = RunError(f"interrupted at t={self._time(self.step_index):g} s")
         finally:
             progress.close()
             recorder.close()

@@ -56,6 +56,11 @@ class System:
         return unit_of(self.components[component].variables[variable])
 
 
+def _a(word):
+    """'a parameter', 'an input'."""
+    return f"an {word}" if word[:1].lower() in "aeiou" else f"a {word}"
+
+
 def unit_of(variable):
     if variable.unit:
         return variable.unit
@@ -77,7 +82,7 @@ def build_system(scenario: Scenario, overrides: dict | None = None) -> System:
         component = _known_component(components, spec.target[0], spec.where)
         variable = _variable(component, spec.target[1], spec.where)
         if variable.causality != "input":
-            raise ScenarioError(f"{spec.where}: {'.'.join(spec.target)} is a {variable.causality}, "
+            raise ScenarioError(f"{spec.where}: {'.'.join(spec.target)} is {_a(variable.causality)}, "
                                 f"not an input; signals drive inputs")
         if spec.target in fed:
             raise ScenarioError(f"{spec.where}: {'.'.join(spec.target)} is connected already; "
@@ -117,7 +122,7 @@ def _component(spec, scenario):
     for name, value in spec.parameters.items():
         variable = _variable(component, name, spec.value_lines[name])
         if variable.causality != "parameter":
-            raise ScenarioError(f"{spec.value_lines[name]}: {name} is a {variable.causality}, not a "
+            raise ScenarioError(f"{spec.value_lines[name]}: {name} is {_a(variable.causality)}, not a "
                                 f"parameter; move it to start")
         component.start_values[name] = _typed(variable, value, spec.value_lines[name])
     for name, value in spec.start.items():
@@ -169,17 +174,17 @@ def _connections(scenario, components):
         target = _variable(target_component, spec.target[1], spec.where)
         text = f"{'.'.join(spec.source)} -> {'.'.join(spec.target)}"
         if source.causality != "output":
-            raise ScenarioError(f"{spec.where}: {text}: {'.'.join(spec.source)} is a {source.causality}, "
+            raise ScenarioError(f"{spec.where}: {text}: {'.'.join(spec.source)} is {_a(source.causality)}, "
                                 f"not an output; connect an output to an input")
         if target.causality != "input":
-            raise ScenarioError(f"{spec.where}: {text}: {'.'.join(spec.target)} is a {target.causality}, "
+            raise ScenarioError(f"{spec.where}: {text}: {'.'.join(spec.target)} is {_a(target.causality)}, "
                                 f"not an input; connect an output to an input")
         if spec.target in fed:
             raise ScenarioError(f"{spec.where}: {text}: {'.'.join(spec.target)} is fed already by "
                                 f"{fed[spec.target]}; an input takes one connection")
         if target.type != "Real" and source.type != target.type:
-            raise ScenarioError(f"{spec.where}: {text}: a {source.type} output cannot feed a "
-                                f"{target.type} input; types must match (or feed a Real input)")
+            raise ScenarioError(f"{spec.where}: {text}: {_a(source.type)} output cannot feed "
+                                f"{_a(target.type)} input; types must match (or feed a Real input)")
         if source.type not in ("Real", "Integer", "Boolean", "Enumeration"):
             raise ScenarioError(f"{spec.where}: {text}: {source.type} variables cannot be connected")
         source_unit, target_unit = unit_of(source), unit_of(target)
@@ -209,7 +214,7 @@ def _event_values(event, components, driven):
                 raise ScenarioError(f"{event.where}: parameter {label} is {variable.variability}: it "
                                     f"cannot change during a run; set it under parameters")
         else:
-            raise ScenarioError(f"{event.where}: {label} is a {variable.causality}; events set "
+            raise ScenarioError(f"{event.where}: {label} is {_a(variable.causality)}; events set "
                                 f"unconnected inputs and tunable parameters")
         values[(name, variable_name)] = _typed(variable, value, event.where)
     return values
@@ -229,7 +234,7 @@ def _record(scenario, components):
         component = _known_component(components, name, "record.variables")
         found = _variable(component, variable, f"{scenario.path}: record/plots: {name}.{variable}")
         if found.type not in ("Real", "Integer", "Boolean", "Enumeration"):
-            raise ScenarioError(f"{scenario.path}: record: {name}.{variable} is a {found.type}; "
+            raise ScenarioError(f"{scenario.path}: record: {name}.{variable} is {_a(found.type)}; "
                                 f"only numbers and Booleans are recorded")
     return record
 

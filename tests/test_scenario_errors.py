@@ -75,7 +75,7 @@ def test_unknown_variable(tmp_path):
 
 def test_output_to_output(tmp_path):
     refuse(tmp_path, BASE.replace("- motor.tau -> body.tau", "- motor.tau -> body.phi_B"),
-           "connections[0]", "body.phi_B is a output, not an input")
+           "connections[0]", "body.phi_B is an output, not an input")
 
 
 def test_input_fed_twice(tmp_path):
@@ -96,7 +96,7 @@ def test_start_value_of_the_wrong_type(tmp_path):
 def test_real_output_into_integer_input(tmp_path, lowpass_fmu):
     text = BASE.replace("connections:\n", "connections:\n  - motor.i -> filter.enable\n") \
         .replace("components:\n", f"components:\n  filter:\n    fmu: {lowpass_fmu}\n")
-    refuse(tmp_path, text, "a Real output cannot feed a Integer input")
+    refuse(tmp_path, text, "a Real output cannot feed an Integer input")
 
 
 @pytest.mark.parametrize("experiment, fragments", [

@@ -1,0 +1,97 @@
+"""``singletrack design``: print a state-feedback design and write its gains for a scenario."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..errors import UserError
+from ..scenario import load_scenario
+from . import models
+from .lqr import design
+
+#: State names of each model, in the order of K (the controller FMU's parameter names follow).
+STATE_NAMES = {"reaction-wheel": ["omega_B", "phi_B", "omega_W"],
+               "gyroscopic": ["omega_B", "phi_B", "phi_G"],
+               "planar": ["omega_B", "phi_B", "omega_W", "alpha"]}
+DEFAULT_Q = {"reaction-wheel": [1.0, 100.0, 0.01], "gyroscopic": [1.0, 100.0, 1.0],
+             "planar": [1.0, 100.0, 0.01, 1.0]}
+
+
+def parse_matrix(text: str, option: str):
+    """'1,2,3' (a vector or diagonal) or '1 0; 0 2' (rows separated by ';'), as MATLAB writes them."""
+    try:
+        rows = [[complex(x) if "j" in x else float(x) for x in row.replace(",", " ").split()]
+                for row in text.split(";") if row.strip()]
+    except ValueError:
+        raise UserError(f"{option} {text}: write numbers, e.g. '1,100,0.01' or '1 0; 0 2'") from None
+    if not rows or any(len(r) != len(rows[0]) for r in rows):
+        raise UserError(f"{option} {text}: every row needs the same number of values")
+    return np.array(rows[0] if len(rows) == 1 else rows)
+
+
+def body_parameters(source: str | None) -> tuple[str, dict]:
+    """The model name and parameters: a model name, or a scenario whose body (and gimbal) give them."""
+    if source is None or source in models.MODELS:
+        return source or "reaction-wheel", {}
+    path = Path(source)
+    if not path.suffix in (".yaml", ".yml"):
+        raise UserError(f"'{source}': give a model ({', '.join(models.MODELS)}) or a scenario file")
+    scenario = load_scenario(path)
+    values, model = {}, "reaction-wheel"
+    for component in scenario.components.values():
+        if component.fmu in ("ReactionWheelBody", "GyroGimbal"):
+            values.update({k: v for k, v in component.parameters.items() if isinstance(v, float)})
+        if component.fmu == "GyroGimbal":
+            model = "gyroscopic"
+    return model, values
+
+
+def run_design(args) -> int:
+    if args.thesis:
+        name, system = "reaction-wheel", models.thesis_reaction_wheel()
+        result = design(system, gain=models.THESIS_GAIN, sample_period=args.sample_period)
+    else:
+        name, overrides = body_parameters(args.model)
+        system = models.model(name, models.parameters(overrides), args.speed)
+        Q = parse_matrix(args.Q, "--Q") if args.Q else np.array(DEFAULT_Q[name])
+        R = parse_matrix(args.R, "--R") if args.R else np.array([1.0])
+        poles = parse_matrix(args.poles, "--poles") if args.poles else None
+        gain = parse_matrix(args.gain, "--gain") if args.gain else None
+        result = design(system, Q=Q, R=R, poles=poles, gain=gain, sample_period=args.sample_period)
+    if args.output:
+        write_gains(args.output, args.component, STATE_NAMES[name], result)
+    if args.json:
+        print(json.dumps(result.as_json()))
+    else:
+        print(report(name, result))
+    return 0
+
+
+def write_gains(path: Path, component: str, states: list, result) -> None:
+    """A parameter file a scenario includes: the discrete gain and its sample period."""
+    gains = {f"K_{state}": float(k) for state, k in zip(states, result.K_discrete.ravel())}
+    document = {"components": {component: {"parameters": {**gains, "sample_period": result.sample_period}}}}
+    try:
+        path.write_text(f"# written by singletrack design ({result.method})\n" + yaml.safe_dump(document))
+    except OSError as error:
+        raise UserError(f"cannot write {path}: {error.strerror}") from None
+
+
+def report(name: str, result) -> str:
+    np.set_printoptions(precision=4, suppress=False, linewidth=100)
+    lines = [f"model: {name} ({result.method}, sample period {result.sample_period:g} s)",
+             f"A =\n{result.A}", f"B =\n{result.B}",
+             f"open-loop poles: {_poles(result.open_loop_poles)}",
+             f"controllability rank: {result.controllability_rank} of {result.A.shape[0]}",
+             f"K (continuous, u = -K x): {result.K.ravel()}",
+             f"K (discrete, ZOH): {result.K_discrete.ravel()}",
+             f"closed-loop poles (continuous): {_poles(result.closed_loop_poles)}",
+             f"closed-loop poles (discrete): {_poles(result.closed_loop_poles_discrete)}"]
+    return "\n".join(lines)
+
+
+def _poles(values):
+    return ", ".join(f"{v.real:.4f}" if abs(v.imag) < 1e-12 else f"{v.real:.4f}{v.imag:+.4f}j"
+                     for v in sorted(values, key=lambda v: v.real))

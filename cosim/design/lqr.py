@@ -1,0 +1,114 @@
+"""State feedback u = -K x by LQR or pole placement, continuous and discrete (ZOH).
+
+Conventions as in MATLAB and python-control: ``lqr(A, B, Q, R)``; the discrete gain is
+``dlqr`` on the zero-order-hold model at the controller's sample period.
+"""
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from ..errors import UserError
+
+
+@dataclass
+class Design:
+    """The result of a design, as ``singletrack design --json`` prints it."""
+
+    A: np.ndarray
+    B: np.ndarray
+    open_loop_poles: np.ndarray
+    controllability_rank: int
+    K: np.ndarray
+    K_discrete: np.ndarray
+    sample_period: float
+    closed_loop_poles: np.ndarray
+    closed_loop_poles_discrete: np.ndarray
+    method: str
+
+    def as_json(self) -> dict:
+        return {"A": self.A.tolist(), "B": self.B.tolist(),
+                "open_loop_poles": _complex_list(self.open_loop_poles),
+                "controllability_rank": self.controllability_rank,
+                "K": self.K.ravel().tolist(), "K_discrete": self.K_discrete.ravel().tolist(),
+                "sample_period": self.sample_period,
+                "closed_loop_poles": _complex_list(self.closed_loop_poles),
+                "closed_loop_poles_discrete": _complex_list(self.closed_loop_poles_discrete),
+                "method": self.method}
+
+
+def _complex_list(values):
+    return [[float(np.real(v)), float(np.imag(v))] for v in values]
+
+
+def design(system: control.StateSpace, *, Q=None, R=None, poles=None, gain=None,
+           sample_period: float = 0.01, control_input: int = 0) -> Design:
+    """Design state feedback for input ``control_input`` of ``system``.
+
+    Give ``Q`` and ``R`` (LQR), or ``poles`` (placement), or a given ``gain`` (the discrete
+    gain then places the discrete poles at exp(p T) of the continuous closed loop).
+    """
+    A = np.asarray(system.A, dtype=float)
+    B = np.asarray(system.B, dtype=float)[:, [control_input]]
+    n = A.shape[0]
+    if not sample_period > 0:
+        raise UserError(f"--sample-period {sample_period}: the sample period must be positive")
+    rank = int(np.linalg.matrix_rank(control.ctrb(A, B)))
+    if rank < n:
+        raise UserError(f"the model is not controllable from its input (controllability rank {rank} "
+                        f"of {n}): no state feedback can place all its poles")
+    discrete = control.c2d(control.ss(A, B, np.eye(n), np.zeros((n, 1))), sample_period, "zoh")
+    Ad, Bd = np.asarray(discrete.A), np.asarray(discrete.B)
+    if gain is not None:
+        K = _vector(gain, n, "--gain")
+        method = "given gain"
+        Kd = _place(Ad, Bd, np.exp(np.linalg.eigvals(A - B @ K) * sample_period), "the given gain")
+    elif poles is not None:
+        wanted = np.asarray(poles, dtype=complex)
+        if wanted.size != n:
+            raise UserError(f"--poles: give {n} poles for this {n}-state model, not {wanted.size}")
+        K = _place(A, B, wanted, "--poles")
+        Kd = _place(Ad, Bd, np.exp(wanted * sample_period), "--poles")
+        method = "pole placement"
+    else:
+        Q = _weight(Q if Q is not None else np.eye(n), n, "--Q", definite=False)
+        R = _weight(R if R is not None else np.eye(1), 1, "--R", definite=True)
+        K, _, _ = control.lqr(A, B, Q, R)
+        Kd, _, _ = control.dlqr(Ad, Bd, Q, R)
+        method = "LQR"
+    K, Kd = np.atleast_2d(K), np.atleast_2d(Kd)
+    return Design(A, B, np.linalg.eigvals(A), rank, K, Kd, sample_period,
+                  np.linalg.eigvals(A - B @ K), np.linalg.eigvals(Ad - Bd @ Kd), method)
+
+
+def _vector(values, n, option):
+    vector = np.atleast_2d(np.asarray(values, dtype=float))
+    if vector.size != n:
+        raise UserError(f"{option}: give {n} gains for this {n}-state model, not {vector.size}")
+    return vector.reshape(1, n)
+
+
+def _weight(matrix, n, option, definite):
+    matrix = np.asarray(matrix, dtype=float)
+    if matrix.ndim <= 1:  # diagonal values
+        matrix = np.diag(np.atleast_1d(matrix))
+    if matrix.shape != (n, n):
+        raise UserError(f"{option}: the weight must be {n}x{n} (or {n} diagonal values), not "
+                        f"{matrix.shape[0]}x{matrix.shape[1]}")
+    if not np.allclose(matrix, matrix.T):
+        raise UserError(f"{option}: the weight must be symmetric")
+    smallest = float(np.min(np.linalg.eigvalsh(matrix)))
+    if definite and smallest <= 0:
+        raise UserError(f"{option}: the weight must be positive definite (smallest eigenvalue {smallest:g})")
+    if not definite and smallest < -1e-12:
+        raise UserError(f"{option}: the weight must be positive semidefinite (smallest eigenvalue "
+                        f"{smallest:g})")
+    return matrix
+
+
+def _place(A, B, poles, what):
+    try:
+        return np.atleast_2d(control.place(A, B, poles))
+    except (ValueError, np.linalg.LinAlgError) as error:
+        raise UserError(f"{what}: the poles cannot be placed: {error}") from None

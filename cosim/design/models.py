@@ -1,0 +1,83 @@
+"""Linear models of thesis 2.2-2.4 as python-control state-space systems.
+
+All take a parameter dict (the names of the FMUs' parameters, SI units) and default to
+the FMUs' defaults (Table 4). ``thesis=True`` reproduces the thesis's own numbers: g = 9.81
+and the mass moment (m_B + m_W) l (NOTES.md erratum 1).
+"""
+
+import control
+import numpy as np
+
+BODY = {"J_B": 0.0400, "J_W": 0.0092, "m_B": 1.0, "m_W": 1.1, "l_1": 0.1090, "l_2": 0.0,
+        "k_B": 0.4000, "k_W": 2.1756e-5, "g": 9.8067, "a": 0.25, "b": 0.12}
+GYROSCOPE = {"J_S": 2.5e-4, "omega_S": 600.0}
+MODELS = ("reaction-wheel", "gyroscopic", "planar")
+
+
+def parameters(overrides: dict | None = None, thesis: bool = False) -> dict:
+    """The body's parameters with ``overrides``; with ``thesis`` g = 9.81 as eq. 51 used."""
+    values = {**BODY, **GYROSCOPE, **(overrides or {})}
+    if thesis:
+        values["g"] = 9.81
+    return values
+
+
+def mass_moment(p: dict) -> float:
+    """m_B l_1 + m_W (l_1 + l_2): the gravity torque per unit sin(phi_B) divided by g."""
+    return p["m_B"] * p["l_1"] + p["m_W"] * (p["l_1"] + p["l_2"])
+
+
+def reaction_wheel(p: dict) -> control.StateSpace:
+    """Eq. 19: states [omega_B, phi_B, omega_W], input tau (wheel torque), output phi_B."""
+    J_B, J_W, k_B, k_W = p["J_B"], p["J_W"], p["k_B"], p["k_W"]
+    A = [[-(k_B + k_W) / J_B, p["g"] * mass_moment(p) / J_B, k_W / J_B],
+         [1.0, 0.0, 0.0],
+         [k_W / J_W, 0.0, -k_W / J_W]]
+    B = [[-1.0 / J_B], [0.0], [1.0 / J_W]]
+    return control.ss(A, B, [[0.0, 1.0, 0.0]], [[0.0]], inputs=["tau"], outputs=["phi_B"],
+                      states=["omega_B", "phi_B", "omega_W"], name="reaction_wheel")
+
+
+def gyroscopic(p: dict) -> control.StateSpace:
+    """Eq. 25: states [omega_B, phi_B, phi_G], input omega_G (gimbal rate), output phi_B."""
+    J_B, k_B = p["J_B"], p["k_B"]
+    A = [[-k_B / J_B, p["g"] * mass_moment(p) / J_B, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    B = [[-p["J_S"] * p["omega_S"] / J_B], [0.0], [1.0]]
+    return control.ss(A, B, [[0.0, 1.0, 0.0]], [[0.0]], inputs=["omega_G"], outputs=["phi_B"],
+                      states=["omega_B", "phi_B", "phi_G"], name="gyroscopic")
+
+
+def planar(p: dict, v: float) -> control.StateSpace:
+    """Eq. 34 corrected (NOTES.md erratum 6): the reaction-wheel model in forward motion.
+
+    States [omega_B, phi_B, omega_W, alpha], inputs [tau, alpha_dot], output phi_B. The
+    steering forcing enters once: M (v^2/a) alpha and M (b v / a) alpha_dot.
+    """
+    J_B, J_W, k_B, k_W, a = p["J_B"], p["J_W"], p["k_B"], p["k_W"], p["a"]
+    M = mass_moment(p)
+    A = [[-(k_B + k_W) / J_B, p["g"] * M / J_B, k_W / J_B, -M * v * v / (a * J_B)],
+         [1.0, 0.0, 0.0, 0.0],
+         [k_W / J_W, 0.0, -k_W / J_W, 0.0],
+         [0.0, 0.0, 0.0, 0.0]]
+    B = [[-1.0 / J_B, -M * p["b"] * v / (a * J_B)], [0.0, 0.0], [1.0 / J_W, 0.0], [0.0, 1.0]]
+    return control.ss(A, B, [[0.0, 1.0, 0.0, 0.0]], [[0.0, 0.0]], inputs=["tau", "alpha_dot"],
+                      outputs=["phi_B"], states=["omega_B", "phi_B", "omega_W", "alpha"], name="planar")
+
+
+def thesis_reaction_wheel() -> control.StateSpace:
+    """Eq. 51 as the thesis computed it: Table 4, g = 9.81, (m_B + m_W) l."""
+    return reaction_wheel(parameters(thesis=True))  # l_2 = 0: m_B l_1 + m_W l = (m_B + m_W) l
+
+
+#: The thesis's gain for u = -K x, recovered from its closed loop A_C (eq. 52):
+#: K = (A_C[0] - A[0]) / 25 = (A[2] - A_C[2]) / 108.6957.
+THESIS_GAIN = np.array([-0.30842, -4.32037, -4.2e-5])
+
+
+def model(name: str, p: dict, v: float = 0.0) -> control.StateSpace:
+    """One of :data:`MODELS` by name."""
+    if name == "reaction-wheel":
+        return reaction_wheel(p)
+    if name == "gyroscopic":
+        return gyroscopic(p)
+    return planar(p, v)

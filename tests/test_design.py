@@ -1,0 +1,106 @@
+"""Linear models and LQR design: the thesis's eq. 51/52 reproduced, the analytic models against
+the numerical linearisation through the FMUs, and bad design input refused."""
+
+import json
+import subprocess
+
+import control
+import numpy as np
+import pytest
+
+from conftest import console_script
+from cosim.design import linearize, models
+from cosim.design.lqr import design
+from cosim.errors import UserError
+
+
+def singletrack(*args):
+    return subprocess.run([console_script("singletrack"), *map(str, args)], capture_output=True, text=True,
+                          timeout=120)
+
+
+def test_thesis_model_is_eq51():
+    system = models.thesis_reaction_wheel()
+    np.testing.assert_allclose(system.A, [[-10.0005, 56.1377, 0.0005], [1, 0, 0], [0.0024, 0, -0.0024]],
+                               atol=5e-5)
+    np.testing.assert_allclose(system.B.ravel(), [-25.0, 0.0, 108.6957], atol=5e-5)
+    assert max(np.real(control.poles(system))) == pytest.approx(4.0075, abs=5e-5)
+
+
+def test_thesis_gain_gives_eq52():
+    system = models.thesis_reaction_wheel()
+    closed = system.A - system.B @ models.THESIS_GAIN.reshape(1, 3)
+    np.testing.assert_allclose(closed, [[-17.7110, -51.8715, -0.0005], [1, 0, 0], [33.5263, 469.6055, 0.0022]],
+                               atol=6e-4)
+    np.testing.assert_allclose(sorted(np.linalg.eigvals(closed).real), [-14.0081, -3.6984, -0.0024], atol=5e-4)
+
+
+def test_design_thesis_json():
+    result = singletrack("design", "--thesis", "--json")
+    assert result.returncode == 0, result.stderr
+    data = json.loads(result.stdout)
+    assert set(data) >= {"A", "B", "open_loop_poles", "controllability_rank", "K", "K_discrete",
+                         "closed_loop_poles"}
+    assert data["controllability_rank"] == 3
+    assert max(p[0] for p in data["open_loop_poles"]) == pytest.approx(4.0075, abs=5e-5)
+    assert sorted(p[0] for p in data["closed_loop_poles"]) == pytest.approx([-14.0081, -3.6984, -0.0024], abs=5e-4)
+    assert all(p[1] == 0 for p in data["closed_loop_poles"])
+
+
+@pytest.mark.parametrize("name", models.MODELS)
+def test_analytic_models_match_the_fmus(name):
+    p = models.parameters()
+    analytic = models.model(name, p, v=1.0)
+    numeric = {"reaction-wheel": linearize.reaction_wheel, "gyroscopic": linearize.gyroscopic,
+               "planar": lambda: linearize.planar(1.0)}[name]()
+    for ours, theirs in ((numeric.A, analytic.A), (numeric.B, analytic.B)):
+        scale = np.abs(theirs).max()
+        np.testing.assert_allclose(ours, theirs, rtol=1e-4, atol=1e-4 * scale)
+
+
+def test_lqr_is_optimal_and_stabilising():
+    system = models.reaction_wheel(models.parameters())
+    result = design(system, Q=[1, 100, 0.01], R=[1], sample_period=0.01)
+    assert np.all(result.closed_loop_poles.real < 0)
+    assert np.all(np.abs(result.closed_loop_poles_discrete) < 1)
+    K, _, _ = control.lqr(system.A, system.B, np.diag([1, 100, 0.01]), [[1]])
+    np.testing.assert_allclose(result.K, K)
+
+
+def test_pole_placement():
+    system = models.reaction_wheel(models.parameters())
+    result = design(system, poles=[-20, -6 + 2j, -6 - 2j])
+    np.testing.assert_allclose(sorted(result.closed_loop_poles, key=lambda p: (p.real, p.imag)),
+                               [-20, -6 - 2j, -6 + 2j], atol=1e-8)
+    np.testing.assert_allclose(sorted(np.abs(result.closed_loop_poles_discrete)),
+                               sorted(np.abs(np.exp(np.array([-20, -6 + 2j, -6 - 2j]) * 0.01))), atol=1e-9)
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--Q", "1,2"], "must be 3x3"),
+    (["--Q", "1 2 0; 0 1 0; 0 0 1"], "must be symmetric"),
+    (["--Q", "1,-1,1"], "positive semidefinite"),
+    (["--R", "0"], "positive definite"),
+    (["--gain", "1,2"], "give 3 gains"),
+    (["--poles=-1,-2"], "give 3 poles"),
+    (["--Q", "one,two,three"], "write numbers"),
+    (["bogus-model"], "give a model"),
+])
+def test_bad_design_input(options, message):
+    result = singletrack("design", *options)
+    assert result.returncode == 1
+    assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr, result.stderr
+
+
+def test_uncontrollable_model_is_refused():
+    uncontrollable = control.ss([[1, 0], [0, 2]], [[1], [0]], [[1, 0]], [[0]])
+    with pytest.raises(UserError, match="not controllable"):
+        design(uncontrollable)
+
+
+def test_gains_file_for_a_scenario(tmp_path):
+    target = tmp_path / "gains.yaml"
+    result = singletrack("design", "--Q", "1,100,0.01", "-o", target)
+    assert result.returncode == 0, result.stderr
+    text = target.read_text()
+    assert "K_phi_B" in text and "sample_period: 0.01" in text
