@@ -182,15 +182,22 @@ class Execution:
         return op
 
     def _write_op(self, component, numbers):
-        """A function writing connected inputs of ``component`` from the cache."""
+        """A function writing connected inputs of ``component`` from the cache (Integer and
+        Boolean inputs take their source's value unchanged)."""
         connections = [self.system.connections[n] for n in numbers]
         write = self.slaves[component].writer([c.target[1] for c in connections])
-        links = [(c.source, c.gain, c.offset) if c.target_type == "Real" else (c.source, 1.0, 0.0)
-                 for c in connections]
         cache = self.cache
+        if all(c.target_type == "Real" for c in connections):
+            links = [(c.source, c.gain, c.offset) for c in connections]
 
-        def op(t):
-            write([cache[source] * gain + offset for source, gain, offset in links])
+            def op(t):
+                write([cache[source] * gain + offset for source, gain, offset in links])
+        else:
+            typed = [(c.source, c.gain, c.offset, c.target_type == "Real") for c in connections]
+
+            def op(t):
+                write([cache[source] * gain + offset if real else cache[source]
+                       for source, gain, offset, real in typed])
         return op
 
     def _loop_op(self, loop: Loop):

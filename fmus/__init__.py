@@ -11,6 +11,7 @@ FMU_MODULES = {
     "PlanarKinematics": "planar_kinematics",
     "GyroSensor": "gyro_sensor",
     "Encoder": "encoder",
+    "BalanceController": "balance_controller",
 }
 
 FMU_NAMES = tuple(FMU_MODULES)

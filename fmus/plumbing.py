@@ -37,6 +37,8 @@ UNITS = {
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
     "N.m/A": {"kg": 1, "m": 2, "s": -2, "A": -1},
+    "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "kg.m": {"kg": 1, "m": 1},
     "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
     "V.s/rad": {"kg": 1, "m": 2, "s": -2, "A": -1, "rad": -1},
     "V/(N.m)": {"s": -1, "A": -1},
@@ -118,6 +120,18 @@ class SingletrackSlave(Fmi2Slave):
         setattr(self, name, float(start))
         self._register(Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
                             description=description), VariableInfo(unit))
+
+    def integer_input(self, name, start, description):
+        """A discrete Integer input (a sensor's counts)."""
+        setattr(self, name, int(start))
+        self._register(Integer(name, causality=Fmi2Causality.input, variability=Fmi2Variability.discrete,
+                               description=description), VariableInfo())
+
+    def boolean_input(self, name, start, description):
+        """A discrete Boolean input (a switch the scenario or a controller flips)."""
+        setattr(self, name, bool(start))
+        self._register(Boolean(name, causality=Fmi2Causality.input, variability=Fmi2Variability.discrete,
+                               description=description), VariableInfo())
 
     def output(self, name, unit, description, *, start=None, depends_on=(), getter=None,
                kind=Real, variability=Fmi2Variability.continuous):

@@ -67,6 +67,8 @@ class ReactionWheelBody(SingletrackSlave):
         self.input("v", 0.0, "m/s", "forward speed")
         self.input("alpha", 0.0, "rad", "front wheel steering angle")
         self.input("alpha_dot", 0.0, "rad/s", "front wheel steering rate")
+        self.boolean_input("held", False, "true while a stand holds the body still (calibration, "
+                           "identification); the wheel still turns")
         self.output("phi_B", "rad", "lean angle of the body from upright", start=0.0)
         self.output("omega_B", "rad/s", "lean rate of the body", start=0.0)
         self.output("omega_W", "rad/s", "speed of the reaction wheel (ground frame)", start=0.0)
@@ -92,6 +94,8 @@ class ReactionWheelBody(SingletrackSlave):
         if self._lying and not self._lifts_off():
             return
         self._lying = False
+        if self.held:
+            self.omega_B = 0.0
         start = (self.phi_B, self.omega_B, self.omega_W, self.phi_W)
         end = rk4_step(self._derivative, start, h)
         if self.ground_contact and abs(end[0]) >= self.phi_ground:
@@ -103,9 +107,11 @@ class ReactionWheelBody(SingletrackSlave):
 
     def _derivative(self, state):
         phi_B, omega_B, omega_W, _ = state
+        wheel_torque = self.tau - self.k_W * (omega_W - omega_B)
+        if self.held:
+            return 0.0, 0.0, wheel_torque / self.J_W, omega_W
         body_torque = (self._lean_torque(phi_B) - self.tau
                        + self.k_W * omega_W - (self.k_W + self.k_B) * omega_B)
-        wheel_torque = self.tau - self.k_W * (omega_W - omega_B)
         return omega_B, body_torque / self.J_B, wheel_torque / self.J_W, omega_W
 
     def _lean_torque(self, phi_B):

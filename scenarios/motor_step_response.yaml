@@ -2,9 +2,7 @@ description: Step of 8 V on the two NXT motors spinning up the reaction wheel, b
 include: params/robot.yaml
 components:
   body:
-    # clamped in a vise: a huge inertia and friction hold the body still
-    parameters: {J_B: 1.0e+6, k_B: 1.0e+6}
-    start: {tau_ext: 0.0, v: 0.0, alpha: 0.0, alpha_dot: 0.0}
+    start: {held: true, tau_ext: 0.0, v: 0.0, alpha: 0.0, alpha_dot: 0.0}   # clamped upright
   motor:
     parameters: {torque_law: 1}
 inputs:

@@ -18,6 +18,9 @@ FEEDTHROUGH = {  # output -> inputs it depends on directly
     "PlanarKinematics": {"alpha_dot": {"alpha_cmd"}, "v": {"v_cmd"}, "yaw_rate": {"v_cmd"}},
     "GyroSensor": {},
     "Encoder": {"count": {"phi"}, "angle": {"phi"}},
+    "BalanceController": {name: {"gyro_counts", "encoder_count"} for name in
+                          ("U", "tau_cmd", "omega_B_hat", "phi_B_hat", "omega_W_hat", "bias_hat",
+                           "calibrating", "fallen")},
 }
 
 

@@ -16,6 +16,8 @@ CASES = {
     "PlanarKinematics": ({}, lambda t: {"v_cmd": 1.0, "alpha_cmd": 0.2 * math.sin(3 * t)}),
     "GyroSensor": ({"bias_random_walk": 1.0}, lambda t: {"omega": math.sin(7 * t), "load": 0.3}),
     "Encoder": ({}, lambda t: {"phi": 20 * t}),
+    "BalanceController": ({"estimator": 1, "calibration_time": 0.05},
+                          lambda t: {"gyro_counts": 595 + int(30 * math.sin(9 * t)), "encoder_count": int(100 * t)}),
 }
 
 

@@ -1,0 +1,256 @@
+"""Balance controller: what the NXT brick (or the PC driving it) runs, as an FMU.
+
+It reads only what the real robot gives: the gyro's raw counts and the wheel motor's
+tacho count. Every ``sample_period`` it
+
+1. calibrates: for ``calibration_time`` after the start (robot held still) it averages the
+   gyro counts into the offset and commands 0 V (the thesis's 5 s calibration);
+2. estimates x = [omega_B, phi_B, omega_W], with ``estimator`` = 0, the thesis's: the rate
+   is counts minus a slowly tracked offset (a high-pass filter, time constant
+   ``hp_time_constant``), the lean its integral, the wheel speed from tacho differences;
+   or 1, a Kalman filter on eq. 19 with the encoder angle and a gyro-bias state, whose
+   bias the dynamics make observable (NOTES.md: the thesis fell over from gyro drift);
+3. applies u = -K x, limits the torque to +-tau_max and turns it into a voltage through
+   the motor model (``voltage_law`` 0: DC motor with back-EMF compensation,
+   U = R tau / (n k_t) + k_e omega_rel; 1: the measured characteristic, eq. 43), +-U_max;
+4. stops the motors (0 V, ``fallen``) once |phi_B estimate| exceeds ``fall_limit``.
+
+The outputs are computed at the sampling instant from the inputs then present (they are
+a direct feedthrough of the sensor readings) and held until the next one.
+"""
+
+import math
+
+from pythonfmu import Boolean, Fmi2Variability
+from pythonfmu.default_experiment import DefaultExperiment
+
+from .plumbing import SingletrackSlave
+
+HIGH_PASS, KALMAN = 0, 1
+DC_MODEL, MEASURED_CURVE = 0, 1
+
+
+class BalanceController(SingletrackSlave):
+    """Discrete LQR balance controller with gyro calibration and drift estimation."""
+
+    description = "Discrete balance controller: gyro and encoder counts in, motor voltage out"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
+    internal_state = ("_samples", "_time", "_calibration_sum", "_calibration_count", "_offset",
+                      "_tracked_offset", "_previous_count", "_x", "_torque", "_outputs", "_gain")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.parameter("sample_period", 0.01, "s", "controller sample period", above=0.0)
+        self.parameter("K_omega_B", -0.30842, "N.m.s/rad", "feedback gain on the lean rate "
+                       "(u = -K x; default: the thesis's gain, eq. 52)")
+        self.parameter("K_phi_B", -4.32037, "N.m/rad", "feedback gain on the lean")
+        self.parameter("K_omega_W", -4.2e-5, "N.m.s/rad", "feedback gain on the wheel speed")
+        self.integer_parameter("estimator", HIGH_PASS, "0: high-pass drift filter (thesis), "
+                               "1: Kalman filter with a gyro-bias state", minimum=0, maximum=1)
+        self.parameter("calibration_time", 5.0, "s", "gyro calibration at rest after the start",
+                       minimum=0.0)
+        self.parameter("gyro_offset", 595.0, "1", "gyro offset in counts, used when "
+                       "calibration_time is 0", minimum=0.0)
+        self.parameter("phi_B_initial", 0.0, "rad", "lean at the end of calibration (the stand's angle)")
+        self.parameter("gyro_sensitivity", 180.0 / math.pi, "s/rad", "gyro counts per rad/s", above=0.0)
+        self.integer_parameter("counts_per_revolution", 360, "encoder counts per wheel revolution",
+                               minimum=1)
+        self.parameter("hp_time_constant", 20.0, "s", "time constant of the offset tracking "
+                       "(estimator 0)", above=0.0)
+        self.parameter("gyro_noise", 0.6, "1", "gyro noise, counts (Kalman measurement noise)", above=0.0)
+        self.parameter("bias_random_walk", 0.02, "1", "gyro offset random walk, counts per "
+                       "square root of a second (Kalman)", above=0.0)
+        self.parameter("torque_noise", 0.02, "N.m", "unmodelled lean torque (Kalman process "
+                       "noise)", above=0.0)
+        self.parameter("J_B", 0.0400, "kg.m2", "body inertia of the model (Table 4)", above=0.0)
+        self.parameter("J_W", 0.0092, "kg.m2", "wheel inertia of the model (Table 4)", above=0.0)
+        self.parameter("mass_moment", 2.1 * 0.109, "kg.m", "m_B l_1 + m_W l of the model", above=0.0)
+        self.parameter("g", 9.8067, "m/s2", "gravitational acceleration", above=0.0)
+        self.parameter("k_B", 0.4, "N.m.s/rad", "body friction of the model", minimum=0.0)
+        self.parameter("k_W", 2.1756e-5, "N.m.s/rad", "wheel friction of the model", minimum=0.0)
+        self.parameter("tau_max", 0.684, "N.m", "torque limit (two NXT motors, 0.342 N m each)", above=0.0)
+        self.integer_parameter("voltage_law", DC_MODEL, "0: DC motor with back-EMF compensation, "
+                               "1: measured characteristic (eq. 43)", minimum=0, maximum=1)
+        self.integer_parameter("n_motors", 2, "motors driving the wheel", minimum=1)
+        self.parameter("k_e", 0.4952, "V.s/rad", "motor back-EMF constant", above=0.0)
+        self.parameter("k_t", 0.4952, "N.m/A", "motor torque constant", above=0.0)
+        self.parameter("R", 5.2628, "Ohm", "motor resistance", above=0.0)
+        self.parameter("c3", 48.6606, "V/(N.m)3", "eq. 43 cubic coefficient", minimum=0.0)
+        self.parameter("c1", 18.6752, "V/(N.m)", "eq. 43 linear coefficient", above=0.0)
+        self.parameter("U_max", 8.17, "V", "voltage limit", above=0.0)
+        self.parameter("fall_limit", 0.6, "rad", "estimated lean beyond which the motors stop", above=0.0)
+        self.integer_input("gyro_counts", 595, "raw gyro reading, counts")
+        self.integer_input("encoder_count", 0, "wheel motor tacho count")
+        estimate = dict(depends_on=("gyro_counts", "encoder_count"), variability=Fmi2Variability.discrete)
+        self.output("U", "V", "motor voltage command", getter=lambda: self._output(0), **estimate)
+        self.output("tau_cmd", "N.m", "wheel torque command after the limit",
+                    getter=lambda: self._output(1), **estimate)
+        self.output("omega_B_hat", "rad/s", "estimated lean rate", getter=lambda: self._output(2), **estimate)
+        self.output("phi_B_hat", "rad", "estimated lean", getter=lambda: self._output(3), **estimate)
+        self.output("omega_W_hat", "rad/s", "estimated wheel speed", getter=lambda: self._output(4), **estimate)
+        self.output("bias_hat", "rad/s", "estimated gyro bias (Kalman) or offset change (high-pass)",
+                    getter=lambda: self._output(5), **estimate)
+        self.output("calibrating", None, "true while calibrating", kind=Boolean,
+                    getter=lambda: self._output(6), **estimate)
+        self.output("fallen", None, "true once the motors were stopped for a fall", kind=Boolean,
+                    getter=lambda: self._output(7), **estimate)
+        self._samples = 0  # samples taken
+        self._time = 0.0  # time since the start
+        self._calibration_sum, self._calibration_count = 0.0, 0
+        self._offset = 595.0  # gyro offset from the calibration, counts
+        self._tracked_offset = None  # the high-pass estimator's slowly tracked offset
+        self._previous_count = None
+        self._x = [0.0] * 5  # omega_B, phi_B, omega_W, phi_rel, bias
+        self._torque = 0.0  # torque applied since the last sample (Kalman prediction)
+        self._outputs = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True, False]
+        self._gain = None  # steady-state Kalman gain and model, made at initialisation
+
+    def initialize(self):
+        self._offset = self.gyro_offset
+        self._x = [0.0, self.phi_B_initial, 0.0, 0.0, 0.0]
+        if self.estimator == KALMAN:
+            self._gain = kalman_model(self)
+        if self.calibration_time <= 0.0:
+            self._outputs[6] = False
+
+    def advance(self, time, step):
+        self._sample_if_due()
+        self._time += step
+
+    def _output(self, index):
+        self._sample_if_due()
+        return self._outputs[index]
+
+    def _sample_if_due(self):
+        """Take the sample of the present instant, once, from the inputs now present."""
+        if self._samples * self.sample_period > self._time + 1e-9 * self.sample_period:
+            return
+        self._samples += 1
+        counts, tacho = float(self.gyro_counts), int(self.encoder_count)
+        if self._time < self.calibration_time - 1e-9:
+            self._calibration_sum += counts
+            self._calibration_count += 1
+            self._offset = self._calibration_sum / self._calibration_count
+            self._previous_count = tacho
+            self._outputs = [0.0, 0.0, 0.0, self.phi_B_initial, 0.0, 0.0, True, False]
+            return
+        if self._outputs[7]:  # fallen: the motors stay stopped
+            return
+        relative_angle = tacho * 2.0 * math.pi / self.counts_per_revolution
+        if self.estimator == KALMAN:
+            omega_B, phi_B, omega_W, bias = self._kalman(counts, relative_angle)
+        else:
+            omega_B, phi_B, omega_W, bias = self._high_pass(counts, tacho)
+        self._previous_count = tacho
+        torque = -(self.K_omega_B * omega_B + self.K_phi_B * phi_B + self.K_omega_W * omega_W)
+        torque = min(max(torque, -self.tau_max), self.tau_max)
+        voltage, self._torque = self._voltage(torque, omega_W - omega_B)
+        fallen = abs(phi_B) > self.fall_limit
+        if fallen:
+            voltage, self._torque = 0.0, 0.0
+        self._outputs = [voltage, self._torque, omega_B, phi_B, omega_W, bias, False, fallen]
+
+    def _high_pass(self, counts, tacho):
+        """The thesis's estimator: offset tracked slowly, lean integrated, wheel speed differenced."""
+        period = self.sample_period
+        tracked = self._offset if self._tracked_offset is None else self._tracked_offset
+        self._tracked_offset = tracked + period / self.hp_time_constant * (counts - tracked)
+        omega_B = (counts - self._tracked_offset) / self.gyro_sensitivity
+        self._x[1] += omega_B * period
+        previous = tacho if self._previous_count is None else self._previous_count
+        omega_rel = (tacho - previous) * 2.0 * math.pi / self.counts_per_revolution / period
+        bias = (self._tracked_offset - self._offset) / self.gyro_sensitivity
+        return omega_B, self._x[1], omega_rel + omega_B, bias
+
+    def _kalman(self, counts, relative_angle):
+        """One predict-correct step of the steady-state Kalman filter."""
+        Ad, Bd, L = self._gain
+        x = [sum(a * v for a, v in zip(row, self._x)) + b * self._torque for row, b in zip(Ad, Bd)]
+        measured = ((counts - self._offset) / self.gyro_sensitivity, relative_angle)
+        innovation = (measured[0] - (x[0] + x[4]), measured[1] - x[3])
+        self._x = [v + l0 * innovation[0] + l1 * innovation[1] for v, (l0, l1) in zip(x, L)]
+        return self._x[0], self._x[1], self._x[2], self._x[4]
+
+    def _voltage(self, torque, omega_rel):
+        """(voltage, torque it gives) for a wheel torque, through the motor model, within +-U_max."""
+        per_motor = torque / self.n_motors
+        if self.voltage_law == MEASURED_CURVE:
+            voltage = self.c3 * per_motor ** 3 + self.c1 * per_motor
+        else:
+            voltage = self.R * per_motor / self.k_t + self.k_e * omega_rel
+        limited = min(max(voltage, -self.U_max), self.U_max)
+        if limited == voltage:
+            return voltage, torque
+        if self.voltage_law == MEASURED_CURVE:
+            return limited, math.copysign(self.tau_max, torque)
+        return limited, self.n_motors * self.k_t * (limited - self.k_e * omega_rel) / self.R
+
+
+def kalman_model(p):
+    """(Ad, Bd, L): eq. 19 with the encoder angle and a bias state, discretised at the sample
+    period (ZOH), and the steady-state Kalman gain for measurements [gyro rate, encoder angle]."""
+    T = p.sample_period
+    M = p.mass_moment
+    A = [[-(p.k_B + p.k_W) / p.J_B, p.g * M / p.J_B, p.k_W / p.J_B, 0.0, 0.0],
+         [1.0, 0.0, 0.0, 0.0, 0.0],
+         [p.k_W / p.J_W, 0.0, -p.k_W / p.J_W, 0.0, 0.0],
+         [-1.0, 0.0, 1.0, 0.0, 0.0],
+         [0.0, 0.0, 0.0, 0.0, 0.0]]
+    B = [-1.0 / p.J_B, 0.0, 1.0 / p.J_W, 0.0, 0.0]
+    Ad, Bd = _discretise(A, B, T)
+    C = [[1.0, 0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0, 0.0]]
+    torque_rate = (p.torque_noise / p.J_B) ** 2 * T
+    bias_walk = (p.bias_random_walk / p.gyro_sensitivity) ** 2 * T
+    Q = _diagonal([torque_rate, 1e-12, (p.torque_noise / p.J_W) ** 2 * T, 1e-12, bias_walk])
+    R = _diagonal([(p.gyro_noise / p.gyro_sensitivity) ** 2,
+                   (2.0 * math.pi / p.counts_per_revolution) ** 2 / 12.0])
+    P = _diagonal([1.0] * 5)
+    for _ in range(5000):  # the Riccati recursion to its fixed point
+        predicted = _add(_mul(_mul(Ad, P), _transpose(Ad)), Q)
+        S = _add(_mul(_mul(C, predicted), _transpose(C)), R)
+        L = _mul(_mul(predicted, _transpose(C)), _inverse2(S))
+        updated = _sub(predicted, _mul(_mul(L, C), predicted))
+        change = max(abs(a - b) for ra, rb in zip(updated, P) for a, b in zip(ra, rb))
+        P = updated
+        if change < 1e-16:
+            break
+    return Ad, Bd, L
+
+
+def _discretise(A, B, T, terms=25):
+    """exp(A T) and its integral times B, by the Taylor series (|A T| is below 1)."""
+    n = len(A)
+    Ad = _diagonal([1.0] * n)
+    integral = _diagonal([T] * n)
+    term = _diagonal([1.0] * n)
+    for k in range(1, terms):
+        term = [[v * T / k for v in row] for row in _mul(term, A)]
+        Ad = _add(Ad, term)
+        integral = _add(integral, [[v * T / (k + 1) for v in row] for row in term])
+    return Ad, [sum(a * b for a, b in zip(row, B)) for row in integral]
+
+
+def _diagonal(values):
+    return [[v if i == j else 0.0 for j in range(len(values))] for i, v in enumerate(values)]
+
+
+def _mul(X, Y):
+    return [[sum(a * b for a, b in zip(row, column)) for column in zip(*Y)] for row in X]
+
+
+def _add(X, Y):
+    return [[a + b for a, b in zip(rx, ry)] for rx, ry in zip(X, Y)]
+
+
+def _sub(X, Y):
+    return [[a - b for a, b in zip(rx, ry)] for rx, ry in zip(X, Y)]
+
+
+def _transpose(X):
+    return [list(column) for column in zip(*X)]
+
+
+def _inverse2(S):
+    (a, b), (c, d) = S
+    det = a * d - b * c
+    return [[d / det, -b / det], [-c / det, a / det]]
