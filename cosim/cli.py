@@ -82,6 +82,16 @@ def _parser():
     plan.add_argument("--component", default="controller", help="component name in the parameter file")
     plan.set_defaults(command=_design)
 
+    roa = commands.add_parser("roa", help="largest initial lean the closed loop recovers from")
+    roa.add_argument("model", nargs="?", help="reaction-wheel (default) or a scenario whose body parameters to use")
+    roa.add_argument("--gain", help="K for u = -K x, e.g. --gain=-0.308,-4.320,-4.2e-5 (default: the thesis's)")
+    roa.add_argument("--saturation", help="torque, speed or back-emf (default: all three)")
+    roa.add_argument("--tau-max", type=float, default=0.342, help="torque limit, N m (default 0.342)")
+    roa.add_argument("--tolerance", type=float, default=1e-4, help="bisection tolerance, rad")
+    roa.add_argument("--thesis", action="store_true", help="the thesis's gain (eq. 52)")
+    roa.add_argument("--json", action="store_true", help="print JSON")
+    roa.set_defaults(command=_roa)
+
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
     sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -120,6 +130,11 @@ def _list_fmus(args) -> int:
 def _design(args) -> int:
     from .design.command import run_design  # python-control loads only for this command
     return run_design(args)
+
+
+def _roa(args) -> int:
+    from .design.command import run_roa
+    return run_roa(args)
 
 
 def _run(args) -> int:

@@ -12,6 +12,7 @@ FMU_MODULES = {
     "GyroSensor": "gyro_sensor",
     "Encoder": "encoder",
     "BalanceController": "balance_controller",
+    "StateFeedback": "state_feedback",
 }
 
 FMU_NAMES = tuple(FMU_MODULES)

@@ -95,3 +95,29 @@ def report(name: str, result) -> str:
 def _poles(values):
     return ", ".join(f"{v.real:.4f}" if abs(v.imag) < 1e-12 else f"{v.real:.4f}{v.imag:+.4f}j"
                      for v in sorted(values, key=lambda v: v.real))
+
+
+def run_roa(args) -> int:
+    """``singletrack roa``: the maximal recoverable lean per saturation model."""
+    from .roa import SATURATIONS, max_recoverable
+    if args.saturation and args.saturation not in SATURATIONS:
+        raise UserError(f"--saturation {args.saturation}: use one of {', '.join(SATURATIONS)}")
+    if args.thesis or not args.gain:
+        gain = models.THESIS_GAIN
+    else:
+        gain = parse_matrix(args.gain, "--gain").ravel()
+        if gain.size != 3:
+            raise UserError(f"--gain {args.gain}: give 3 gains (omega_B, phi_B, omega_W), not {gain.size}")
+    _, body = body_parameters(args.model)
+    results = []
+    for saturation in [args.saturation] if args.saturation else SATURATIONS:
+        angle = max_recoverable(gain, saturation, tolerance=args.tolerance, tau_max=args.tau_max, body=body)
+        results.append({"max_angle_rad": angle, "max_angle_deg": float(np.degrees(angle)),
+                        "saturation": saturation, "gain": [float(k) for k in gain], "tau_max": args.tau_max})
+    if args.json:
+        print(json.dumps(results[0] if len(results) == 1 else results))
+    else:
+        for result in results:
+            print(f"{result['saturation']:<9} max recoverable lean {result['max_angle_rad']:.4f} rad "
+                  f"({result['max_angle_deg']:.2f} deg), K = {result['gain']}")
+    return 0

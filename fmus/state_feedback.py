@@ -1,0 +1,75 @@
+"""State feedback on the true states: u = -K x, limited, as the thesis's simulations used it.
+
+    tau = clip(-(K_omega_B omega_B + K_phi_B phi_B + K_omega_W omega_W), +-tau_max)
+
+With ``sample_period`` 0 the law is continuous (a direct feedthrough, evaluated at every
+communication point); otherwise it samples its inputs every ``sample_period`` and holds
+the torque. For a motor, ``voltage_law`` turns the torque into a voltage as the
+BalanceController does (0: none, the torque drives the wheel directly; 1: the measured
+characteristic eq. 43; 2: DC motor with back-EMF compensation), within +-U_max.
+"""
+
+from pythonfmu.default_experiment import DefaultExperiment
+
+from .plumbing import SingletrackSlave
+
+TORQUE, MEASURED_CURVE, DC_MODEL = 0, 1, 2
+
+
+class StateFeedback(SingletrackSlave):
+    """u = -K x with saturation, continuous or sampled."""
+
+    description = "State feedback u = -K x on the true lean states, with torque limit (thesis 4.1)"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=5.0, step_size=0.001)
+    internal_state = ("_held", "_samples", "_time")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.parameter("K_omega_B", -0.30842, "N.m.s/rad", "gain on the lean rate (default: the thesis's, eq. 52)")
+        self.parameter("K_phi_B", -4.32037, "N.m/rad", "gain on the lean")
+        self.parameter("K_omega_W", -4.2e-5, "N.m.s/rad", "gain on the wheel speed")
+        self.parameter("tau_max", 0.342, "N.m", "torque limit (thesis 4.4: +-0.342 N m)", above=0.0)
+        self.parameter("sample_period", 0.0, "s", "0: continuous; else the sampling period", minimum=0.0)
+        self.integer_parameter("voltage_law", TORQUE, "0: torque out only, 1: voltage by eq. 43, "
+                               "2: voltage by the DC motor model", minimum=0, maximum=2)
+        self.integer_parameter("n_motors", 1, "motors sharing the torque", minimum=1)
+        self.parameter("k_e", 0.4952, "V.s/rad", "motor back-EMF constant", above=0.0)
+        self.parameter("k_t", 0.4952, "N.m/A", "motor torque constant", above=0.0)
+        self.parameter("R", 5.2628, "Ohm", "motor resistance", above=0.0)
+        self.parameter("c3", 48.6606, "V/(N.m)3", "eq. 43 cubic coefficient", minimum=0.0)
+        self.parameter("c1", 18.6752, "V/(N.m)", "eq. 43 linear coefficient", above=0.0)
+        self.parameter("U_max", 8.17, "V", "voltage limit", above=0.0)
+        self.input("omega_B", 0.0, "rad/s", "lean rate")
+        self.input("phi_B", 0.0, "rad", "lean")
+        self.input("omega_W", 0.0, "rad/s", "wheel speed (ground frame)")
+        feedthrough = ("omega_B", "phi_B", "omega_W")
+        self.output("tau", "N.m", "wheel torque command", depends_on=feedthrough,
+                    getter=lambda: self._law()[0])
+        self.output("U", "V", "motor voltage for the torque (voltage_law 1 or 2)", depends_on=feedthrough,
+                    getter=lambda: self._law()[1])
+        self._held = None  # the sampled (tau, U) of sampled mode
+        self._samples, self._time = 0, 0.0
+
+    def advance(self, time, step):
+        self._law()
+        self._time += step
+
+    def _law(self):
+        if self.sample_period <= 0.0:
+            return self._compute()
+        if self._held is None or self._samples * self.sample_period <= self._time + 1e-9 * self.sample_period:
+            self._held = self._compute()
+            self._samples += 1
+        return self._held
+
+    def _compute(self):
+        torque = -(self.K_omega_B * self.omega_B + self.K_phi_B * self.phi_B + self.K_omega_W * self.omega_W)
+        torque = min(max(torque, -self.tau_max), self.tau_max)
+        per_motor = torque / self.n_motors
+        if self.voltage_law == MEASURED_CURVE:
+            voltage = self.c3 * per_motor ** 3 + self.c1 * per_motor
+        elif self.voltage_law == DC_MODEL:
+            voltage = self.R * per_motor / self.k_t + self.k_e * (self.omega_W - self.omega_B)
+        else:
+            voltage = 0.0
+        return torque, min(max(voltage, -self.U_max), self.U_max)
