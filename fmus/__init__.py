@@ -13,6 +13,7 @@ FMU_MODULES = {
     "Encoder": "encoder",
     "BalanceController": "balance_controller",
     "StateFeedback": "state_feedback",
+    "GimbalFeedback": "gimbal_feedback",
 }
 
 FMU_NAMES = tuple(FMU_MODULES)

@@ -14,7 +14,9 @@ feels the gyroscopic reaction of the body's lean rate (NOTES.md erratum 8):
 
 With this sign the coupling is lossless: the power it takes from the body,
 ``-tau_lean omega_B``, is the power it gives the gimbal. The spin wheel's data are
-not in the thesis; the defaults are a 0.2 kg, 5 cm radius disc at about 5700 rpm.
+not in the thesis; the defaults are a 0.5 kg, 6 cm radius disc at about 7600 rpm
+(angular momentum 0.72 N m s, enough to hold the robot's 0.39 N m of gravity torque at
+10 degrees with a gimbal rate of about 0.5 rad/s).
 """
 
 import math
@@ -34,10 +36,10 @@ class GyroGimbal(SingletrackSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.parameter("J_S", 2.5e-4, "kg.m2", "moment of inertia of the spin wheel about its spin "
-                       "axis (chosen: solid disc, 0.2 kg, 0.05 m radius)", above=0.0)
-        self.parameter("omega_S", 600.0, "rad/s", "constant spin speed of the wheel (chosen)")
-        self.parameter("J_G", 5e-4, "kg.m2", "moment of inertia of gimbal and wheel about the gimbal "
+        self.parameter("J_S", 9.0e-4, "kg.m2", "moment of inertia of the spin wheel about its spin "
+                       "axis (chosen: solid disc, 0.5 kg, 0.06 m radius)", above=0.0)
+        self.parameter("omega_S", 800.0, "rad/s", "constant spin speed of the wheel (chosen)")
+        self.parameter("J_G", 2e-3, "kg.m2", "moment of inertia of gimbal and wheel about the gimbal "
                        "axis (mode 1)", above=0.0)
         self.parameter("k_G", 1e-3, "N.m.s/rad", "viscous friction of the gimbal axis (mode 1)",
                        minimum=0.0)

@@ -1,6 +1,9 @@
 """State feedback on the true states: u = -K x, limited, as the thesis's simulations used it.
 
-    tau = clip(-(K_omega_B omega_B + K_phi_B phi_B + K_omega_W omega_W), +-tau_max)
+    tau = clip(-(K_omega_B omega_B + K_phi_B phi_B + K_omega_W omega_W + K_alpha alpha), +-tau_max)
+
+x is the state of the reaction-wheel model (eq. 19) or, with the steering angle, of the
+planar model (eq. 34).
 
 With ``sample_period`` 0 the law is continuous (a direct feedthrough, evaluated at every
 communication point); otherwise it samples its inputs every ``sample_period`` and holds
@@ -28,6 +31,7 @@ class StateFeedback(SingletrackSlave):
         self.parameter("K_omega_B", -0.30842, "N.m.s/rad", "gain on the lean rate (default: the thesis's, eq. 52)")
         self.parameter("K_phi_B", -4.32037, "N.m/rad", "gain on the lean")
         self.parameter("K_omega_W", -4.2e-5, "N.m.s/rad", "gain on the wheel speed")
+        self.parameter("K_alpha", 0.0, "N.m/rad", "gain on the steering angle (planar model)")
         self.parameter("tau_max", 0.342, "N.m", "torque limit (thesis 4.4: +-0.342 N m)", above=0.0)
         self.parameter("sample_period", 0.0, "s", "0: continuous; else the sampling period", minimum=0.0)
         self.integer_parameter("voltage_law", TORQUE, "0: torque out only, 1: voltage by eq. 43, "
@@ -42,7 +46,8 @@ class StateFeedback(SingletrackSlave):
         self.input("omega_B", 0.0, "rad/s", "lean rate")
         self.input("phi_B", 0.0, "rad", "lean")
         self.input("omega_W", 0.0, "rad/s", "wheel speed (ground frame)")
-        feedthrough = ("omega_B", "phi_B", "omega_W")
+        self.input("alpha", 0.0, "rad", "steering angle (planar model)")
+        feedthrough = ("omega_B", "phi_B", "omega_W", "alpha")
         self.output("tau", "N.m", "wheel torque command", depends_on=feedthrough,
                     getter=lambda: self._law()[0])
         self.output("U", "V", "motor voltage for the torque (voltage_law 1 or 2)", depends_on=feedthrough,
@@ -63,7 +68,8 @@ class StateFeedback(SingletrackSlave):
         return self._held
 
     def _compute(self):
-        torque = -(self.K_omega_B * self.omega_B + self.K_phi_B * self.phi_B + self.K_omega_W * self.omega_W)
+        torque = -(self.K_omega_B * self.omega_B + self.K_phi_B * self.phi_B + self.K_omega_W * self.omega_W
+                   + self.K_alpha * self.alpha)
         torque = min(max(torque, -self.tau_max), self.tau_max)
         per_motor = torque / self.n_motors
         if self.voltage_law == MEASURED_CURVE:

@@ -1,17 +1,20 @@
-description: Reaction-wheel balance from 5 degrees with the thesis's LQR gain, sensors in the loop (Fig. 20)
+description: Balance from 5 degrees on the robot's sensors (gyro counts, tacho), Kalman estimator, LQR gain
 include: params/robot.yaml
 components:
   body:
     # held on a stand at 5 degrees during the 5 s gyro calibration, released at t = 5 s
     start: {phi_B: 0.0873, held: true, tau_ext: 0, v: 0, alpha: 0, alpha_dot: 0}
   motor:
-    parameters: {torque_law: 2}            # the measured characteristic, eq. 43
+    # the DC motor with back-EMF, its current limited so that each motor stalls at 0.342 N m
+    parameters: {torque_law: 0, current_limit: true, I_max: 0.6906}
   gyro: {fmu: GyroSensor, parameters: {seed: 3}}
   encoder: {fmu: Encoder}
   controller:
     fmu: BalanceController
     step_multiple: 10                      # 10 ms, next to the 1 ms plant
-    parameters: {sample_period: 0.01, phi_B_initial: 0.0873, voltage_law: 1}
+    # singletrack design --Q 0.1,10,0.001 (discrete gain at 10 ms)
+    parameters: {sample_period: 0.01, estimator: 1, phi_B_initial: 0.0873, K_omega_B: -0.6633,
+                 K_phi_B: -8.9905, K_omega_W: -0.0295, voltage_law: 0, tau_max: 0.684}
 connections:
   - body.omega_B -> gyro.omega
   - {from: motor.i, to: gyro.load, gain: 2.0}
@@ -24,8 +27,8 @@ events:
 experiment: {stop: 10.0, step: 0.001}
 record:
   variables: [body.phi_B, body.omega_B, body.omega_W, motor.tau, controller.U, controller.phi_B_hat,
-              controller.omega_B_hat, controller.calibrating]
+              controller.omega_B_hat, controller.bias_hat, controller.calibrating]
 plots:
-  - title: Balance from 5 degrees (thesis Fig. 20), thesis gain, sensors in the loop
+  - title: Balance from 5 degrees on the sensors (Kalman estimator, LQR gain)
     file: balance.png
     signals: [body.phi_B, controller.phi_B_hat, body.omega_B, body.omega_W, motor.tau, controller.U]

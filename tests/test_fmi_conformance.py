@@ -21,6 +21,8 @@ FEEDTHROUGH = {  # output -> inputs it depends on directly
     "BalanceController": {name: {"gyro_counts", "encoder_count"} for name in
                           ("U", "tau_cmd", "omega_B_hat", "phi_B_hat", "omega_W_hat", "bias_hat",
                            "calibrating", "fallen")},
+    "StateFeedback": {"tau": {"omega_B", "phi_B", "omega_W", "alpha"}, "U": {"omega_B", "phi_B", "omega_W", "alpha"}},
+    "GimbalFeedback": {"omega_G_cmd": {"omega_B", "phi_B", "phi_G"}},
 }
 
 

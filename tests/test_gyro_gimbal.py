@@ -7,7 +7,7 @@ from scipy.integrate import solve_ivp
 
 from conftest import run
 
-J_S, OMEGA_S, J_G, K_G = 2.5e-4, 600.0, 5e-4, 1e-3
+J_S, OMEGA_S, J_G, K_G = 9.0e-4, 800.0, 2e-3, 1e-3
 H = J_S * OMEGA_S
 
 
@@ -33,8 +33,9 @@ def test_torque_driven_gimbal_matches_scipy(load):
                     method="DOP853")
     expected = sol.sol(times)
     result = np.array(rows)
-    np.testing.assert_allclose(result[:, :2], expected.T, atol=1e-8)
-    np.testing.assert_allclose(result[:, 2], -H * expected[1] * np.cos(expected[0]), atol=1e-8)
+    # RK4 at 1 ms on a 13 rad/s gimbal swing: (13e-3)^4 ~ 3e-8
+    np.testing.assert_allclose(result[:, :2], expected.T, atol=1e-7)
+    np.testing.assert_allclose(result[:, 2], -H * expected[1] * np.cos(expected[0]), atol=1e-7)
 
 
 def test_gyroscopic_coupling_is_lossless(load):

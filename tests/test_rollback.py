@@ -18,6 +18,8 @@ CASES = {
     "Encoder": ({}, lambda t: {"phi": 20 * t}),
     "BalanceController": ({"estimator": 1, "calibration_time": 0.05},
                           lambda t: {"gyro_counts": 595 + int(30 * math.sin(9 * t)), "encoder_count": int(100 * t)}),
+    "StateFeedback": ({"sample_period": 0.01}, lambda t: {"phi_B": 0.05 * math.sin(5 * t), "omega_B": 0.1}),
+    "GimbalFeedback": ({}, lambda t: {"phi_B": 0.01 * math.sin(5 * t)}),
 }
 
 

@@ -9,14 +9,14 @@ import yaml
 from ..errors import UserError
 from ..scenario import load_scenario
 from . import models
-from .lqr import design
+from .lqr import design, design_planar
 
 #: State names of each model, in the order of K (the controller FMU's parameter names follow).
 STATE_NAMES = {"reaction-wheel": ["omega_B", "phi_B", "omega_W"],
                "gyroscopic": ["omega_B", "phi_B", "phi_G"],
                "planar": ["omega_B", "phi_B", "omega_W", "alpha"]}
 DEFAULT_Q = {"reaction-wheel": [1.0, 100.0, 0.01], "gyroscopic": [1.0, 100.0, 1.0],
-             "planar": [1.0, 100.0, 0.01, 1.0]}
+             "planar": [1.0, 100.0, 0.01]}
 
 
 def parse_matrix(text: str, option: str):
@@ -59,7 +59,13 @@ def run_design(args) -> int:
         R = parse_matrix(args.R, "--R") if args.R else np.array([1.0])
         poles = parse_matrix(args.poles, "--poles") if args.poles else None
         gain = parse_matrix(args.gain, "--gain") if args.gain else None
-        result = design(system, Q=Q, R=R, poles=poles, gain=gain, sample_period=args.sample_period)
+        if name == "planar":
+            p = models.parameters(overrides)
+            lean_per_alpha = args.speed ** 2 / (p["g"] * p["a"])
+            result = design_planar(system, lean_per_alpha, Q=Q[:3] if Q.ndim == 1 else Q[:3, :3], R=R,
+                                   poles=poles, sample_period=args.sample_period)
+        else:
+            result = design(system, Q=Q, R=R, poles=poles, gain=gain, sample_period=args.sample_period)
     if args.output:
         write_gains(args.output, args.component, STATE_NAMES[name], result)
     if args.json:

@@ -112,3 +112,22 @@ def _place(A, B, poles, what):
         return np.atleast_2d(control.place(A, B, poles))
     except (ValueError, np.linalg.LinAlgError) as error:
         raise UserError(f"{what}: the poles cannot be placed: {error}") from None
+
+
+def design_planar(system: control.StateSpace, lean_per_alpha: float, **options) -> Design:
+    """The planar model (eq. 34): the steering angle is driven by the steering, not by the
+    wheel torque, so it cannot be controlled. The gain on [omega_B, phi_B, omega_W] is
+    designed on that controllable part; the gain on alpha makes the robot lean into a
+    steady turn (phi = lean_per_alpha alpha, from g phi = (v^2/a) alpha) with the wheel at
+    rest, instead of fighting the turn with the wheel."""
+    A = np.asarray(system.A, dtype=float)
+    B = np.asarray(system.B, dtype=float)
+    part = design(control.ss(A[:3, :3], B[:3, :1], np.eye(3), np.zeros((3, 1))), **options)
+    K_alpha = -part.K[0, 1] * lean_per_alpha
+    K_alpha_d = -part.K_discrete[0, 1] * lean_per_alpha
+    K = np.append(part.K, K_alpha).reshape(1, 4)
+    Kd = np.append(part.K_discrete, K_alpha_d).reshape(1, 4)
+    rank = int(np.linalg.matrix_rank(control.ctrb(A, B[:, :1])))
+    closed = np.linalg.eigvals(A - B[:, :1] @ K)
+    return Design(A, B[:, :1], np.linalg.eigvals(A), rank, K, Kd, part.sample_period, closed,
+                  part.closed_loop_poles_discrete, part.method + " on the controllable part")

@@ -10,7 +10,7 @@ import numpy as np
 
 BODY = {"J_B": 0.0400, "J_W": 0.0092, "m_B": 1.0, "m_W": 1.1, "l_1": 0.1090, "l_2": 0.0,
         "k_B": 0.4000, "k_W": 2.1756e-5, "g": 9.8067, "a": 0.25, "b": 0.12}
-GYROSCOPE = {"J_S": 2.5e-4, "omega_S": 600.0}
+GYROSCOPE = {"J_S": 9.0e-4, "omega_S": 800.0}
 MODELS = ("reaction-wheel", "gyroscopic", "planar")
 
 

@@ -29,7 +29,7 @@ components:
   feedback:
     fmu: StateFeedback
     parameters: {{K_omega_B: {k[0]}, K_phi_B: {k[1]}, K_omega_W: {k[2]}, tau_max: {tau_max},
-                 voltage_law: {law}}}
+                 voltage_law: {law}, sample_period: {sample_period}}}
 {motor}
 connections:
   - body.omega_B -> feedback.omega_B
@@ -49,7 +49,7 @@ _MOTOR = {
 _MOTOR_WIRING = "  - feedback.U -> motor.U\n  - motor.tau -> body.tau\n  - body.omega_rel -> motor.omega\n"
 
 
-def scenario_text(angle, gain, saturation, tau_max=0.342, horizon=5.0, body=None):
+def scenario_text(angle, gain, saturation, tau_max=0.342, horizon=5.0, body=None, sample_period=0.0):
     """The closed loop from ``angle`` as a scenario (what ``singletrack roa`` runs)."""
     body_text = ", ".join(f"{k}: {v}" for k, v in (body or {}).items())
     if saturation == "torque":
@@ -59,7 +59,8 @@ def scenario_text(angle, gain, saturation, tau_max=0.342, horizon=5.0, body=None
         motor = template.format(current=tau_max / 0.4952)
         wiring = _MOTOR_WIRING
     return _FEEDBACK.format(body=body_text, angle=angle, k=list(map(float, gain)), tau_max=tau_max,
-                            law=law, motor=motor.rstrip("\n"), wiring=wiring.rstrip("\n"), horizon=horizon)
+                            law=law, motor=motor.rstrip("\n"), wiring=wiring.rstrip("\n"), horizon=horizon,
+                            sample_period=sample_period)
 
 
 def recovers(angle, gain, saturation, folder: Path, **options) -> bool:
