@@ -58,7 +58,7 @@ class BalanceController(SingletrackSlave):
         self.parameter("hp_time_constant", 20.0, "s", "time constant of the offset tracking "
                        "(estimator 0)", above=0.0)
         self.parameter("gyro_noise", 0.6, "1", "gyro noise, counts (Kalman measurement noise)", above=0.0)
-        self.parameter("bias_random_walk", 0.02, "1", "gyro offset random walk, counts per "
+        self.parameter("bias_random_walk", 1.0, "1", "gyro offset random walk, counts per "
                        "square root of a second (Kalman)", above=0.0)
         self.parameter("torque_noise", 0.02, "N.m", "unmodelled lean torque (Kalman process "
                        "noise)", above=0.0)

@@ -65,3 +65,8 @@ def write_scenario(folder, text, name="scenario.yaml"):
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
     return path
+
+
+def cosim_root():
+    """The checkout's root (scenarios/ lives there)."""
+    return Path(__file__).resolve().parent.parent

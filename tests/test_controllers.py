@@ -102,3 +102,17 @@ def test_thesis_gain_cannot_hold_against_the_speed_limit(tmp_path):
     ours = [-0.69882, -9.44084, -0.03164]  # LQR Q = diag(0.1, 10, 0.001), R = 1
     assert not recovers(math.radians(2), models.THESIS_GAIN, "speed", tmp_path)
     assert recovers(math.radians(6), ours, "speed", tmp_path)
+
+
+def test_on_a_drifting_gyro_the_kalman_filter_keeps_the_robot_up(tmp_path):
+    """scenarios/drift_120s.yaml for 30 s: the thesis's high-pass estimator loses its zero and
+    the robot falls; the Kalman filter follows the drift and the lean error stays small."""
+    from cosim import run as run_scenario
+    from conftest import cosim_root
+    data = run_scenario(cosim_root() / "scenarios" / "drift_120s.yaml", tmp_path, stop_time=30.0,
+                        progress=False).data
+    assert data["body_hp.on_ground"].any(), "the high-pass estimator drifts until the robot falls"
+    assert not data["body_kf.on_ground"].any()
+    released = data["time"] > 5.5
+    error = np.abs(data["body_kf.phi_B"] - data["controller_kf.phi_B_hat"])[released]
+    assert error.max() < 0.05 and np.sqrt((error ** 2).mean()) < 0.01

@@ -260,8 +260,11 @@ def test_cli_run_lists_runs_and_validates(tmp_path):
 
 
 def test_shipped_scenarios_validate_and_run(tmp_path):
+    """Every shipped scenario runs (the long drift study for its first 20 s; see test_controllers)."""
+    from cosim.scenario import load_scenario
     for path in sorted((cosim_root() / "scenarios").glob("*.yaml")):
-        results = cosim.run(path, tmp_path / path.stem, progress=False)
+        stop = min(load_scenario(path).stop, 20.0)
+        results = cosim.run(path, tmp_path / path.stem, progress=False, stop_time=stop)
         assert results.summary["status"] == "completed", path.name
         assert results.plots and all(p.stat().st_size > 5000 for p in results.plots), path.name
 
