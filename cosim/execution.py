@@ -364,9 +364,11 @@ class Execution:
             else:
                 signals, title, file, x = spec.signals, spec.title, spec.file, spec.x
             path = self.folder / file
+            same_unit = bool(x) and len(signals) == 1 and self.system.unit(*x) == self.system.unit(*signals[0])
             plot_signals(columns[x] if x else history.times,
                          {f"{c}.{v}": columns[(c, v)] for c, v in signals}, units, path, title=title,
-                         x_label=f"{x[0]}.{x[1]} [{self.system.unit(*x)}]" if x else "time [s]")
+                         x_label=f"{x[0]}.{x[1]} [{self.system.unit(*x)}]" if x else "time [s]",
+                         equal_aspect=same_unit)
             plots.append(path)
         return plots
 

@@ -9,8 +9,9 @@ import matplotlib.pyplot as plt  # noqa: E402 (the backend must be chosen first)
 
 
 def plot_signals(time, signals: dict, units: dict, path: Path, title: str = "",
-                 x_label: str = "time [s]"):
-    """Write a PNG with a panel per signal against ``time`` (or another signal, ``x_label``)."""
+                 x_label: str = "time [s]", equal_aspect: bool = False):
+    """Write a PNG with a panel per signal against ``time`` (or another signal, ``x_label``);
+    ``equal_aspect`` for a trajectory, whose axes share a unit."""
     fig, axes = plt.subplots(len(signals), 1, sharex=True, squeeze=False,
                              figsize=(8, 1.6 + 1.4 * len(signals)))
     for axis, (name, values) in zip(axes[:, 0], signals.items()):
@@ -18,6 +19,8 @@ def plot_signals(time, signals: dict, units: dict, path: Path, title: str = "",
         unit = units.get(name)
         axis.set_ylabel(f"{name} [{unit}]" if unit and unit != "1" else name, fontsize=8)
         axis.grid(True, alpha=0.3)
+        if equal_aspect:
+            axis.set_aspect("equal", adjustable="datalim")
     axes[-1, 0].set_xlabel(x_label)
     if title:
         fig.suptitle(title)

@@ -14,6 +14,7 @@ FMU_MODULES = {
     "BalanceController": "balance_controller",
     "StateFeedback": "state_feedback",
     "GimbalFeedback": "gimbal_feedback",
+    "SteeringController": "steering_controller",
 }
 
 FMU_NAMES = tuple(FMU_MODULES)

@@ -1,9 +1,11 @@
 """State feedback on the true states: u = -K x, limited, as the thesis's simulations used it.
 
-    tau = clip(-(K_omega_B omega_B + K_phi_B phi_B + K_omega_W omega_W + K_alpha alpha), +-tau_max)
+    tau = clip(-(K_omega_B omega_B + K_phi_B (phi_B - phi_B_ref) + K_omega_W omega_W
+                 + K_alpha alpha), +-tau_max)
 
 x is the state of the reaction-wheel model (eq. 19) or, with the steering angle, of the
-planar model (eq. 34).
+planar model (eq. 34). ``phi_B_ref`` is a lean to hold, e.g. the lean that balances a
+turn, from the SteeringController.
 
 With ``sample_period`` 0 the law is continuous (a direct feedthrough, evaluated at every
 communication point); otherwise it samples its inputs every ``sample_period`` and holds
@@ -47,7 +49,8 @@ class StateFeedback(SingletrackSlave):
         self.input("phi_B", 0.0, "rad", "lean")
         self.input("omega_W", 0.0, "rad/s", "wheel speed (ground frame)")
         self.input("alpha", 0.0, "rad", "steering angle (planar model)")
-        feedthrough = ("omega_B", "phi_B", "omega_W", "alpha")
+        self.input("phi_B_ref", 0.0, "rad", "lean to hold (0: upright)")
+        feedthrough = ("omega_B", "phi_B", "omega_W", "alpha", "phi_B_ref")
         self.output("tau", "N.m", "wheel torque command", depends_on=feedthrough,
                     getter=lambda: self._law()[0])
         self.output("U", "V", "motor voltage for the torque (voltage_law 1 or 2)", depends_on=feedthrough,
@@ -68,8 +71,8 @@ class StateFeedback(SingletrackSlave):
         return self._held
 
     def _compute(self):
-        torque = -(self.K_omega_B * self.omega_B + self.K_phi_B * self.phi_B + self.K_omega_W * self.omega_W
-                   + self.K_alpha * self.alpha)
+        torque = -(self.K_omega_B * self.omega_B + self.K_phi_B * (self.phi_B - self.phi_B_ref)
+                   + self.K_omega_W * self.omega_W + self.K_alpha * self.alpha)
         torque = min(max(torque, -self.tau_max), self.tau_max)
         per_motor = torque / self.n_motors
         if self.voltage_law == MEASURED_CURVE:

@@ -21,8 +21,10 @@ FEEDTHROUGH = {  # output -> inputs it depends on directly
     "BalanceController": {name: {"gyro_counts", "encoder_count"} for name in
                           ("U", "tau_cmd", "omega_B_hat", "phi_B_hat", "omega_W_hat", "bias_hat",
                            "calibrating", "fallen")},
-    "StateFeedback": {"tau": {"omega_B", "phi_B", "omega_W", "alpha"}, "U": {"omega_B", "phi_B", "omega_W", "alpha"}},
+    "StateFeedback": {name: {"omega_B", "phi_B", "omega_W", "alpha", "phi_B_ref"} for name in ("tau", "U")},
     "GimbalFeedback": {"omega_G_cmd": {"omega_B", "phi_B", "phi_G"}},
+    "SteeringController": {"alpha_cmd": {"x", "y", "theta", "v"}, "heading_error": {"x", "y", "theta", "v"},
+                           "radius_error": {"x", "y"}, "phi_B_ref": {"v", "alpha"}},
 }
 
 

@@ -20,6 +20,7 @@ CASES = {
                           lambda t: {"gyro_counts": 595 + int(30 * math.sin(9 * t)), "encoder_count": int(100 * t)}),
     "StateFeedback": ({"sample_period": 0.01}, lambda t: {"phi_B": 0.05 * math.sin(5 * t), "omega_B": 0.1}),
     "GimbalFeedback": ({}, lambda t: {"phi_B": 0.01 * math.sin(5 * t)}),
+    "SteeringController": ({"mode": 1}, lambda t: {"x": math.sin(t), "y": t, "v": 1.0, "alpha": 0.1}),
 }
 
 

@@ -1,0 +1,22 @@
+description: Motion control at 1.5 m/s following a circle of 2 m radius, starting 0.5 m outside it
+include: params/motion_loop.yaml
+components:
+  kinematics:
+    start: {y: -0.5}
+  steering:
+    parameters: {mode: 1, center_x: 0.0, center_y: 2.0, radius: 2.0, turn: 1, bandwidth: 1.5, radial_gain: 1.0}
+inputs:
+  kinematics.v_cmd: {signal: constant, value: 1.5}
+experiment: {stop: 20.0, step: 0.001}
+record:
+  variables: [kinematics.x, kinematics.y, kinematics.alpha, steering.radius_error, steering.phi_B_ref,
+              body.phi_B, body.omega_W, feedback.tau]
+  decimation: 5
+plots:
+  - title: Circle following, radius 2 m at 1.5 m/s
+    file: circle.png
+    x: kinematics.x
+    signals: [kinematics.y]
+  - title: Circle following, errors and lean
+    file: errors.png
+    signals: [steering.radius_error, kinematics.alpha, steering.phi_B_ref, body.phi_B, body.omega_W, feedback.tau]
