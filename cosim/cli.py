@@ -92,6 +92,12 @@ def _parser():
     roa.add_argument("--json", action="store_true", help="print JSON")
     roa.set_defaults(command=_roa)
 
+    study = commands.add_parser("study", help="design studies: wheel-position (thesis Fig. 5)")
+    study.add_argument("name", choices=["wheel-position"])
+    study.add_argument("--l2", default="-0.05:0.15:0.02", help="wheel heights START:STOP:STEP, m")
+    study.add_argument("-o", "--output", type=Path, default=Path("results/wheel_position"))
+    study.set_defaults(command=_study)
+
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
     sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -135,6 +141,11 @@ def _design(args) -> int:
 def _roa(args) -> int:
     from .design.command import run_roa
     return run_roa(args)
+
+
+def _study(args) -> int:
+    from .design.command import run_study
+    return run_study(args)
 
 
 def _run(args) -> int:

@@ -104,3 +104,27 @@ def test_gains_file_for_a_scenario(tmp_path):
     assert result.returncode == 0, result.stderr
     text = target.read_text()
     assert "K_phi_B" in text and "sample_period: 0.01" in text
+
+
+def test_wheel_position_study_fig5(tmp_path):
+    """The wheel lower (l_2 < 0) needs less torque (thesis 2.2.3, Fig. 5); with no torque limit
+    the peak is the initial -K x0 = -K_phi phi0 of each position's LQR."""
+    from cosim.design.studies import wheel_position, write_wheel_position
+    rows = wheel_position([-0.05, 0.0, 0.1])
+    peaks = [row["peak_torque"] for row in rows]
+    assert peaks[0] < peaks[1] < peaks[2]
+    for row in rows:
+        assert row["recovered"]
+        assert row["peak_torque"] == pytest.approx(abs(row["K"][1]) * 0.1745, rel=1e-6)
+    table, figure = write_wheel_position(rows, tmp_path)
+    assert len(table.read_text().splitlines()) == 4 and figure.stat().st_size > 5000
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--saturation", "friction"], "use one of torque, speed, back-emf"),
+    (["--gain=1,2"], "give 3 gains"),
+])
+def test_bad_roa_input(options, message):
+    result = singletrack("roa", *options)
+    assert result.returncode == 1
+    assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr, result.stderr

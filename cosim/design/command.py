@@ -127,3 +127,21 @@ def run_roa(args) -> int:
             print(f"{result['saturation']:<9} max recoverable lean {result['max_angle_rad']:.4f} rad "
                   f"({result['max_angle_deg']:.2f} deg), K = {result['gain']}")
     return 0
+
+
+def run_study(args) -> int:
+    """``singletrack study wheel-position``: thesis Fig. 5."""
+    from .studies import wheel_position, write_wheel_position
+    try:
+        start, stop, step = (float(x) for x in args.l2.split(":"))
+    except ValueError:
+        raise UserError(f"--l2 {args.l2}: write START:STOP:STEP in metres, e.g. -0.05:0.15:0.02") from None
+    if not step > 0 or stop < start:
+        raise UserError(f"--l2 {args.l2}: the step must be positive and STOP >= START")
+    values = np.arange(start, stop + step / 2, step)
+    rows = wheel_position(values)
+    table, figure = write_wheel_position(rows, args.output)
+    for row in rows:
+        print(f"l_2 = {row['l_2']:+.3f} m  J_B = {row['J_B']:.4f} kg m2  peak torque {row['peak_torque']:.3f} N m")
+    print(f"written {table} and {figure}")
+    return 0

@@ -38,7 +38,7 @@ connections:
 {wiring}
 experiment: {{stop: {horizon}, step: 0.001}}
 algorithm: jacobi
-record: {{variables: [body.phi_B, body.omega_B, body.on_ground], decimation: 10}}
+record: {{variables: [body.phi_B, body.omega_B, body.on_ground, feedback.tau], decimation: 10}}
 """
 
 _MOTOR = {
