@@ -24,12 +24,20 @@ INPUTS = {
     "PlanarKinematics": {"v_cmd": 1.0, "alpha_cmd": 0.1},
     "GyroSensor": {"omega": 0.2},
     "Encoder": {"phi": 1.0},
+    "BalanceController": {"gyro_counts": 600, "encoder_count": 10},
+    "StateFeedback": {"phi_B": 0.01},
+    "GimbalFeedback": {"phi_B": 0.01},
+    "SteeringController": {"v": 1.0, "theta": 0.1},
 }
 
 
+START = {"BalanceController": {"calibration_time": 0.0, "estimator": 1, "sample_period": 0.001}}
+
+
 def step_cost(path: Path, inputs: dict, steps: int) -> list[float]:
+    """doStep times in microseconds; the BalanceController samples (Kalman) at every step."""
     with FmuSlave(path) as slave:
-        slave.initialize()
+        slave.initialize(start_values=START.get(path.stem, {}))
         slave.set(inputs)
         fmu, samples, t = slave._fmu, [], 0.0
         for _ in range(steps):
