@@ -98,6 +98,23 @@ def _parser():
     study.add_argument("-o", "--output", type=Path, default=Path("results/wheel_position"))
     study.set_defaults(command=_study)
 
+    ident = commands.add_parser("identify", help="identify a model from recorded data (thesis 3)")
+    ident.add_argument("data", type=Path, help="a CSV with a header row (a result or HIL log)")
+    ident.add_argument("--model", required=True, help="arx, greybox, pendulum, motor-stall or motor-no-load")
+    ident.add_argument("--tacho", default="encoder.count", help="tacho column (greybox)")
+    ident.add_argument("--input", help="input column (arx: e.g. motor.U; motor-stall: torque; motor-no-load: voltage)")
+    ident.add_argument("--output", help="output column (arx: e.g. body.omega_W; pendulum: the swing angle or rate; "
+                                        "greybox: the gyro counts, default gyro.counts)")
+    ident.add_argument("--orders", help="ARX orders na,nb,nk (default: chosen by AIC)")
+    ident.add_argument("--split", type=float, default=0.7, help="share of the data for identification")
+    ident.add_argument("--every", type=int, default=1, help="use every n-th sample")
+    ident.add_argument("--g", type=float, default=9.8067, help="gravitational acceleration (pendulum)")
+    ident.add_argument("--inertia", type=float, help="J_B about the pivot, for the physical pendulum")
+    ident.add_argument("--mass", type=float, help="total mass, for the physical pendulum")
+    ident.add_argument("--component", default="body", help="component name in the parameter file")
+    ident.add_argument("-o", "--output-folder", dest="output_dir", type=Path, help="report folder")
+    ident.set_defaults(command=_identify)
+
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
     sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -146,6 +163,11 @@ def _roa(args) -> int:
 def _study(args) -> int:
     from .design.command import run_study
     return run_study(args)
+
+
+def _identify(args) -> int:
+    from .identification.command import run_identify
+    return run_identify(args)
 
 
 def _run(args) -> int:

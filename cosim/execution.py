@@ -55,9 +55,10 @@ class Results:
 
 
 def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: float | None = None,
-        algorithm: str | None = None, progress: bool | None = None) -> Results:
+        algorithm: str | None = None, progress: bool | None = None, plots: bool = True) -> Results:
     """Run a scenario file (or a loaded :class:`Scenario`) and return its results.
 
+    ``plots=False`` skips drawing (for many runs, e.g. a fit).
     ``set_values`` maps ``"component.variable"`` to a start value; ``stop_time`` and
     ``algorithm`` ("jacobi" or "gauss-seidel") override the file's.
     """
@@ -76,17 +77,18 @@ def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: fl
     values = {tuple(key.split(".", 1)): value for key, value in (set_values or {}).items()}
     system = build_system(scenario, values)
     folder = Path(out_dir) if out_dir else Path("results") / scenario.path.stem
-    return Execution(system, folder, progress).run()
+    return Execution(system, folder, progress, plots).run()
 
 
 class Execution:
     """Runs one :class:`System` into one result folder."""
 
-    def __init__(self, system: System, folder: Path, progress: bool | None = None):
+    def __init__(self, system: System, folder: Path, progress: bool | None = None, plots: bool = True):
         self.system = system
         self.scenario = system.scenario
         self.folder = folder
         self.progress_enabled = progress
+        self.draw_plots = plots
         self.slaves: dict = {}
         self.cache: dict = {}  # (component, variable) -> latest value
         self.step_index = 0
@@ -127,7 +129,7 @@ class Execution:
             wall = time.perf_counter() - started
             for slave in self.slaves.values():
                 slave.close()
-        plots = self._plots(history)
+        plots = self._plots(history) if self.draw_plots else []
         summary = self._summary(wall, recorder.rows, error, plots)
         write_summary(self.folder / "summary.json", summary)
         if error is not None:

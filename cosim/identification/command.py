@@ -1,0 +1,135 @@
+"""``singletrack identify DATA.csv --model ...``: fit, report, and write a parameter file."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..errors import UserError
+from ..plotting import plot_signals
+from . import arx, physical
+from .data import load_columns, sample_period
+
+MODELS = ("arx", "greybox", "pendulum", "motor-stall", "motor-no-load")
+
+
+def run_identify(args) -> int:
+    if args.model not in MODELS:
+        raise UserError(f"--model {args.model}: use one of {', '.join(MODELS)}")
+    folder = args.output_dir or Path("results") / f"identify_{Path(args.data).stem}"
+    folder.mkdir(parents=True, exist_ok=True)
+    report = {"arx": _arx, "greybox": _greybox, "pendulum": _pendulum, "motor-stall": _stall,
+              "motor-no-load": _no_load}[args.model]
+    text = report(args, folder)
+    (folder / "report.md").write_text(text + "\n")
+    print(text)
+    return 0
+
+
+def _need(args, *options):
+    for option in options:
+        if not getattr(args, option.replace("-", "_")):
+            raise UserError(f"--model {args.model} needs --{option} (a column of {args.data})")
+
+
+def _arx(args, folder):
+    _need(args, "input", "output")
+    data = load_columns(args.data, [args.input, args.output])
+    t, u, y = data["time"], data[args.input], data[args.output]
+    every = max(1, args.every)
+    t, u, y = t[::every], u[::every], y[::every]
+    split = int(len(y) * args.split)
+    if not 0 < split < len(y):
+        raise UserError(f"--split {args.split}: give the identification share, between 0 and 1")
+    period = sample_period(t)
+    u_mean, y_mean = u[:split].mean(), y[:split].mean()  # ARX models deviations (MATLAB: detrend)
+    u, y = u - u_mean, y - y_mean
+    if args.orders:
+        try:
+            na, nb, nk = (int(v) for v in args.orders.split(","))
+        except ValueError:
+            raise UserError(f"--orders {args.orders}: write na,nb,nk, e.g. 2,2,1") from None
+        model = arx.estimate(u[:split], y[:split], na, nb, nk, period)
+    else:
+        model = arx.select(u[:split], y[:split], period)
+    validation = slice(split, len(y))
+    simulated = model.simulate(u[validation], y[validation])
+    predicted = model.predict(u[validation], y[validation])
+    fit_sim = arx.fit_percent(y[validation], simulated)
+    fit_pred = arx.fit_percent(y[validation], predicted)
+    plot_signals(t[validation], {"measured": y[validation] + y_mean, "simulated": simulated + y_mean,
+                                 "one-step": predicted + y_mean},
+                 {}, folder / "arx_validation.png",
+                 title=f"ARX({model.na},{model.nb},{model.nk}) on validation data: fit {fit_sim:.1f} % "
+                       f"(simulated), {fit_pred:.1f} % (one step)")
+    result = {"model": "arx", "input": args.input, "output": args.output, "na": model.na, "nb": model.nb,
+              "nk": model.nk, "a": model.a.tolist(), "b": model.b.tolist(), "sample_period": period,
+              "input_mean": u_mean, "output_mean": y_mean,
+              "fit_simulated_percent": fit_sim, "fit_one_step_percent": fit_pred,
+              "aic": model.aic(split), "identification_samples": split,
+              "validation_samples": len(y) - split}
+    (folder / "arx.json").write_text(json.dumps(result, indent=2) + "\n")
+    return (f"ARX({model.na},{model.nb},{model.nk}) of {args.output} from {args.input}, T = {period:g} s\n"
+            f"  a = {np.array2string(model.a, precision=6)}\n  b = {np.array2string(model.b, precision=6)}\n"
+            f"  validation fit: {fit_sim:.2f} % simulated, {fit_pred:.2f} % one step ahead\n"
+            f"  written {folder / 'arx.json'} and {folder / 'arx_validation.png'}")
+
+
+def _greybox(args, folder):
+    """Output error fit of body and motor to the voltage, gyro and tacho columns."""
+    from .greybox import NAMES, fit
+    _need(args, "input")
+    gyro, tacho = args.output or "gyro.counts", args.tacho
+    data = load_columns(args.data, [args.input, gyro, tacho])
+    every = max(1, args.every)
+    picked = {k: v[::every] for k, v in data.items()}
+    initial = {"J_B": 0.04, "J_W": 0.0092, "k_B": 0.4, "k_W": 2.1756e-5, "l": 0.109}
+    result = fit(picked["time"], picked[args.input], picked[gyro], picked[tacho], initial,
+                 step=sample_period(picked["time"]))
+    parameters = {("l_1" if name == "l" else name): result.values[name] for name in NAMES}
+    _write_parameters(folder, args.component, parameters)
+    rows = [f"| {name} | {result.values[name]:.6g} | {result.standard_errors[name]:.2g} |" for name in NAMES]
+    return "\n".join([f"grey-box fit of {args.data} ({result.evaluations} co-simulations, residual rms "
+                      f"{result.rms_residual:.3g} of the signals' spread)", "| parameter | estimate | standard error |",
+                      "| --- | --- | --- |", *rows, f"written {folder / 'parameters.yaml'}"])
+
+
+def _pendulum(args, folder):
+    _need(args, "output")
+    data = load_columns(args.data, [args.output])
+    fit = physical.swing(data["time"], data[args.output])
+    period = fit["period"]
+    point_mass, pendulum = physical.centre_of_gravity(period, args.g, args.inertia, args.mass)
+    parameters = {"l_1": pendulum if pendulum is not None else point_mass}
+    _write_parameters(folder, args.component, parameters)
+    lines = [f"undamped swing period {period:.5f} s (damped {fit['damped_period']:.5f} s, decay "
+             f"{fit['decay']:.4f} 1/s, residual rms {fit['rms_residual']:.2e})",
+             f"  l by eq. 37 (point mass): {point_mass:.5f} m"]
+    if pendulum is not None:
+        lines.append(f"  l of the physical pendulum (J_B = {args.inertia} kg m2, m = {args.mass} kg): {pendulum:.5f} m")
+    lines.append(f"  written {folder / 'parameters.yaml'}")
+    return "\n".join(lines)
+
+
+def _stall(args, folder):
+    _need(args, "input", "output")
+    data = load_columns(args.data, [args.input, args.output], time_column=None)
+    fit = physical.stall_curve(data[args.input], data[args.output])
+    _write_parameters(folder, args.component, {k: v.value for k, v in fit.items()})
+    return (f"stall curve U = c3 tau^3 + c1 tau: c3 = {fit['c3'].value:.4f} +- {fit['c3'].standard_error:.4f}, "
+            f"c1 = {fit['c1'].value:.4f} +- {fit['c1'].standard_error:.4f}\n  written {folder / 'parameters.yaml'}")
+
+
+def _no_load(args, folder):
+    _need(args, "input", "output")
+    data = load_columns(args.data, [args.input, args.output], time_column=None)
+    fit = physical.no_load_speed(data[args.input], data[args.output])
+    _write_parameters(folder, args.component, {k: v.value for k, v in fit.items()})
+    return (f"no-load speed omega = s1 U - s0: s1 = {fit['s1'].value:.4f} +- {fit['s1'].standard_error:.4f}, "
+            f"s0 = {fit['s0'].value:.4f} +- {fit['s0'].standard_error:.4f}\n  written {folder / 'parameters.yaml'}")
+
+
+def _write_parameters(folder, component, parameters):
+    document = {"components": {component: {"parameters": {k: float(v) for k, v in parameters.items()}}}}
+    (folder / "parameters.yaml").write_text("# written by singletrack identify\n" + yaml.safe_dump(document))

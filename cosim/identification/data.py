@@ -1,0 +1,42 @@
+"""Reading identification data: a CSV with a header row, checked before anything is fitted."""
+
+from pathlib import Path
+
+import numpy as np
+from fmpy.util import read_csv
+
+from ..errors import UserError
+
+
+def load_columns(path: Path, columns: list, time_column: str | None = "time") -> dict:
+    """The named columns as float arrays; refuses missing columns, NaN and uneven time steps."""
+    path = Path(path)
+    try:
+        data = read_csv(str(path))
+    except OSError as error:
+        raise UserError(f"{path}: cannot read the data: {error.strerror}") from None
+    except (ValueError, IndexError) as error:
+        raise UserError(f"{path}: not a numeric CSV with a header row ({error})") from None
+    names = list(data.dtype.names)
+    wanted = ([time_column] if time_column else []) + list(columns)
+    for name in wanted:
+        if name not in names:
+            raise UserError(f"{path}: no column '{name}'; the columns are {', '.join(names)}")
+    result = {name: np.asarray(data[name], dtype=float) for name in wanted}
+    for name, values in result.items():
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            raise UserError(f"{path}: column '{name}' has NaN or Inf at row {bad[0] + 2}; clean or cut the data")
+    if time_column:
+        steps = np.diff(result[time_column])
+        if steps.size == 0 or np.any(steps <= 0):
+            raise UserError(f"{path}: the time column must increase")
+        if np.ptp(steps) > 1e-6 * steps.mean():
+            row = int(np.argmax(np.abs(steps - np.median(steps)))) + 2
+            raise UserError(f"{path}: the time column is not uniform (first irregular step near row {row}); "
+                            f"resample the data to a fixed step")
+    return result
+
+
+def sample_period(time: np.ndarray) -> float:
+    return float(np.mean(np.diff(time)))

@@ -1,0 +1,121 @@
+"""Identification on simulated data with known parameters (thesis 3): ARX fit on validation
+data, the centre of gravity from a free swing, the motor's curves; bad data refused."""
+
+import subprocess
+
+import numpy as np
+import pytest
+
+import cosim
+from conftest import console_script, cosim_root
+from cosim.identification import arx, physical
+
+SCENARIOS = cosim_root() / "scenarios"
+
+
+def singletrack(*args):
+    return subprocess.run([console_script("singletrack"), *map(str, args)], capture_output=True, text=True,
+                          timeout=300)
+
+
+@pytest.fixture(scope="module")
+def hanging(tmp_path_factory):
+    """The identification experiment of thesis 3.4: hanging robot, PRBS voltage, sensor noise on."""
+    folder = tmp_path_factory.mktemp("hanging")
+    return cosim.run(SCENARIOS / "identification_hanging.yaml", folder, progress=False).csv
+
+
+def test_arx_recovers_a_known_difference_equation():
+    rng = np.random.default_rng(1)
+    u = np.sign(rng.standard_normal(2000))
+    y = np.zeros_like(u)
+    for k in range(2, len(u)):
+        y[k] = 1.5 * y[k - 1] - 0.7 * y[k - 2] + 0.5 * u[k - 1] + 0.25 * u[k - 2]
+    model = arx.estimate(u, y, 2, 2, 1, 0.01)
+    np.testing.assert_allclose(model.a, [-1.5, 0.7], atol=1e-10)
+    np.testing.assert_allclose(model.b, [0.5, 0.25], atol=1e-10)
+    chosen = arx.select(u, y, 0.01)
+    assert (chosen.na, chosen.nk) == (2, 1)
+    assert arx.fit_percent(y, model.simulate(u, y)) > 99.999
+
+
+@pytest.mark.parametrize("output, least_fit", [("body.omega_W", 99.0), ("gyro.counts", 65.0),
+                                               ("encoder.count", 75.0)])
+def test_arx_fits_the_hanging_robot_on_validation_data(hanging, tmp_path, output, least_fit):
+    result = singletrack("identify", hanging, "--model", "arx", "--input", "motor.U", "--output", output,
+                         "--every", 10, "-o", tmp_path)
+    assert result.returncode == 0, result.stderr
+    import json
+    report = json.loads((tmp_path / "arx.json").read_text())
+    assert report["fit_simulated_percent"] > least_fit
+    assert report["fit_one_step_percent"] > 95.0
+    assert (tmp_path / "arx_validation.png").stat().st_size > 5000
+
+
+def test_centre_of_gravity_from_a_free_swing(tmp_path):
+    """True l = 0.109 m. The physical pendulum recovers it within 1 mm from the noisy gyro;
+    eq. 37's point-mass formula gives J_B / (m l) = 0.175 m, because Table 4's J_B = 0.04 kg m2 is
+    not m l^2 = 0.025 kg m2 (see the README)."""
+    data = cosim.run(SCENARIOS / "pendulum_swing.yaml", tmp_path / "run", progress=False).data
+    fit = physical.swing(data["time"], data["gyro.counts"])
+    point_mass, pendulum = physical.centre_of_gravity(fit["period"], 9.8067, 0.04, 2.1)
+    assert pendulum == pytest.approx(0.109, abs=1e-3)
+    assert point_mass == pytest.approx(0.04 / (2.1 * 0.109), abs=2e-3)
+
+
+def test_motor_curves_from_noisy_measurements(tmp_path):
+    rng = np.random.default_rng(7)
+    torque = np.linspace(0.02, 0.34, 30)
+    voltage = 48.6606 * torque ** 3 + 18.6752 * torque + rng.normal(0, 0.05, torque.size)
+    fit = physical.stall_curve(torque, voltage)
+    assert fit["c3"].value == pytest.approx(48.6606, rel=0.05) and fit["c1"].value == pytest.approx(18.6752, rel=0.01)
+    assert abs(fit["c3"].value - 48.6606) < 4 * fit["c3"].standard_error
+    volts = np.linspace(1, 8, 15)
+    speed = 1.7793 * volts - 0.1545 + rng.normal(0, 0.02, volts.size)
+    path = tmp_path / "no_load.csv"
+    path.write_text("U,omega\n" + "\n".join(f"{a},{b}" for a, b in zip(volts, speed)) + "\n")
+    result = singletrack("identify", path, "--model", "motor-no-load", "--input", "U", "--output", "omega",
+                         "--component", "motor", "-o", tmp_path / "out")
+    assert result.returncode == 0, result.stderr
+    import yaml
+    parameters = yaml.safe_load((tmp_path / "out" / "parameters.yaml").read_text())["components"]["motor"]["parameters"]
+    assert parameters["s1"] == pytest.approx(1.7793, rel=0.01) and parameters["s0"] == pytest.approx(0.1545, abs=0.03)
+
+
+def write(tmp_path, text, name="data.csv"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("text, options, message", [
+    ("time,u,y\n0,1,0\n0.01,0,1\n0.02,1,0\n", ["--orders", "2,2,1"], "too few for na=2"),
+    ("time,u,y\n" + "".join(f"{k * 0.01},1,{k}\n" for k in range(100)), ["--orders", "1,1,1"], "the input is constant"),
+    ("time,u\n0,1\n0.01,2\n", [], "no column 'y'"),
+    ("time,u,y\n0,1,0\n0.01,nan,1\n0.02,1,0\n", [], "NaN or Inf at row 3"),
+    ("time,u,y\n" + "".join(f"{t},{k % 2},{k}\n" for k, t in enumerate([0, 0.01, 0.02, 0.05, 0.06] * 1)),
+     [], "not uniform"),
+])
+def test_bad_data_is_refused_in_one_line(tmp_path, text, options, message):
+    result = singletrack("identify", write(tmp_path, text), "--model", "arx", "--input", "u", "--output", "y",
+                         *options, "-o", tmp_path / "out")
+    assert result.returncode == 1
+    assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr, result.stderr
+
+
+def test_grey_box_fit_of_the_hanging_robot(hanging):
+    """Output-error fit of the co-simulated body and motor to 6 s of the gyro and tacho counts,
+    from a start 20-30 % off. Measured: J_B -2.4 %, J_W +2.1 %, k_B +0.1 %, l -3.8 mm (the
+    model runs at 5 ms against 1 ms data); k_W (2e-5) is below what the data can see."""
+    from fmpy.util import read_csv
+    from cosim.identification.greybox import fit
+    data = read_csv(str(hanging))
+    part = slice(0, 6001, 5)
+    result = fit(data["time"][part], data["motor.U"][part], data["gyro.counts"][part], data["encoder.count"][part],
+                 {"J_B": 0.05, "J_W": 0.012, "k_B": 0.3, "k_W": 5e-5, "l": 0.12}, step=0.005)
+    values, errors = result.values, result.standard_errors
+    assert values["J_B"] == pytest.approx(0.0400, rel=0.05)
+    assert values["J_W"] == pytest.approx(0.0092, rel=0.05)
+    assert values["k_B"] == pytest.approx(0.4000, rel=0.05)
+    assert values["l"] == pytest.approx(0.109, abs=0.005)
+    assert all(errors[name] > 0 for name in ("J_B", "J_W", "k_B", "l"))
