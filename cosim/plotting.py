@@ -27,3 +27,22 @@ def plot_signals(time, signals: dict, units: dict, path: Path, title: str = "",
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_comparison(time, panels: dict, units: dict, path: Path, title: str = ""):
+    """Write a PNG with one panel per entry of ``panels`` ({panel: {label: values}}), the
+    lines of a panel overlaid with a legend (measured against model, say)."""
+    fig, axes = plt.subplots(len(panels), 1, sharex=True, squeeze=False, figsize=(8, 1.6 + 2.0 * len(panels)))
+    for axis, (name, lines) in zip(axes[:, 0], panels.items()):
+        for label, values in lines.items():
+            axis.plot(time, values, linewidth=1.0, label=label)
+        unit = units.get(name)
+        axis.set_ylabel(f"{name} [{unit}]" if unit and unit != "1" else name, fontsize=8)
+        axis.grid(True, alpha=0.3)
+        axis.legend(fontsize=8, loc="upper right")
+    axes[-1, 0].set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

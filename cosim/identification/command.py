@@ -7,7 +7,7 @@ import numpy as np
 import yaml
 
 from ..errors import UserError
-from ..plotting import plot_signals
+from ..plotting import plot_comparison
 from . import arx, physical
 from .data import load_columns, sample_period
 
@@ -58,9 +58,10 @@ def _arx(args, folder):
     predicted = model.predict(u[validation], y[validation])
     fit_sim = arx.fit_percent(y[validation], simulated)
     fit_pred = arx.fit_percent(y[validation], predicted)
-    plot_signals(t[validation], {"measured": y[validation] + y_mean, "simulated": simulated + y_mean,
-                                 "one-step": predicted + y_mean},
-                 {}, folder / "arx_validation.png",
+    plot_comparison(t[validation], {args.output: {"measured": y[validation] + y_mean,
+                                                  "ARX simulated": simulated + y_mean,
+                                                  "ARX one step ahead": predicted + y_mean}},
+                    {}, folder / "arx_validation.png",
                  title=f"ARX({model.na},{model.nb},{model.nk}) on validation data: fit {fit_sim:.1f} % "
                        f"(simulated), {fit_pred:.1f} % (one step)")
     result = {"model": "arx", "input": args.input, "output": args.output, "na": model.na, "nb": model.nb,
@@ -89,6 +90,11 @@ def _greybox(args, folder):
                  step=sample_period(picked["time"]))
     parameters = {("l_1" if name == "l" else name): result.values[name] for name in NAMES}
     _write_parameters(folder, args.component, parameters)
+    plot_comparison(picked["time"],
+                    {"lean rate": {"gyro": result.measured["rate"], "fitted model": result.fitted["rate"]},
+                     "wheel angle to body": {"tacho": result.measured["angle"], "fitted model": result.fitted["angle"]}},
+                    {"lean rate": "rad/s", "wheel angle to body": "rad"}, folder / "greybox_fit.png",
+                    title="Grey-box fit: the sensors against the co-simulated model")
     rows = [f"| {name} | {result.values[name]:.6g} | {result.standard_errors[name]:.2g} |" for name in NAMES]
     return "\n".join([f"grey-box fit of {args.data} ({result.evaluations} co-simulations, residual rms "
                       f"{result.rms_residual:.3g} of the signals' spread)", "| parameter | estimate | standard error |",

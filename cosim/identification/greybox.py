@@ -45,6 +45,8 @@ class GreyBox:
     standard_errors: dict
     rms_residual: float
     evaluations: int
+    measured: dict  # 'rate' (rad/s) and 'angle' (rad) from the sensors
+    fitted: dict  # the same from the co-simulation at the estimate
 
 
 def fit(time, voltage, gyro_counts, tacho, initial: dict, phi0=math.pi, sensitivity=180 / math.pi,
@@ -63,25 +65,30 @@ def fit(time, voltage, gyro_counts, tacho, initial: dict, phi0=math.pi, sensitiv
         (folder / "voltage.csv").write_text("time,U\n" + "\n".join(f"{float(t)!r},{float(u)!r}" for t, u in zip(time - time[0], voltage)))
         evaluations = 0
 
+        def simulate(values):
+            (folder / "model.yaml").write_text(SCENARIO.format(phi0=phi0, stop=time[-1] - time[0], step=step, **values))
+            data = run(folder / "model.yaml", folder / "out", progress=False, plots=False).data
+            return (np.interp(time - time[0], data["time"], data["body.omega_B"]),
+                    np.interp(time - time[0], data["time"], data["body.phi_rel"]))
+
         def residuals(log_values):
             nonlocal evaluations
             evaluations += 1
             values = dict(zip(NAMES, np.exp(log_values)))
-            (folder / "model.yaml").write_text(SCENARIO.format(phi0=phi0, stop=time[-1] - time[0], step=step, **values))
             try:
-                data = run(folder / "model.yaml", folder / "out", progress=False, plots=False).data
+                simulated_rate, simulated_angle = simulate(values)
             except RunError:  # parameters where the coupled model blows up: far from the data
                 return np.full(2 * len(time), 1e3)
-            simulated_rate = np.interp(time - time[0], data["time"], data["body.omega_B"])
-            simulated_angle = np.interp(time - time[0], data["time"], data["body.phi_rel"])
             return np.concatenate([(simulated_rate - rate) / scale[0], (simulated_angle - angle) / scale[1]])
 
         start = np.log([initial[name] for name in NAMES])
         solution = least_squares(residuals, start, x_scale=1.0, diff_step=1e-3, xtol=1e-8, ftol=1e-10)
+        fitted_rate, fitted_angle = simulate(dict(zip(NAMES, np.exp(solution.x))))
     jacobian = solution.jac
     dof = max(1, solution.fun.size - len(NAMES))
     variance = float(solution.fun @ solution.fun) / dof
     covariance = variance * np.linalg.pinv(jacobian.T @ jacobian)
     values = dict(zip(NAMES, np.exp(solution.x)))
     errors = {name: values[name] * math.sqrt(max(covariance[i, i], 0.0)) for i, name in enumerate(NAMES)}
-    return GreyBox(values, errors, float(np.sqrt(np.mean(solution.fun ** 2))), evaluations)
+    return GreyBox(values, errors, float(np.sqrt(np.mean(solution.fun ** 2))), evaluations,
+                   {"rate": rate, "angle": angle}, {"rate": fitted_rate, "angle": fitted_angle})
