@@ -102,6 +102,7 @@ def _parser():
     ident.add_argument("data", type=Path, help="a CSV with a header row (a result or HIL log)")
     ident.add_argument("--model", required=True, help="arx, greybox, pendulum, motor-stall or motor-no-load")
     ident.add_argument("--tacho", default="encoder.count", help="tacho column (greybox)")
+    ident.add_argument("--validation", type=Path, help="greybox: a second recording (the step) to validate on")
     ident.add_argument("--input", help="input column (arx: e.g. motor.U; motor-stall: torque; motor-no-load: voltage)")
     ident.add_argument("--output", help="output column (arx: e.g. body.omega_W; pendulum: the swing angle or rate; "
                                         "greybox: the gyro counts, default gyro.counts)")

@@ -103,19 +103,23 @@ def test_bad_data_is_refused_in_one_line(tmp_path, text, options, message):
     assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr, result.stderr
 
 
-def test_grey_box_fit_of_the_hanging_robot(hanging):
-    """Output-error fit of the co-simulated body and motor to 6 s of the gyro and tacho counts,
-    from a start 20-30 % off. Measured: J_B -2.4 %, J_W +2.1 %, k_B +0.1 %, l -3.8 mm (the
-    model runs at 5 ms against 1 ms data); k_W (2e-5) is below what the data can see."""
-    from fmpy.util import read_csv
-    from cosim.identification.greybox import fit
-    data = read_csv(str(hanging))
-    part = slice(0, 6001, 5)
-    result = fit(data["time"][part], data["motor.U"][part], data["gyro.counts"][part], data["encoder.count"][part],
-                 {"J_B": 0.05, "J_W": 0.012, "k_B": 0.3, "k_W": 5e-5, "l": 0.12}, step=0.005)
-    values, errors = result.values, result.standard_errors
+def test_grey_box_fit_and_step_validation(hanging, tmp_path):
+    """Output-error fit of the co-simulated body and motor to the hanging experiment's gyro and
+    tacho counts, from the defaults; then the fitted model on the 8 V step (Fig. 19).
+    Measured: J_B -2.5 %, J_W +1.4 %, k_B -0.9 %, l -4 mm; k_W (2e-5) is below what the
+    data can see; validation fit 90.0 % on the lean rate (the gyro offset moves once the stalled
+    motors draw current) and 99.3 % on the wheel angle."""
+    step = cosim.run(SCENARIOS / "step_validation.yaml", tmp_path / "step", progress=False).csv
+    result = singletrack("identify", hanging, "--model", "greybox", "--input", "motor.U", "--every", 5,
+                         "--validation", step, "-o", tmp_path / "out")
+    assert result.returncode == 0, result.stderr
+    import re
+    import yaml
+    values = yaml.safe_load((tmp_path / "out" / "parameters.yaml").read_text())["components"]["body"]["parameters"]
     assert values["J_B"] == pytest.approx(0.0400, rel=0.05)
     assert values["J_W"] == pytest.approx(0.0092, rel=0.05)
     assert values["k_B"] == pytest.approx(0.4000, rel=0.05)
-    assert values["l"] == pytest.approx(0.109, abs=0.005)
-    assert all(errors[name] > 0 for name in ("J_B", "J_W", "k_B", "l"))
+    assert values["l_1"] == pytest.approx(0.109, abs=0.005)
+    fits = [float(f) for f in re.findall(r"fit (-?[0-9.]+) % \(lean rate\), (-?[0-9.]+) %", result.stdout)[0]]
+    assert fits[0] > 85.0 and fits[1] > 95.0, result.stdout
+    assert (tmp_path / "out" / "step_validation.png").stat().st_size > 5000

@@ -78,27 +78,50 @@ def _arx(args, folder):
 
 
 def _greybox(args, folder):
-    """Output error fit of body and motor to the voltage, gyro and tacho columns."""
-    from .greybox import NAMES, fit
+    """Output-error fit of body and motor to the voltage, gyro and tacho columns of the hanging
+    experiment; with --validation, the fitted model against a second recording (the step)."""
+    from .greybox import NAMES, Experiment, experiment_folder, fit
     _need(args, "input")
     gyro, tacho = args.output or "gyro.counts", args.tacho
-    data = load_columns(args.data, [args.input, gyro, tacho])
     every = max(1, args.every)
-    picked = {k: v[::every] for k, v in data.items()}
+    data = {k: v[::every] for k, v in load_columns(args.data, [args.input, gyro, tacho]).items()}
     initial = {"J_B": 0.04, "J_W": 0.0092, "k_B": 0.4, "k_W": 2.1756e-5, "l": 0.109}
-    result = fit(picked["time"], picked[args.input], picked[gyro], picked[tacho], initial,
-                 step=sample_period(picked["time"]))
+    with experiment_folder() as scratch:
+        experiment = Experiment(Path(scratch), data["time"], data[args.input], data[gyro], data[tacho])
+        result = fit(experiment, initial)
     parameters = {("l_1" if name == "l" else name): result.values[name] for name in NAMES}
     _write_parameters(folder, args.component, parameters)
-    plot_comparison(picked["time"],
+    plot_comparison(data["time"],
                     {"lean rate": {"gyro": result.measured["rate"], "fitted model": result.fitted["rate"]},
                      "wheel angle to body": {"tacho": result.measured["angle"], "fitted model": result.fitted["angle"]}},
                     {"lean rate": "rad/s", "wheel angle to body": "rad"}, folder / "greybox_fit.png",
                     title="Grey-box fit: the sensors against the co-simulated model")
     rows = [f"| {name} | {result.values[name]:.6g} | {result.standard_errors[name]:.2g} |" for name in NAMES]
-    return "\n".join([f"grey-box fit of {args.data} ({result.evaluations} co-simulations, residual rms "
-                      f"{result.rms_residual:.3g} of the signals' spread)", "| parameter | estimate | standard error |",
-                      "| --- | --- | --- |", *rows, f"written {folder / 'parameters.yaml'}"])
+    lines = [f"grey-box fit of {args.data} ({result.evaluations} co-simulations, residual rms "
+             f"{result.rms_residual:.3g} of the signals' spread)", "| parameter | estimate | standard error |",
+             "| --- | --- | --- |", *rows, f"written {folder / 'parameters.yaml'} and {folder / 'greybox_fit.png'}"]
+    if args.validation:
+        lines.append(_step_validation(args, folder, result.values, gyro, tacho))
+    return "\n".join(lines)
+
+
+def _step_validation(args, folder, values, gyro, tacho):
+    """The fitted model on the standing robot's step (Fig. 19): from rest upright, it falls."""
+    from .greybox import Experiment, experiment_folder
+    data = load_columns(args.validation, [args.input, gyro, tacho])
+    at_rest = data[args.input] == data[args.input][0]
+    offset = float(np.mean(data[gyro][: max(1, int(np.argmin(at_rest)) if not at_rest.all() else len(at_rest))]))
+    with experiment_folder() as scratch:
+        experiment = Experiment(Path(scratch), data["time"], data[args.input], data[gyro], data[tacho],
+                                phi0=0.0, ground_contact=True, offset=offset)
+        rate, angle = experiment.simulate(values)
+        fits = experiment.fit_percent(values)
+    plot_comparison(data["time"], {"lean rate": {"gyro": experiment.rate, "identified model": rate},
+                                   "wheel angle to body": {"tacho": experiment.angle, "identified model": angle}},
+                    {"lean rate": "rad/s", "wheel angle to body": "rad"}, folder / "step_validation.png",
+                    title="Validation on the 8 V step (Fig. 19)")
+    return (f"validation on {args.validation}: fit {fits['rate']:.1f} % (lean rate), {fits['angle']:.1f} % "
+            f"(wheel angle); written {folder / 'step_validation.png'}")
 
 
 def _pendulum(args, folder):
