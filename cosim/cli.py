@@ -107,6 +107,8 @@ def _parser():
     ident.add_argument("--output", help="output column (arx: e.g. body.omega_W; pendulum: the swing angle or rate; "
                                         "greybox: the gyro counts, default gyro.counts)")
     ident.add_argument("--orders", help="ARX orders na,nb,nk (default: chosen by AIC)")
+    ident.add_argument("--physical", help="arx: convert to J_B, J_W, k_B, l; the output measures "
+                                          "wheel-speed or gyro-counts")
     ident.add_argument("--split", type=float, default=0.7, help="share of the data for identification")
     ident.add_argument("--every", type=int, default=1, help="use every n-th sample")
     ident.add_argument("--g", type=float, default=9.8067, help="gravitational acceleration (pendulum)")

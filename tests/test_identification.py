@@ -52,6 +52,20 @@ def test_arx_fits_the_hanging_robot_on_validation_data(hanging, tmp_path, output
     assert (tmp_path / "arx_validation.png").stat().st_size > 5000
 
 
+def test_arx_of_the_hanging_robot_converts_to_its_physical_parameters(hanging, tmp_path):
+    """ARX(3,3,1) of the wheel speed at 10 ms, matched in frequency response by the hanging
+    robot's discretised physical model. Measured: J_B -0.5 %, J_W -0.6 %, k_B -2.2 %, l -1.2 mm."""
+    result = singletrack("identify", hanging, "--model", "arx", "--input", "motor.U", "--output", "body.omega_W",
+                         "--every", 10, "--orders", "3,3,1", "--physical", "wheel-speed", "-o", tmp_path)
+    assert result.returncode == 0, result.stderr
+    import yaml
+    values = yaml.safe_load((tmp_path / "parameters.yaml").read_text())["components"]["body"]["parameters"]
+    assert values["J_B"] == pytest.approx(0.0400, rel=0.02)
+    assert values["J_W"] == pytest.approx(0.0092, rel=0.02)
+    assert values["k_B"] == pytest.approx(0.4000, rel=0.05)
+    assert values["l_1"] == pytest.approx(0.109, abs=0.002)
+
+
 def test_centre_of_gravity_from_a_free_swing(tmp_path):
     """True l = 0.109 m. The physical pendulum recovers it within 1 mm from the noisy gyro;
     eq. 37's point-mass formula gives J_B / (m l) = 0.175 m, because Table 4's J_B = 0.04 kg m2 is

@@ -70,11 +70,22 @@ def _arx(args, folder):
               "fit_simulated_percent": fit_sim, "fit_one_step_percent": fit_pred,
               "aic": model.aic(split), "identification_samples": split,
               "validation_samples": len(y) - split}
-    (folder / "arx.json").write_text(json.dumps(result, indent=2) + "\n")
-    return (f"ARX({model.na},{model.nb},{model.nk}) of {args.output} from {args.input}, T = {period:g} s\n"
+    text = (f"ARX({model.na},{model.nb},{model.nk}) of {args.output} from {args.input}, T = {period:g} s\n"
             f"  a = {np.array2string(model.a, precision=6)}\n  b = {np.array2string(model.b, precision=6)}\n"
             f"  validation fit: {fit_sim:.2f} % simulated, {fit_pred:.2f} % one step ahead\n"
             f"  written {folder / 'arx.json'} and {folder / 'arx_validation.png'}")
+    if args.physical:
+        from .convert import arx_to_physical
+        physical_values = arx_to_physical(model, args.physical,
+                                          {"J_B": 0.04, "J_W": 0.0092, "k_B": 0.4, "l": 0.109})
+        result["physical"] = physical_values
+        _write_parameters(folder, args.component, {("l_1" if k == "l" else k): v for k, v in physical_values.items()
+                                                   if k != "relative_misfit"})
+        text += ("\n  as the hanging robot's physical model (" + args.physical + "): " +
+                 ", ".join(f"{k} = {v:.5g}" for k, v in physical_values.items()) +
+                 f"\n  written {folder / 'parameters.yaml'}")
+    (folder / "arx.json").write_text(json.dumps(result, indent=2) + "\n")
+    return text
 
 
 def _greybox(args, folder):
