@@ -118,6 +118,11 @@ def _parser():
     ident.add_argument("-o", "--output-folder", dest="output_dir", type=Path, help="report folder")
     ident.set_defaults(command=_identify)
 
+    export = commands.add_parser("export-ssp", help="write a scenario as an SSP 1.0 package")
+    export.add_argument("scenario", type=Path)
+    export.add_argument("-o", "--output", type=Path, required=True, help="the .ssp file to write")
+    export.set_defaults(command=_export_ssp)
+
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
     sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -173,6 +178,12 @@ def _identify(args) -> int:
     return run_identify(args)
 
 
+def _export_ssp(args) -> int:
+    from .ssp import export_ssp
+    print(export_ssp(args.scenario, args.output))
+    return 0
+
+
 def _run(args) -> int:
     if args.scenario is None:
         print(f"Shipped scenarios ({SHIPPED_SCENARIOS}):")
@@ -205,7 +216,8 @@ def _assignment(text):
 
 
 def _validate(args) -> int:
-    system = build_system(load_scenario(args.scenario))
+    from .ssp import scenario_file
+    system = build_system(load_scenario(scenario_file(args.scenario)))
     for warning in system.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     print(f"{args.scenario}: valid; {len(system.components)} components, {len(system.connections)} "

@@ -73,7 +73,8 @@ def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: fl
         if overrides:
             raise UserError("pass overrides with a scenario path, not a loaded Scenario")
     else:
-        scenario = load_scenario(scenario, overrides)
+        from .ssp import scenario_file  # an .ssp or .ssd package runs as a scenario
+        scenario = load_scenario(scenario_file(scenario), overrides)
     values = {tuple(key.split(".", 1)): value for key, value in (set_values or {}).items()}
     system = build_system(scenario, values)
     folder = Path(out_dir) if out_dir else Path("results") / scenario.path.stem

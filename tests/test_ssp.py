@@ -1,0 +1,64 @@
+"""SSP 1.0 exchange: export validates against the schema, a package runs as a scenario with the
+original's results, and fmpy's own SSP simulator agrees with our master."""
+
+import subprocess
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import read_ssd, read_ssv
+
+import cosim
+from conftest import console_script, cosim_root
+from cosim.scenario import ScenarioError
+from cosim.ssp import export_ssp
+
+SCENARIOS = cosim_root() / "scenarios"
+
+
+def test_export_validates_and_round_trips(tmp_path):
+    package = export_ssp(SCENARIOS / "identification_hanging.yaml", tmp_path / "system.ssp")
+    ssd = read_ssd(str(package), validate=True)
+    assert [e.name for e in ssd.system.elements] == ["body", "motor", "gyro", "encoder"]
+    transformed = [c for c in ssd.system.connections if c.startConnector == "i"]
+    assert len(ssd.system.connections) == 5 and transformed
+    with zipfile.ZipFile(package) as archive:
+        assert "resources/body.fmu" in archive.namelist() and "resources/parameters.ssv" in archive.namelist()
+        assert b"<ssc:LinearTransformation factor=\"2.0\"" in archive.read("SystemStructure.ssd")
+    original = cosim.run(SCENARIOS / "identification_hanging.yaml", tmp_path / "a", progress=False,
+                         stop_time=2.0).data
+    imported = cosim.run(package, tmp_path / "b", progress=False, stop_time=2.0).data
+    for column in ("body.phi_B", "body.omega_W", "gyro.counts", "encoder.count"):
+        np.testing.assert_array_equal(imported[column], original[column])
+
+
+def test_fmpy_ssp_agrees_with_our_master(tmp_path):
+    """fmpy.ssp steps every FMU, then copies outputs to inputs, and labels a step's row with its
+    start time: its rows are ours one step later. It ignores the SSD's parameter bindings, so
+    the .ssv is passed to it, with its Boolean literals made Booleans (fmpy 0.3 sets a Boolean
+    to `value != 0.0`, which is true for the string 'false')."""
+    package = export_ssp(SCENARIOS / "pendulum_swing.yaml", tmp_path / "swing.ssp")
+    parameters = read_ssv(str(package), resource="resources/parameters.ssv")
+    for parameter in parameters.parameters:
+        if parameter.type == "Boolean":
+            parameter.value = parameter.value == "true"
+    theirs = simulate_ssp(str(package), stop_time=1.0, step_size=1e-3, parameter_set=parameters)
+    ours = cosim.run(package, tmp_path / "ours", progress=False, stop_time=1.0, algorithm="jacobi").data
+    n = len(theirs)
+    np.testing.assert_allclose(theirs["body.phi_B"], ours["body.phi_B"][1:n + 1], rtol=0, atol=1e-12)
+    assert np.array_equal(theirs["gyro.counts"], ours["gyro.counts"][1:n + 1])
+
+
+def test_a_broken_package_is_refused(tmp_path):
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(bad, "w") as archive:
+        archive.writestr("SystemStructure.ssd", "<ssd:SystemStructureDescription xmlns:ssd="
+                                                "'http://ssp-standard.org/SSP1/SystemStructureDescription'/>")
+    with pytest.raises(ScenarioError, match="does not follow the SSP 1.0 schema"):
+        cosim.run(bad, tmp_path / "out")
+    (tmp_path / "not.ssp").write_text("plain text")
+    result = subprocess.run([console_script("singletrack"), "run", str(tmp_path / "not.ssp")], capture_output=True,
+                            text=True, timeout=120)
+    assert result.returncode == 1 and "not an SSP package" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
