@@ -4,8 +4,9 @@ back as a scenario.
 The package holds ``SystemStructure.ssd`` (the components with their typed connectors:
 every output and the connected inputs,
 the connections with their linear transformations, the default experiment),
-``resources/<component>.fmu`` and ``resources/parameters.ssv`` (every parameter and start
-value, named ``component.variable``). What SSP 1.0 cannot say (the communication step, the
+``resources/<component>.fmu`` and ``resources/<component>.ssv`` (the component's parameters
+and start values, bound to it; every set is named ``initial``, the name other tools, e.g.
+ecos, are told to initialise with). What SSP 1.0 cannot say (the communication step, the
 algorithm, step multiples, signals, events, what to record and plot) travels in an
 annotation of type ``org.singletrack.scenario`` that other tools ignore.
 """
@@ -40,9 +41,6 @@ def export_ssp(scenario_path, target: Path) -> Path:
     root = ET.Element(f"{{{SSD}}}SystemStructureDescription", {"version": "1.0", "name": scenario.path.stem})
     top = ET.SubElement(root, f"{{{SSD}}}System", {"name": scenario.path.stem,
                                                     "description": scenario.description or scenario.path.stem})
-    bindings = ET.SubElement(top, f"{{{SSD}}}ParameterBindings")
-    ET.SubElement(bindings, f"{{{SSD}}}ParameterBinding", {"type": "application/x-ssp-parameter-set",
-                                                          "source": "resources/parameters.ssv"})
     elements = ET.SubElement(top, f"{{{SSD}}}Elements")
     units = set()
     connected = {c.target for c in system.connections}
@@ -60,6 +58,10 @@ def export_ssp(scenario_path, target: Path) -> Path:
             if unit and variable.type == "Real":
                 typed.set("unit", unit)
                 units.add(unit)
+        if component.start_values:
+            bindings = ET.SubElement(element, f"{{{SSD}}}ParameterBindings")
+            ET.SubElement(bindings, f"{{{SSD}}}ParameterBinding", {"type": "application/x-ssp-parameter-set",
+                                                                  "source": f"resources/{name}.ssv"})
     if system.connections:
         connections = ET.SubElement(top, f"{{{SSD}}}Connections")
         for c in system.connections:
@@ -80,9 +82,10 @@ def export_ssp(scenario_path, target: Path) -> Path:
         target.parent.mkdir(parents=True, exist_ok=True)
         with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.writestr("SystemStructure.ssd", ET.tostring(root, xml_declaration=True, encoding="UTF-8"))
-            archive.writestr("resources/parameters.ssv", _parameter_set(system))
             for name, component in system.components.items():
                 archive.write(component.path, f"resources/{name}.fmu")
+                if component.start_values:
+                    archive.writestr(f"resources/{name}.ssv", _parameter_set(component))
     except OSError as error:
         raise UserError(f"cannot write {target}: {error.strerror}; pick a folder you can write to") from None
     return target
@@ -106,16 +109,16 @@ def _units(root, system, names):
     root.append(units)
 
 
-def _parameter_set(system) -> bytes:
-    root = ET.Element(f"{{{SSV}}}ParameterSet", {"version": "1.0", "name": "parameters"})
+def _parameter_set(component) -> bytes:
+    """One component's parameters and start values, named relative to it."""
+    root = ET.Element(f"{{{SSV}}}ParameterSet", {"version": "1.0", "name": "initial"})
     parameters = ET.SubElement(root, f"{{{SSV}}}Parameters")
-    for name, component in system.components.items():
-        for variable, value in component.start_values.items():
-            kind = component.variables[variable].type
-            parameter = ET.SubElement(parameters, f"{{{SSV}}}Parameter", {"name": f"{name}.{variable}"})
-            tag = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}[kind]
-            text = str(value).lower() if kind == "Boolean" else repr(value)
-            ET.SubElement(parameter, f"{{{SSV}}}{tag}", {"value": text})
+    for variable, value in component.start_values.items():
+        kind = component.variables[variable].type
+        parameter = ET.SubElement(parameters, f"{{{SSV}}}Parameter", {"name": variable})
+        tag = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}[kind]
+        text = str(value).lower() if kind == "Boolean" else repr(value)
+        ET.SubElement(parameter, f"{{{SSV}}}{tag}", {"value": text})
     return ET.tostring(root, xml_declaration=True, encoding="UTF-8")
 
 
@@ -165,6 +168,10 @@ def _scenario_from_ssd(ssd: Path, folder: Path) -> Path:
     for element in system.findall("ssd:Elements/ssd:Component", ns):
         source = element.get("source")
         components[element.get("name")] = {"fmu": str((folder / source).resolve())}
+    for element in system.findall("ssd:Elements/ssd:Component", ns):
+        for binding in element.findall("ssd:ParameterBindings/ssd:ParameterBinding", ns):
+            if binding.get("source"):
+                _apply_parameters(folder / binding.get("source"), components, element.get("name"))
     for binding in system.findall("ssd:ParameterBindings/ssd:ParameterBinding", ns):
         if binding.get("source"):
             _apply_parameters(folder / binding.get("source"), components)
@@ -194,13 +201,17 @@ def _scenario_from_ssd(ssd: Path, folder: Path) -> Path:
     return scenario
 
 
-def _apply_parameters(ssv: Path, components: dict):
-    """Parameters and start values from an .ssv, sorted into each component's sections."""
+def _apply_parameters(ssv: Path, components: dict, owner: str | None = None):
+    """Parameters and start values from an .ssv, sorted into each component's sections; names
+    are relative to ``owner`` (a component's binding) or ``component.variable`` (the system's)."""
     from fmpy import read_model_description
     ns = {"ssv": SSV}
     parameter_names = {}
     for parameter in ET.parse(ssv).getroot().findall("ssv:Parameters/ssv:Parameter", ns):
-        component, _, variable = parameter.get("name").partition(".")
+        if owner:
+            component, variable = owner, parameter.get("name")
+        else:
+            component, _, variable = parameter.get("name").partition(".")
         if component not in components:
             raise ScenarioError(f"{ssv}: parameter {parameter.get('name')} names no component of the system")
         value_element = parameter[0]

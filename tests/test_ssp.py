@@ -24,7 +24,7 @@ def test_export_validates_and_round_trips(tmp_path):
     transformed = [c for c in ssd.system.connections if c.startConnector == "i"]
     assert len(ssd.system.connections) == 5 and transformed
     with zipfile.ZipFile(package) as archive:
-        assert "resources/body.fmu" in archive.namelist() and "resources/parameters.ssv" in archive.namelist()
+        assert "resources/body.fmu" in archive.namelist() and "resources/body.ssv" in archive.namelist()
         assert b"<ssc:LinearTransformation factor=\"2.0\"" in archive.read("SystemStructure.ssd")
     original = cosim.run(SCENARIOS / "identification_hanging.yaml", tmp_path / "a", progress=False,
                          stop_time=2.0).data
@@ -36,10 +36,15 @@ def test_export_validates_and_round_trips(tmp_path):
 def test_fmpy_ssp_agrees_with_our_master(tmp_path):
     """fmpy.ssp steps every FMU, then copies outputs to inputs, and labels a step's row with its
     start time: its rows are ours one step later. It ignores the SSD's parameter bindings, so
-    the .ssv is passed to it, with its Boolean literals made Booleans (fmpy 0.3 sets a Boolean
-    to `value != 0.0`, which is true for the string 'false')."""
+    the components' .ssv are passed to it, named from the system and with Boolean literals made
+    Booleans (fmpy 0.3 sets a Boolean to `value != 0.0`, which is true for the string 'false')."""
     package = export_ssp(SCENARIOS / "pendulum_swing.yaml", tmp_path / "swing.ssp")
-    parameters = read_ssv(str(package), resource="resources/parameters.ssv")
+    parameters = read_ssv(str(package), resource="resources/body.ssv")
+    for parameter in parameters.parameters:
+        parameter.name = "body." + parameter.name  # simulate_ssp wants names from the system
+    for parameter in read_ssv(str(package), resource="resources/gyro.ssv").parameters:
+        parameter.name = "gyro." + parameter.name
+        parameters.parameters.append(parameter)
     for parameter in parameters.parameters:
         if parameter.type == "Boolean":
             parameter.value = parameter.value == "true"
@@ -62,3 +67,19 @@ def test_a_broken_package_is_refused(tmp_path):
                             text=True, timeout=120)
     assert result.returncode == 1 and "not an SSP package" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_ecos_runs_our_package_like_our_master(tmp_path):
+    """ecos (ecospy), an independent C++ engine, loads the package, hosts our pythonfmu FMUs and
+    initialises them from the component-bound parameter sets named 'initial'."""
+    from ecospy import EcosSimulation
+    package = export_ssp(SCENARIOS / "pendulum_swing.yaml", tmp_path / "swing.ssp")
+    ours = cosim.run(package, tmp_path / "ours", progress=False, stop_time=1.0, algorithm="jacobi").data
+    angles = []
+    with EcosSimulation(ssp_path=str(package), step_size=1e-3) as simulation:
+        assert simulation.init(parameter_set="initial")
+        for _ in range(1000):
+            simulation.step()
+            angles.append(simulation.get_real("body::phi_B"))
+        simulation.terminate()
+    np.testing.assert_allclose(angles, ours["body.phi_B"][1:1001], rtol=0, atol=1e-12)
