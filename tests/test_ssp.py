@@ -1,6 +1,7 @@
 """SSP 1.0 exchange: export validates against the schema, a package runs as a scenario with the
 original's results, and fmpy's own SSP simulator agrees with our master."""
 
+import math
 import subprocess
 import zipfile
 
@@ -83,3 +84,23 @@ def test_ecos_runs_our_package_like_our_master(tmp_path):
             angles.append(simulation.get_real("body::phi_B"))
         simulation.terminate()
     np.testing.assert_allclose(angles, ours["body.phi_B"][1:1001], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["ReactionWheelBody", "DCMotor", "GyroSensor", "PlanarKinematics"])
+def test_our_fmus_run_standalone_in_ecos(fmu_dir, name):
+    from ecospy import EcosSimulation, EcosSimulationStructure
+    structure = EcosSimulationStructure()
+    structure.add_model("unit", str(fmu_dir / f"{name}.fmu"))
+    start = {"ReactionWheelBody": {"unit::phi_B": 0.05}, "DCMotor": {"unit::U": 6.0},
+             "GyroSensor": {"unit::noise_std": 0.0, "unit::bias_random_walk": 0.0},
+             "PlanarKinematics": {"unit::v_cmd": 1.0, "unit::alpha": 0.1, "unit::alpha_cmd": 0.1}}[name]
+    structure.add_parameter_set("initial", start)
+    with EcosSimulation(structure=structure, step_size=1e-3) as simulation:
+        assert simulation.init(parameter_set="initial")
+        simulation.step(200)
+        probe = {"ReactionWheelBody": ("unit::phi_B", lambda v: v > 0.05),
+                 "DCMotor": ("unit::tau", lambda v: v == pytest.approx(0.4952 * 6 / 5.2628)),
+                 "GyroSensor": ("unit::offset_actual", lambda v: v == 595.0),
+                 "PlanarKinematics": ("unit::theta", lambda v: v == pytest.approx(0.2 * math.tan(0.1) / 0.25))}[name]
+        assert probe[1](simulation.get_real(probe[0]))
+        simulation.terminate()
