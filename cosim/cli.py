@@ -123,6 +123,19 @@ def _parser():
     export.add_argument("-o", "--output", type=Path, required=True, help="the .ssp file to write")
     export.set_defaults(command=_export_ssp)
 
+    sweep = commands.add_parser("sweep", help="run a scenario over a grid or a Monte-Carlo sample, on Dask")
+    sweep.add_argument("scenario", type=Path)
+    sweep.add_argument("--grid", action="append", default=[], metavar="COMPONENT.VARIABLE=V1,V2,...")
+    sweep.add_argument("--samples", type=int, help="Monte-Carlo: the number of runs")
+    sweep.add_argument("--vary", action="append", default=[], metavar="COMPONENT.VARIABLE=normal:MEAN,STD",
+                       help="Monte-Carlo distribution (normal:MEAN,STD or uniform:LOW,HIGH)")
+    sweep.add_argument("--seed", type=int, default=1)
+    sweep.add_argument("--figure", required=True, help="KIND:COMPONENT.VARIABLE, KIND peak, max, min, final or rms")
+    sweep.add_argument("--scheduler", help="address of a Dask scheduler (default: a local cluster)")
+    sweep.add_argument("--serial", action="store_true", help="run in this process, without Dask")
+    sweep.add_argument("-o", "--output", type=Path, help="result folder (default: results/sweep_SCENARIO)")
+    sweep.set_defaults(command=_sweep)
+
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
     sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -181,6 +194,21 @@ def _identify(args) -> int:
 def _export_ssp(args) -> int:
     from .ssp import export_ssp
     print(export_ssp(args.scenario, args.output))
+    return 0
+
+
+def _sweep(args) -> int:
+    from .sweep import grid_points, parse_figure, plot_sweep, run_sweep, sample_points
+    figure = parse_figure(args.figure)
+    points = sample_points(args.samples, args.vary, args.seed) if args.samples else grid_points(args.grid)
+    folder = args.output or Path("results") / f"sweep_{args.scenario.stem}"
+    rows = run_sweep(args.scenario, points, figure, folder, args.scheduler, args.serial)
+    names = list(points[0])
+    plot_sweep(rows, names, figure, folder / "sweep.png", monte_carlo=bool(args.samples))
+    failed = [r for r in rows if r["status"] != "ok"]
+    for row in failed:
+        print(f"failed: {', '.join(f'{n}={row[n]}' for n in names)}: {row['error']}", file=sys.stderr)
+    print(f"{len(rows) - len(failed)} runs done, {len(failed)} failed; {folder / 'sweep.csv'}, {folder / 'sweep.png'}")
     return 0
 
 

@@ -1,0 +1,178 @@
+"""Parameter sweeps: one scenario run for every point of a grid or of a Monte-Carlo sample,
+a figure taken from each run, the runs spread over a Dask cluster.
+
+A point sets start values (``component.variable``); a figure is ``KIND:component.variable``
+with KIND one of peak (max |x|), max, min, final, rms. Results go to ``sweep.csv`` as they
+arrive, so a sweep that stops keeps what finished, and a re-run skips the points already there.
+"""
+
+import csv
+import itertools
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .errors import UserError
+from .observer import Progress
+
+FIGURES = {"peak": lambda x: float(np.max(np.abs(x))), "max": lambda x: float(np.max(x)),
+           "min": lambda x: float(np.min(x)), "final": lambda x: float(x[-1]),
+           "rms": lambda x: float(np.sqrt(np.mean(np.square(x))))}
+
+
+def grid_points(specs: list[str]) -> list[dict]:
+    """``comp.var=v1,v2,...`` for each axis: the cartesian product."""
+    axes = []
+    for spec in specs:
+        name, sep, values = spec.partition("=")
+        if not sep or "." not in name:
+            raise UserError(f"--grid {spec}: write COMPONENT.VARIABLE=V1,V2,..., e.g. body.l_2=0,0.05,0.1")
+        try:
+            numbers = [float(v) for v in values.split(",") if v.strip()]
+        except ValueError:
+            raise UserError(f"--grid {spec}: the values must be numbers") from None
+        if not numbers:
+            raise UserError(f"--grid {spec}: the grid is empty; give at least one value")
+        axes.append([(name.strip(), v) for v in numbers])
+    if not axes:
+        raise UserError("the sweep is empty: give --grid COMPONENT.VARIABLE=V1,V2,... or --samples with --vary")
+    return [dict(combination) for combination in itertools.product(*axes)]
+
+
+def sample_points(count: int, specs: list[str], seed: int) -> list[dict]:
+    """``count`` draws; each spec ``comp.var=normal:mean,std`` or ``comp.var=uniform:low,high``."""
+    if count < 1:
+        raise UserError(f"--samples {count}: give at least one sample")
+    if not specs:
+        raise UserError("--samples needs --vary COMPONENT.VARIABLE=normal:MEAN,STD (or uniform:LOW,HIGH)")
+    rng = np.random.default_rng(seed)
+    draws = {}
+    for spec in specs:
+        name, _, law = spec.partition("=")
+        kind, _, arguments = law.partition(":")
+        try:
+            a, b = (float(v) for v in arguments.split(","))
+        except ValueError:
+            raise UserError(f"--vary {spec}: write normal:MEAN,STD or uniform:LOW,HIGH") from None
+        if kind == "normal":
+            draws[name.strip()] = rng.normal(a, b, count)
+        elif kind == "uniform":
+            draws[name.strip()] = rng.uniform(a, b, count)
+        else:
+            raise UserError(f"--vary {spec}: the distribution must be normal or uniform")
+    return [{name: float(values[i]) for name, values in draws.items()} for i in range(count)]
+
+
+def parse_figure(text: str):
+    kind, _, variable = text.partition(":")
+    if kind not in FIGURES or "." not in variable:
+        raise UserError(f"--figure {text}: write KIND:COMPONENT.VARIABLE with KIND one of {', '.join(FIGURES)}")
+    return kind, variable
+
+
+def run_point(scenario: str, point: dict, figure: tuple, folder: str) -> dict:
+    """One run (in a worker): the point, its figure, and whether it succeeded."""
+    from . import run
+    kind, variable = figure
+    try:
+        results = run(scenario, folder, set_values=point, progress=False, plots=False)
+        value = FIGURES[kind](results[variable])
+        return {**point, "figure": value, "status": "ok", "error": ""}
+    except Exception as error:  # noqa: BLE001 (a failed run is reported, the sweep goes on)
+        return {**point, "figure": math.nan, "status": "failed", "error": str(error)}
+
+
+def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, scheduler: str | None = None,
+              serial: bool = False, progress: bool | None = None) -> list[dict]:
+    """Run every point not yet in ``out_dir/sweep.csv``; returns all rows (earlier ones too)."""
+    from .scenario import load_scenario
+    from .ssp import scenario_file
+    from .system import build_system
+    scenario = Path(scenario)
+    build_system(load_scenario(scenario_file(scenario)), {tuple(k.split(".", 1)): v for k, v in points[0].items()})
+    out_dir.mkdir(parents=True, exist_ok=True)
+    table = out_dir / "sweep.csv"
+    names = list(points[0])
+    done = _read_done(table, names)
+    todo = [p for p in points if _key(p, names) not in done]
+    rows = list(done.values())
+    new_file = not table.exists()
+    with table.open("a", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=names + ["figure", "status", "error"])
+        if new_file:
+            writer.writeheader()
+        bar = Progress(len(todo), progress)
+        for index, row in enumerate(_execute(str(scenario), todo, figure, out_dir, scheduler, serial)):
+            writer.writerow(row)
+            handle.flush()
+            rows.append(row)
+            bar.update(index + 1, index + 1)
+        bar.close()
+    return rows
+
+
+def plot_sweep(rows: list[dict], names: list, figure: tuple, path: Path, monte_carlo: bool):
+    """The figure against the first swept variable (a grid) or its histogram (Monte-Carlo)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    values = [float(r["figure"]) for r in rows if r["status"] == "ok"]
+    fig, axis = plt.subplots(figsize=(7, 4))
+    label = f"{figure[0]} of {figure[1]}"
+    if monte_carlo:
+        axis.hist(values, bins=max(5, int(math.sqrt(len(values)))))
+        axis.set_xlabel(label)
+        axis.set_ylabel("runs")
+    else:
+        ok = sorted((float(r[names[0]]), float(r["figure"])) for r in rows if r["status"] == "ok")
+        axis.plot([x for x, _ in ok], [y for _, y in ok], "o-")
+        axis.set_xlabel(names[0])
+        axis.set_ylabel(label)
+    axis.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _execute(scenario, points, figure, out_dir, scheduler, serial):
+    """Yield finished rows, from a Dask cluster (local unless ``scheduler``) or in this process."""
+    folders = [str(out_dir / "runs" / f"run_{i:05d}") for i in range(len(points))]
+    if serial or not points:
+        for point, folder in zip(points, folders):
+            yield run_point(scenario, point, figure, folder)
+        return
+    from distributed import Client, LocalCluster, as_completed
+    try:
+        if scheduler:
+            client = Client(scheduler, timeout="5s")
+            cluster = None
+        else:
+            cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+            client = Client(cluster)
+    except (OSError, TimeoutError) as error:
+        raise UserError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({error}); check the "
+                        f"address (e.g. tcp://host:8786) or leave it out for a local cluster") from None
+    try:
+        futures = [client.submit(run_point, scenario, p, figure, f, pure=False) for p, f in zip(points, folders)]
+        for future in as_completed(futures):
+            yield future.result()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _key(point, names):
+    return tuple(round(float(point[n]), 12) for n in names)
+
+
+def _read_done(table: Path, names) -> dict:
+    if not table.exists():
+        return {}
+    done = {}
+    with table.open(newline="") as handle:
+        for row in csv.DictReader(handle):
+            if row.get("status") == "ok" and all(n in row for n in names):
+                done[_key(row, names)] = row
+    return done

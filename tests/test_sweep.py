@@ -1,0 +1,63 @@
+"""Parameter sweeps on a local Dask cluster: figures against closed forms, failures reported,
+finished points skipped on a re-run, bad input refused."""
+
+import csv
+import subprocess
+
+import pytest
+
+from conftest import console_script, write_scenario
+from cosim.errors import UserError
+from cosim.scenario import ScenarioError
+from cosim.sweep import grid_points, parse_figure, run_sweep, sample_points
+
+MOTOR = """components:
+  motor: {fmu: DCMotor, start: {U: 1.0, omega: 0.0}}
+experiment: {stop: 0.02, step: 0.001}
+record: {variables: [motor.tau]}
+"""
+
+
+def test_grid_sweep_on_dask_matches_the_closed_form(tmp_path):
+    scenario = write_scenario(tmp_path, MOTOR)
+    points = grid_points(["motor.U=1,2,4", "motor.R=5,10"]) + [{"motor.U": 3.0, "motor.R": -1.0}]
+    rows = run_sweep(scenario, points, parse_figure("final:motor.tau"), tmp_path / "out")
+    ok = [r for r in rows if r["status"] == "ok"]
+    assert len(ok) == 6
+    for row in ok:
+        assert row["figure"] == pytest.approx(0.4952 * row["motor.U"] / row["motor.R"], rel=1e-12)
+    failed = [r for r in rows if r["status"] == "failed"]
+    assert len(failed) == 1 and "parameter R = -1.0 Ohm is out of range" in failed[0]["error"]
+    with (tmp_path / "out" / "sweep.csv").open() as handle:
+        assert len(list(csv.DictReader(handle))) == 7
+
+
+def test_a_rerun_skips_finished_points(tmp_path):
+    scenario = write_scenario(tmp_path, MOTOR)
+    points = grid_points(["motor.U=1,2"])
+    run_sweep(scenario, points, parse_figure("final:motor.tau"), tmp_path / "out", serial=True)
+    again = run_sweep(scenario, points + [{"motor.U": 3.0}], parse_figure("final:motor.tau"), tmp_path / "out",
+                      serial=True)
+    assert len(again) == 3
+    with (tmp_path / "out" / "sweep.csv").open() as handle:
+        assert [float(r["motor.U"]) for r in csv.DictReader(handle)] == [1.0, 2.0, 3.0]
+
+
+def test_monte_carlo_points_repeat_with_the_seed():
+    first = sample_points(20, ["motor.R=normal:5.26,0.1", "motor.k_e=uniform:0.45,0.55"], seed=3)
+    assert first == sample_points(20, ["motor.R=normal:5.26,0.1", "motor.k_e=uniform:0.45,0.55"], seed=3)
+    assert first != sample_points(20, ["motor.R=normal:5.26,0.1", "motor.k_e=uniform:0.45,0.55"], seed=4)
+    assert all(0.45 <= p["motor.k_e"] <= 0.55 for p in first)
+
+
+def test_bad_sweeps(tmp_path):
+    scenario = write_scenario(tmp_path, MOTOR)
+    with pytest.raises(UserError, match="the grid is empty"):
+        grid_points(["motor.U="])
+    with pytest.raises(ScenarioError, match="has no variable 'Rx'"):
+        run_sweep(scenario, [{"motor.Rx": 1.0}], parse_figure("final:motor.tau"), tmp_path / "out")
+    result = subprocess.run([console_script("singletrack"), "sweep", str(scenario), "--grid", "motor.U=1,2",
+                             "--figure", "final:motor.tau", "--scheduler", "tcp://127.0.0.1:9",
+                             "-o", str(tmp_path / "s")], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1 and "cannot reach the Dask scheduler" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
