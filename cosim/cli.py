@@ -136,6 +136,20 @@ def _parser():
     sweep.add_argument("-o", "--output", type=Path, help="result folder (default: results/sweep_SCENARIO)")
     sweep.set_defaults(command=_sweep)
 
+    twin = commands.add_parser("twin", help="serve a simulated NXT brick (nxt-server protocol) on 127.0.0.1")
+    twin.add_argument("--port", type=int, default=2727)
+    twin.add_argument("--link", choices=["usb", "bluetooth"], default="usb")
+    twin.add_argument("--latency", type=float, help="s per request (default: 0.012 usb, 0.030 bluetooth)")
+    twin.add_argument("--jitter", type=float, default=0.003, help="s, uniform on top of the latency")
+    twin.add_argument("--drop-at", type=float, help="s after the first request: the link goes dead")
+    twin.add_argument("--release-at", type=float, default=5.0, help="s the stand holds the body (calibration)")
+    twin.add_argument("--phi0", type=float, default=0.0, help="lean on the stand, rad")
+    twin.add_argument("--gyro-offset", type=float, default=595.0)
+    twin.add_argument("--gyro-noise", type=float, default=0.6)
+    twin.add_argument("--gyro-drift", type=float, default=0.02)
+    twin.add_argument("--battery", type=float, default=8.2, help="unloaded battery voltage, V")
+    twin.set_defaults(command=_twin)
+
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
     sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -210,6 +224,27 @@ def _sweep(args) -> int:
         print(f"failed: {', '.join(f'{n}={row[n]}' for n in names)}: {row['error']}", file=sys.stderr)
     print(f"{len(rows) - len(failed)} runs done, {len(failed)} failed; {folder / 'sweep.csv'}, {folder / 'sweep.png'}")
     return 0
+
+
+def _twin(args) -> int:
+    import time
+    from hil.twin import Twin, TwinSettings
+    latency = args.latency if args.latency is not None else (0.012 if args.link == "usb" else 0.030)
+    settings = TwinSettings(port=args.port, link=args.link, latency=latency, jitter=args.jitter,
+                            drop_at=args.drop_at, release_at=args.release_at, phi0=args.phi0,
+                            battery=args.battery, gyro_offset=args.gyro_offset, gyro_noise=args.gyro_noise,
+                            gyro_drift=args.gyro_drift)
+    try:
+        twin = Twin(settings).start()
+    except OSError as error:
+        raise UserError(str(error)) from None
+    print(f"simulated NXT brick on 127.0.0.1:{twin.port} ({args.link}, {1000 * latency:g} ms per request); "
+          f"Ctrl-C stops it", flush=True)
+    try:
+        while True:
+            time.sleep(1.0)
+    finally:
+        twin.stop()
 
 
 def _run(args) -> int:

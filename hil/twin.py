@@ -1,0 +1,236 @@
+"""A simulated NXT brick: the robot's physics behind the protocol nxt-python speaks.
+
+It serves nxt-server's socket protocol on 127.0.0.1 (raw NXT telegrams, one per message;
+0x98 asks the link type, 0x99 closes), so the real nxt-python client connects to it
+unchanged (``nxt.locator.find(backends=["socket"], server_port=...)``). Behind it the
+plant FMUs run in real time: the reaction-wheel body, the two wheel motors on ports A and
+B (geared together: the mean of their powers drives them), the HiTechnic gyro on sensor
+port 1 (analog, raw counts) and the wheel motor's tachometer. Port C (the drive motor)
+only draws current. Power p on a motor is the voltage p/100 of the battery's, which sags
+with the current drawn.
+
+Direct commands: set/get output state, set input mode, get input values, reset motor
+position, battery level, keep alive, play tone; system: device info, versions. Anything
+else is answered with the NXT's status 0xBE (unknown opcode); a short telegram with 0xBF
+(insane packet); a port out of range with 0xF0 (bad input or output).
+"""
+
+import random
+import socket
+import struct
+import threading
+import time
+from dataclasses import dataclass
+
+from cosim.slave import FmuSlave
+from fmus.build import fmu_path
+
+UNKNOWN_OPCODE, INSANE_PACKET, BAD_PORT = 0xBE, 0xBF, 0xF0
+STEP = 1e-3  # s, the plant's step
+
+
+@dataclass
+class TwinSettings:
+    port: int = 2727
+    link: str = "usb"  # what 0x98 answers; nxt-python reports the link as "ip" + this
+    latency: float = 0.012  # s per request (USB 10-20 ms, Bluetooth about 30 ms)
+    jitter: float = 0.003  # s, uniform on top
+    drop_at: float | None = None  # s after the first connection: the link goes dead
+    release_at: float = 5.0  # s: a stand holds the body still until then (gyro calibration)
+    phi0: float = 0.0  # rad, the lean on the stand
+    battery: float = 8.2  # V, unloaded
+    internal_resistance: float = 0.5  # Ohm: the battery's sag per ampere
+    gyro_offset: float = 595.0
+    gyro_noise: float = 0.6
+    gyro_drift: float = 0.02
+    seed: int = 1
+
+
+class Plant:
+    """The robot's FMUs, advanced with the wall clock by a thread."""
+
+    def __init__(self, settings: TwinSettings):
+        self.settings = settings
+        self.lock = threading.Lock()
+        self.body = FmuSlave(fmu_path("ReactionWheelBody"), "twin_body").initialize(
+            start_values={"phi_B": settings.phi0, "held": settings.release_at > 0})
+        self.motor = FmuSlave(fmu_path("DCMotor"), "twin_motor").initialize(
+            start_values={"n_motors": 2, "current_limit": True, "I_max": 0.6906})
+        self.gyro = FmuSlave(fmu_path("GyroSensor"), "twin_gyro").initialize(start_values={
+            "offset": settings.gyro_offset, "noise_std": settings.gyro_noise,
+            "bias_random_walk": settings.gyro_drift, "seed": settings.seed})
+        self.encoder = FmuSlave(fmu_path("Encoder"), "twin_encoder").initialize()
+        self.power = {0: 0, 1: 0, 2: 0}  # ports A, B, C: -100..100
+        self.tacho_zero = {0: 0, 1: 0, 2: 0}
+        self.time = 0.0
+        self.current = 0.0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="twin-plant", daemon=True)
+
+    def start(self):
+        self._thread.start()
+
+    def stop(self):
+        self._stop.set()
+        self._thread.join(timeout=2)
+        for slave in (self.body, self.motor, self.gyro, self.encoder):
+            slave.close()
+
+    def battery_voltage(self):
+        return self.settings.battery - self.settings.internal_resistance * abs(self.current)
+
+    def _run(self):
+        started = time.perf_counter()
+        while not self._stop.is_set():
+            behind = (time.perf_counter() - started) - self.time
+            if behind < STEP:
+                time.sleep(STEP - behind)
+                continue
+            with self.lock:
+                self._step()
+
+    def _step(self):
+        if self.time >= self.settings.release_at and self.body.get("held"):
+            self.body.set({"held": False})
+        volts = self.battery_voltage() * (self.power[0] + self.power[1]) / 200.0
+        self.motor.set({"U": volts, "omega": self.body.get("omega_rel")})
+        self.body.set({"tau": self.motor.get("tau")})
+        self.current = 2 * abs(self.motor.get("i")) + 0.05 * abs(self.power[2])
+        self.gyro.set({"omega": self.body.get("omega_B"), "load": self.current})
+        self.encoder.set({"phi": self.body.get("phi_rel")})
+        for slave in (self.motor, self.body, self.gyro, self.encoder):
+            slave.step(STEP)
+        self.time += STEP
+
+    def tacho(self, port):
+        count = self.encoder.get("count") if port in (0, 1) else 0
+        return count - self.tacho_zero[port]
+
+
+class Twin:
+    """The server: one client at a time, each telegram answered after the link's latency."""
+
+    def __init__(self, settings: TwinSettings):
+        self.settings = settings
+        try:
+            self.server = socket.create_server(("127.0.0.1", settings.port))
+        except OSError as error:
+            raise OSError(f"cannot serve on 127.0.0.1:{settings.port}: {error.strerror}; pick another "
+                          f"--port") from None
+        self.port = self.server.getsockname()[1]
+        self.plant = Plant(settings)
+        self.rng = random.Random(settings.seed)
+        self.requests = 0
+        self._connected_at = None
+        self._thread = threading.Thread(target=self._serve, name="twin-server", daemon=True)
+
+    def start(self):
+        self.plant.start()
+        self._thread.start()
+        return self
+
+    def stop(self):
+        self.server.close()
+        self.plant.stop()
+
+    def _serve(self):
+        while True:
+            try:
+                client, _ = self.server.accept()
+            except OSError:
+                return
+            with client:
+                self._talk(client)
+
+    def _talk(self, client):
+        while True:
+            try:
+                request = client.recv(1024)
+            except OSError:
+                return
+            if not request or request == b"\x99":
+                return
+            if self._connected_at is None:
+                self._connected_at = time.perf_counter()
+            if self.settings.drop_at is not None and time.perf_counter() - self._connected_at >= self.settings.drop_at:
+                return  # the link is gone: no answer, the connection closes
+            if request == b"\x98":
+                client.send(self.settings.link.encode("ascii"))
+                continue
+            self.requests += 1
+            reply = self.answer(request)
+            time.sleep(self.settings.latency + self.rng.uniform(0.0, self.settings.jitter))
+            if reply is not None:
+                client.send(reply)
+
+    def answer(self, request: bytes) -> bytes | None:
+        """The reply telegram to ``request`` (None when no reply is asked for)."""
+        if len(request) < 2:
+            return bytes((0x02, 0x00, INSANE_PACKET))
+        kind, opcode, body = request[0], request[1], request[2:]
+        wants_reply = not kind & 0x80
+        handler = _HANDLERS.get(opcode)
+        if handler is None:
+            status, payload = UNKNOWN_OPCODE, b""
+        else:
+            try:
+                with self.plant.lock:
+                    status, payload = handler(self, body)
+            except (struct.error, IndexError):
+                status, payload = INSANE_PACKET, b""
+        return bytes((0x02, opcode, status)) + payload if wants_reply else None
+
+    # --- the commands -----------------------------------------------------------------
+
+    def _set_output_state(self, body):
+        port, power = struct.unpack_from("<Bb", body)
+        if port not in (0, 1, 2):
+            return BAD_PORT, b""
+        self.plant.power[port] = max(-100, min(100, power))
+        return 0, b""
+
+    def _get_output_state(self, body):
+        port = body[0]
+        if port not in (0, 1, 2):
+            return BAD_PORT, b""
+        tacho = self.plant.tacho(port)
+        return 0, struct.pack("<BbBBbBIiii", port, self.plant.power[port], 0x01, 0, 0, 0x20, 0, tacho, tacho, tacho)
+
+    def _set_input_mode(self, body):
+        return (0, b"") if body[0] < 4 else (BAD_PORT, b"")
+
+    def _get_input_values(self, body):
+        port = body[0]
+        if port >= 4:
+            return BAD_PORT, b""
+        raw = self.plant.gyro.get("counts") if port == 0 else 1023  # only port 1 has a sensor
+        return 0, struct.pack("<B??BBHHhh", port, True, False, 0x0E if port == 0 else 0x00, 0x00, raw, raw, raw, raw)
+
+    def _reset_position(self, body):
+        port, relative = struct.unpack_from("<B?", body)
+        if port not in (0, 1, 2):
+            return BAD_PORT, b""
+        self.plant.tacho_zero[port] += self.plant.tacho(port)
+        return 0, b""
+
+    def _battery(self, body):
+        return 0, struct.pack("<H", int(1000 * self.plant.battery_voltage()))
+
+    def _keep_alive(self, body):
+        return 0, struct.pack("<I", 600000)
+
+    def _play_tone(self, body):
+        return 0, b""
+
+    def _device_info(self, body):
+        name = b"NXT-twin".ljust(15, b"\x00")
+        address = bytes((0x00, 0x16, 0x53, 0x00, 0x00, 0x01, 0x00))  # LEGO's OUI, then an unused byte
+        return 0, name + address + bytes(4) + struct.pack("<I", 40000)  # 4 signal strengths, free flash
+
+    def _versions(self, body):
+        return 0, bytes((124, 1, 31, 1))
+
+
+_HANDLERS = {0x04: Twin._set_output_state, 0x06: Twin._get_output_state, 0x05: Twin._set_input_mode,
+             0x07: Twin._get_input_values, 0x0A: Twin._reset_position, 0x0B: Twin._battery,
+             0x0D: Twin._keep_alive, 0x03: Twin._play_tone, 0x9B: Twin._device_info, 0x88: Twin._versions}
