@@ -1,6 +1,7 @@
 """The ``singletrack`` command."""
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -20,6 +21,7 @@ SHIPPED_SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
+    signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM ends a run like Ctrl-C: motors stopped, log kept
     if not hasattr(args, "command"):
         parser.print_help()
         return 2
@@ -35,6 +37,10 @@ def main(argv=None) -> int:
         return 130
     except BrokenPipeError:  # the reader of our output went away (e.g. `| head`)
         return 0
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
 
 
 def _parser():
@@ -142,7 +148,8 @@ def _parser():
     twin.add_argument("--latency", type=float, help="s per request (default: 0.012 usb, 0.030 bluetooth)")
     twin.add_argument("--jitter", type=float, default=0.003, help="s, uniform on top of the latency")
     twin.add_argument("--drop-at", type=float, help="s after the first request: the link goes dead")
-    twin.add_argument("--release-at", type=float, default=5.0, help="s the stand holds the body (calibration)")
+    twin.add_argument("--release-at", type=float, default=None,
+                      help="s after the first request the stand lets go (default: at the first motor command)")
     twin.add_argument("--phi0", type=float, default=0.0, help="lean on the stand, rad")
     twin.add_argument("--gyro-offset", type=float, default=595.0)
     twin.add_argument("--gyro-noise", type=float, default=0.6)

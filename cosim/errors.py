@@ -8,16 +8,36 @@ class UserError(Exception):
 
 
 _PYTHON_EXCEPTION = re.compile(r"\w+(?:Error|Exception)\((['\"])(.*)\1\)", re.S)
+_NAMED = re.compile(r"^\[([^\]]+)\] (.*)$", re.S)
+
+#: Messages that name their instance ("[robot] ..."), from whichever logger received them:
+#: pythonfmu 0.7 gives every pythonfmu FMU's messages to the last-instantiated FMU's logger.
+_NAMED_MESSAGES: dict[str, list] = {}
 
 
 class FmuLog:
     """Collects an FMU's log messages (an fmpy logger callback) to explain a failure."""
 
-    def __init__(self):
-        self.messages: list[tuple[int, str]] = []
+    def __init__(self, instance: str | None = None):
+        self.instance = instance
+        self.own: list[tuple[int, str]] = []
+        if instance is not None:
+            _NAMED_MESSAGES[instance] = []
+
+    @property
+    def messages(self) -> list:
+        """This instance's messages: those naming it, else those its own logger received."""
+        named = _NAMED_MESSAGES.get(self.instance) if self.instance is not None else None
+        return named if named else self.own
 
     def __call__(self, environment, instance, status, category, message):
-        self.messages.append((status, message.decode(errors="replace") if message else ""))
+        text = message.decode(errors="replace") if message else ""
+        named = _NAMED.match(text)
+        if named and named.group(1) in _NAMED_MESSAGES:
+            _NAMED_MESSAGES[named.group(1)].append((status, named.group(2)))
+        else:
+            self.own.append((status, text))
+
 
     def reason(self, since: int = 0, at_least: int = 1) -> str | None:
         """The first message from index ``since`` on with a status of at least ``at_least``

@@ -15,6 +15,8 @@ of m macro steps; in between its inputs and outputs hold.
 
 import math
 import platform
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -94,6 +96,8 @@ class Execution:
         self.cache: dict = {}  # (component, variable) -> latest value
         self.step_index = 0
         self.loop_seconds = 0.0  # wall time of the step loop, set-up excluded
+        self.missed_deadlines = 0  # real-time runs: macro steps that started late
+        self.hardware_steps: dict = {}  # real-time runs: each hardware component's step times, s
 
     # --- the run ------------------------------------------------------------------------
 
@@ -112,6 +116,7 @@ class Execution:
         history = ThinnedHistory()
         progress = Progress(self.scenario.steps, self.progress_enabled)
         error = None
+        previous = self._catch_signals()
         try:
             self._instantiate()
             self._prepare()
@@ -125,6 +130,7 @@ class Execution:
         except KeyboardInterrupt:
             error = RunError(f"interrupted at t={self._time(self.step_index):g} s")
         finally:
+            self._restore_signals(previous)
             progress.close()
             recorder.close()
             wall = time.perf_counter() - started
@@ -137,6 +143,21 @@ class Execution:
             kept = f"{recorder.rows} rows up to t={self._time(self.step_index):g} s"
             raise RunError(f"{error} (the {kept} are kept in {self.folder})") from None
         return Results(self.folder, recorder.path, summary, plots)
+
+    def _catch_signals(self):
+        """Ctrl-C and SIGTERM stop the run at the next macro step, never inside an FMU call
+        (an exception there would leave a pythonfmu FMU broken, and motors running)."""
+        self.interrupted = threading.Event()
+        if threading.current_thread() is not threading.main_thread():
+            return None
+
+        def request_stop(signum, frame):
+            self.interrupted.set()
+        return {sig: signal.signal(sig, request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def _restore_signals(self, previous):
+        for sig, handler in (previous or {}).items():
+            signal.signal(sig, handler)
 
     def _time(self, k):
         return self.scenario.start + k * self.scenario.step
@@ -273,9 +294,17 @@ class Execution:
         everyone = set(order)
         multi_rate = any(m > 1 for m in self.multiples.values())
         stepped = set()  # the components that stepped in the last macro step
+        real_time = self.system.real_time
+        hardware = {n for n, c in self.system.components.items() if c.real_time}
+        self.hardware_steps = {name: [] for name in hardware}
+        wall_start = time.perf_counter()
         for k in range(total + 1):
             self.step_index = k
             t = self._time(k)
+            if self.interrupted.is_set():
+                raise KeyboardInterrupt
+            if real_time:
+                self._pace(wall_start, k)
             active = {n for n in order if k % self.multiples[n] == 0} if multi_rate else everyone
             if self.events and self.events[0][0] <= t + 1e-9 * scenario.step:
                 stepped = stepped - self._apply_events(t)
@@ -298,10 +327,27 @@ class Execution:
                 write, read = (None, None) if jacobi else self.gauss_seidel[name]
                 if write:
                     write(t)
-                self.slaves[name].step(min(self.multiples[name], total - k) * scenario.step)
+                if name in hardware:
+                    started = time.perf_counter()
+                    self.slaves[name].step(min(self.multiples[name], total - k) * scenario.step)
+                    self.hardware_steps[name].append(time.perf_counter() - started)
+                else:
+                    self.slaves[name].step(min(self.multiples[name], total - k) * scenario.step)
                 if read:
                     read(t + scenario.step)
             progress.update(k + 1, self._time(k + 1))
+
+    def _pace(self, wall_start, k):
+        """Wait for macro step k's moment on the wall clock; count (or refuse) a late start."""
+        deadline = wall_start + k * self.scenario.step
+        lateness = time.perf_counter() - deadline
+        if lateness < 0:
+            time.sleep(-lateness)
+        elif lateness > 0.5 * self.scenario.step and k > 0:
+            self.missed_deadlines += 1
+            if self.scenario.overrun == "abort":
+                raise RunError(f"macro step {k} (t={self._time(k):g} s) started {1000 * lateness:.1f} ms late: "
+                               f"the loop cannot keep up with the wall clock; use a longer step")
 
     def _apply_events(self, t):
         """Apply the events due at ``t``; returns the components they touched."""
@@ -375,6 +421,11 @@ class Execution:
             plots.append(path)
         return plots
 
+    def _real_time_summary(self):
+        if not self.system.real_time:
+            return None
+        return _real_time_summary_of(self.hardware_steps, self.missed_deadlines)
+
     def _summary(self, wall, rows, error, plots):
         simulated = self._time(self.step_index) - self.scenario.start
         in_fmus = {name: slave.call_seconds for name, slave in self.slaves.items()}
@@ -395,12 +446,24 @@ class Execution:
             "fmu_call_time_s": in_fmus,
             "master_time_s": self.loop_seconds - fmu_total,
             "warnings": self.system.warnings,
+            "real_time": self._real_time_summary(),
             "files": {"csv": "result.csv", "plots": [p.name for p in plots]},
             "versions": {"singletrack": _version(), "fmpy": fmpy.__version__,
                          "pythonfmu": pythonfmu.__version__, "numpy": np.__version__,
                          "python": platform.python_version()},
             "document": self.scenario.document,
         }
+
+
+def _real_time_summary_of(steps: dict, missed: int):
+    figures = {}
+    for name, durations in steps.items():
+        if durations:
+            values = np.array(durations) * 1000.0
+            figures[name] = {"steps": len(values), "latency_median_ms": float(np.median(values)),
+                             "latency_p95_ms": float(np.percentile(values, 95)),
+                             "latency_max_ms": float(values.max())}
+    return {"missed_deadlines": missed, "components": figures}
 
 
 def _version():

@@ -263,6 +263,7 @@ class Scenario:
     decimation: int
     plots: list
     document: dict  # the merged document, for the run summary
+    overrun: str = "warn"  # real-time runs: what a missed deadline does
 
     @property
     def steps(self) -> int:
@@ -317,6 +318,7 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
         decimation=int(record.get("decimation", 1)),
         plots=_plots(document.get("plots", [])),
         document=json.loads(json.dumps(document)),
+        overrun=experiment.get("overrun", "warn"),
     )
 
 

@@ -11,19 +11,38 @@ from pathlib import Path
 
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2True, fmi2ValueReference
-from fmpy.simulation import instantiate_fmu
+from ctypes import byref
+
+from fmpy import calloc, free
+from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2True,
+                       fmi2ValueReference)
 
 from .errors import FmuLog
 
-_GETTERS = {"Real": "getReal", "Integer": "getInteger", "Boolean": "getBoolean", "Enumeration": "getInteger"}
-_SETTERS = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean", "Enumeration": "setInteger"}
+_GETTERS = {"Real": "getReal", "Integer": "getInteger", "Boolean": "getBoolean", "Enumeration": "getInteger",
+            "String": "getString"}
+_SETTERS = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean", "Enumeration": "setInteger",
+            "String": "setString"}
 _C_TYPES = {"Real": (fmi2Real, "Real"), "Integer": (fmi2Integer, "Integer"),
             "Enumeration": (fmi2Integer, "Integer"), "Boolean": (fmi2Boolean, "Boolean")}
 
 
 class FmuError(Exception):
-    """An FMU call failed; the message names the FMU, the call, the time and the FMU's reason."""
+    """An FMU call failed; the message names the FMU, the call, the time and the FMU's reason.
+
+    The reason is looked up when the message is read: pythonfmu 0.7 may deliver an FMU's log
+    messages only during a later call to another pythonfmu FMU of the process.
+    """
+
+    def __init__(self, text: str, log: FmuLog | None = None, since: int = 0, fallback: str = ""):
+        super().__init__(text)
+        self.text, self.log, self.since, self.fallback = text, log, since, fallback
+
+    def __str__(self):
+        if self.log is None:
+            return self.text
+        return f"{self.text}: {self.log.reason(since=self.since) or self.fallback}"
 
 
 class FmuSlave:
@@ -36,13 +55,26 @@ class FmuSlave:
             raise FmuError(f"{self.path.name} is not a co-simulation FMU")
         self.name = instance_name or self.model.modelName
         self.variables = {v.name: v for v in self.model.modelVariables}
-        self.log = FmuLog()
+        self.log = FmuLog(self.name)
         self.time = 0.0
         self.call_seconds = 0.0  # wall time spent in the FMU's calls made by reader/writer/step
         self.can_roll_back = bool(self.model.coSimulation.canGetAndSetFMUstate)
         self._unzip_dir = extract(self.path)
-        self._fmu = instantiate_fmu(self._unzip_dir, self.model, fmi_type="CoSimulation",
-                                    debug_logging=True, logger=self.log)
+        self._fmu = self._instantiate()
+
+    def _instantiate(self):
+        """An FMU2Slave with our instance name and our logger (fmpy's helper names it after the model)."""
+        from fmpy.logging import addLoggerProxy
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(callbacks))  # formats the FMU's printf-style messages
+        self._callbacks = callbacks  # the FMU keeps pointers to them
+        fmu = FMU2Slave(guid=self.model.guid, unzipDirectory=self._unzip_dir,
+                        modelIdentifier=self.model.coSimulation.modelIdentifier, instanceName=self.name)
+        fmu.instantiate(callbacks=callbacks, loggingOn=True)
+        return fmu
 
     def initialize(self, start_time: float = 0.0, start_values: dict | None = None):
         """Apply start values and run the FMU's initialisation.
@@ -182,9 +214,9 @@ class FmuSlave:
         try:
             return function(*args, **kwargs)
         except FMICallException as error:
-            reason = self.log.reason(since=first_message) or str(error)
-            raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s: {reason}") from None
+            raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s", self.log, first_message,
+                           str(error)) from None
 
     def _raise(self, what, since):
-        reason = self.log.reason(since=since) or "the FMU returned an error"
-        raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s: {reason}") from None
+        raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s", self.log, since,
+                       "the FMU returned an error") from None

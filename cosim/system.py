@@ -24,6 +24,7 @@ class Component:
     variables: dict
     step_multiple: int
     start_values: dict
+    real_time: bool = False  # drives hardware: the run is paced to the wall clock
 
 
 @dataclass
@@ -54,6 +55,10 @@ class System:
 
     def unit(self, component, variable):
         return unit_of(self.components[component].variables[variable])
+
+    @property
+    def real_time(self) -> bool:
+        return any(c.real_time for c in self.components.values())
 
 
 def _a(word):
@@ -118,7 +123,7 @@ def _component(spec, scenario):
         raise ScenarioError(f"{spec.where}.fmu: {path.name} has no co-simulation interface; "
                             f"the master runs FMI 2.0 co-simulation FMUs")
     component = Component(spec.name, path, model, {v.name: v for v in model.modelVariables},
-                          spec.step_multiple, {})
+                          spec.step_multiple, {}, _declares_real_time(path))
     for name, value in spec.parameters.items():
         variable = _variable(component, name, spec.value_lines[name])
         if variable.causality != "parameter":
@@ -134,6 +139,16 @@ def _component(spec, scenario):
                                 f"(causality {variable.causality}, initial {variable.initial})")
         component.start_values[name] = _typed(variable, value, spec.value_lines[name])
     return component
+
+
+def _declares_real_time(path: Path) -> bool:
+    """True if the FMU's VendorAnnotations ask for a wall-clock run (our NXTRobot does)."""
+    import zipfile
+    from xml.etree import ElementTree
+    with zipfile.ZipFile(path) as archive:
+        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    return any(tool.get("name") == "org.singletrack" and tool.find("RealTime") is not None
+               for tool in root.iterfind("VendorAnnotations/Tool"))
 
 
 def _known_component(components, name, where):
@@ -161,6 +176,8 @@ def _typed(variable, value, where):
     if kind in ("Integer", "Enumeration") and isinstance(value, int) and not isinstance(value, bool):
         return value
     if kind == "Boolean" and isinstance(value, bool):
+        return value
+    if kind == "String" and isinstance(value, str):
         return value
     raise ScenarioError(f"{where}: {value!r} is not a {kind} value for {variable.name}")
 

@@ -15,6 +15,7 @@ FMU_MODULES = {
     "StateFeedback": "state_feedback",
     "GimbalFeedback": "gimbal_feedback",
     "SteeringController": "steering_controller",
+    "NXTRobot": "nxt_robot",
 }
 
 FMU_NAMES = tuple(FMU_MODULES)

@@ -80,11 +80,17 @@ def build_fmu(name: str, out_dir: Path, force: bool = False) -> Path:
     with tempfile.TemporaryDirectory(prefix=f"singletrack_{name}_") as staging:
         staging = Path(staging)
         entry = _stage_sources(name, staging, wanted)
-        built = _run_pythonfmu(entry, staging)
+        built = _run_pythonfmu(entry, staging, _can_roll_back(FMU_MODULES[name]))
         partial = out_dir / f".{name}.fmu.partial"
         shutil.copyfile(built, partial)
         os.replace(partial, target)
     return target
+
+
+def _can_roll_back(module: str) -> bool:
+    """Whether the FMU's class can get and set its state (not so for hardware)."""
+    source = (SOURCE_DIR / f"{module}.py").read_text()
+    return "can_roll_back = False" not in source
 
 
 def _writable_dir(path: Path) -> Path:
@@ -123,7 +129,7 @@ def _stage_sources(name: str, staging: Path, digest: str) -> Path:
     return entry
 
 
-def _run_pythonfmu(entry: Path, staging: Path) -> Path:
+def _run_pythonfmu(entry: Path, staging: Path, can_roll_back: bool) -> Path:
     """Run pythonfmu's builder on the staged sources, leaving this process as it was."""
     project = entry.parent
     path_before, modules_before = list(sys.path), set(sys.modules)
@@ -131,7 +137,7 @@ def _run_pythonfmu(entry: Path, staging: Path) -> Path:
         return FmuBuilder.build_FMU(
             entry, dest=staging / "out",
             project_files=[project / HASH_FILE] + [p for p in project.iterdir() if p.is_dir()],
-            canGetAndSetFMUstate=True,
+            canGetAndSetFMUstate=can_roll_back,
         )
     finally:
         sys.path[:] = path_before

@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass, field
 from xml.etree.ElementTree import Element, SubElement
 
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 #: SI base-unit exponents of every unit the FMUs use (FMI 2.0 BaseUnit attributes).
@@ -75,6 +75,10 @@ class SingletrackSlave(Fmi2Slave):
 
     #: Attributes that are state but not registered variables (saved by get FMU state).
     internal_state: tuple = ()
+    #: True for an FMU that drives hardware: the master then paces the run to the wall clock.
+    real_time: bool = False
+    #: False for an FMU whose state cannot be saved and restored (hardware).
+    can_roll_back: bool = True
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -114,6 +118,12 @@ class SingletrackSlave(Fmi2Slave):
                                variability=Fmi2Variability.fixed, description=description,
                                setter=lambda value: self._set_parameter(name, bool(value))),
                        VariableInfo())
+
+    def string_parameter(self, name, start, description):
+        """A String parameter (an address, a name), fixed after initialisation."""
+        setattr(self, name, str(start))
+        self._register(String(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                              description=description), VariableInfo())
 
     def input(self, name, start, unit, description):
         """A continuous Real input."""
@@ -202,6 +212,11 @@ class SingletrackSlave(Fmi2Slave):
         """Advance the model from ``time`` by ``step`` seconds with the inputs held."""
         raise NotImplementedError
 
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        """Log with the instance's name in front: pythonfmu 0.7 hands the messages of every
+        pythonfmu FMU in a process to the logger of the last one instantiated."""
+        super().log(f"[{self.instance_name}] {msg}", status, category)
+
     def _break(self, what, error):
         """Log an internal failure and refuse every later step; returns False."""
         self._broken = f"{what} failed: {error!r}"
@@ -237,6 +252,13 @@ class SingletrackSlave(Fmi2Slave):
             self._break("reading a Boolean variable", error)
             return [False] * len(vrs)
 
+    def get_string(self, vrs):
+        try:
+            return super().get_string(vrs)
+        except Exception as error:  # noqa: BLE001
+            self._break("reading a String variable", error)
+            return [""] * len(vrs)
+
     def set_real(self, vrs, values):
         self._guarded("setting a Real variable", super().set_real, vrs, values)
 
@@ -245,6 +267,9 @@ class SingletrackSlave(Fmi2Slave):
 
     def set_boolean(self, vrs, values):
         self._guarded("setting a Boolean variable", super().set_boolean, vrs, values)
+
+    def set_string(self, vrs, values):
+        self._guarded("setting a String variable", super().set_string, vrs, values)
 
     def _real_getters(self, causality):
         return [(v.name, v.getter) for v in self.vars.values()
@@ -260,6 +285,8 @@ class SingletrackSlave(Fmi2Slave):
             value = variable.getter()
             unit = f" {info.unit}" if info.unit not in (None, "1") else ""
             where = f"parameter {variable.name} = {value}{unit}"
+            if isinstance(value, str):
+                continue
             if isinstance(value, float) and not math.isfinite(value):
                 return f"{where} is not finite; it is the {variable.description}"
             for violated, rule in ((info.above is not None and not value > info.above, f"> {info.above}"),
@@ -303,6 +330,10 @@ class SingletrackSlave(Fmi2Slave):
             if info.maximum is not None:
                 typed.set("max", _number(info.maximum))
         root.insert(1, _unit_definitions(sorted(used_units)))
+        if self.real_time:
+            annotations = Element("VendorAnnotations")
+            SubElement(SubElement(annotations, "Tool", {"name": "org.singletrack"}), "RealTime")
+            root.insert(list(root).index(root.find("ModelVariables")), annotations)
         root.remove(root.find("ModelStructure"))
         root.append(self._model_structure())
         return root

@@ -10,7 +10,9 @@ only draws current. Power p on a motor is the voltage p/100 of the battery's, wh
 with the current drawn.
 
 Direct commands: set/get output state, set input mode, get input values, reset motor
-position, battery level, keep alive, play tone; system: device info, versions. Anything
+position, battery level, keep alive, play tone; system: device info, versions. A watchdog
+stops the motors when no motor command has come for ``watchdog`` seconds (a lost link; the
+real brick needs a small on-brick program for that, see the README). Anything
 else is answered with the NXT's status 0xBE (unknown opcode); a short telegram with 0xBF
 (insane packet); a port out of range with 0xF0 (bad input or output).
 """
@@ -27,6 +29,8 @@ from fmus.build import fmu_path
 
 UNKNOWN_OPCODE, INSANE_PACKET, BAD_PORT = 0xBE, 0xBF, 0xF0
 STEP = 1e-3  # s, the plant's step
+#: Telegram lengths by opcode: TCP may deliver two telegrams in one read.
+LENGTHS = {0x04: 12, 0x06: 3, 0x05: 5, 0x07: 3, 0x0A: 4, 0x0B: 2, 0x0D: 2, 0x03: 6, 0x9B: 2, 0x88: 2}
 
 
 @dataclass
@@ -36,7 +40,8 @@ class TwinSettings:
     latency: float = 0.012  # s per request (USB 10-20 ms, Bluetooth about 30 ms)
     jitter: float = 0.003  # s, uniform on top
     drop_at: float | None = None  # s after the first connection: the link goes dead
-    release_at: float = 5.0  # s: a stand holds the body still until then (gyro calibration)
+    release_at: float | None = None  # s after the first request the stand lets go; None: at the
+    # first motor command, as a hand lets go when the robot starts balancing
     phi0: float = 0.0  # rad, the lean on the stand
     battery: float = 8.2  # V, unloaded
     internal_resistance: float = 0.5  # Ohm: the battery's sag per ampere
@@ -44,6 +49,7 @@ class TwinSettings:
     gyro_noise: float = 0.6
     gyro_drift: float = 0.02
     seed: int = 1
+    watchdog: float = 0.5  # s without a command: the brick stops its motors (see the README)
 
 
 class Plant:
@@ -53,7 +59,7 @@ class Plant:
         self.settings = settings
         self.lock = threading.Lock()
         self.body = FmuSlave(fmu_path("ReactionWheelBody"), "twin_body").initialize(
-            start_values={"phi_B": settings.phi0, "held": settings.release_at > 0})
+            start_values={"phi_B": settings.phi0, "held": settings.release_at is None or settings.release_at > 0})
         self.motor = FmuSlave(fmu_path("DCMotor"), "twin_motor").initialize(
             start_values={"n_motors": 2, "current_limit": True, "I_max": 0.6906})
         self.gyro = FmuSlave(fmu_path("GyroSensor"), "twin_gyro").initialize(start_values={
@@ -61,8 +67,10 @@ class Plant:
             "bias_random_walk": settings.gyro_drift, "seed": settings.seed})
         self.encoder = FmuSlave(fmu_path("Encoder"), "twin_encoder").initialize()
         self.power = {0: 0, 1: 0, 2: 0}  # ports A, B, C: -100..100
+        self.last_command = None  # plant time of the last motor command (the watchdog's)
         self.tacho_zero = {0: 0, 1: 0, 2: 0}
         self.time = 0.0
+        self.release_time = None  # plant time of the release: set at the client's first request
         self.current = 0.0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="twin-plant", daemon=True)
@@ -90,7 +98,9 @@ class Plant:
                 self._step()
 
     def _step(self):
-        if self.time >= self.settings.release_at and self.body.get("held"):
+        if self.last_command is not None and self.time - self.last_command > self.settings.watchdog:
+            self.power = {0: 0, 1: 0, 2: 0}
+        if self.release_time is not None and self.time >= self.release_time and self.body.get("held"):
             self.body.set({"held": False})
         volts = self.battery_voltage() * (self.power[0] + self.power[1]) / 200.0
         self.motor.set({"U": volts, "omega": self.body.get("omega_rel")})
@@ -143,25 +153,33 @@ class Twin:
                 self._talk(client)
 
     def _talk(self, client):
+        client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         while True:
             try:
-                request = client.recv(1024)
+                data = client.recv(1024)
             except OSError:
                 return
-            if not request or request == b"\x99":
+            for request in split_telegrams(data):
+                if request == b"\x99":
+                    return
+                if self._connected_at is None:
+                    self._connected_at = time.perf_counter()
+                    if self.settings.release_at is not None:
+                        with self.plant.lock:
+                            self.plant.release_time = self.plant.time + self.settings.release_at
+                if self.settings.drop_at is not None and \
+                        time.perf_counter() - self._connected_at >= self.settings.drop_at:
+                    return  # the link is gone: no answer, the connection closes
+                if request == b"\x98":
+                    client.send(self.settings.link.encode("ascii"))
+                    continue
+                self.requests += 1
+                reply = self.answer(request)
+                if reply is not None:  # a command without reply costs the client no wait
+                    time.sleep(self.settings.latency + self.rng.uniform(0.0, self.settings.jitter))
+                    client.send(reply)
+            if not data:
                 return
-            if self._connected_at is None:
-                self._connected_at = time.perf_counter()
-            if self.settings.drop_at is not None and time.perf_counter() - self._connected_at >= self.settings.drop_at:
-                return  # the link is gone: no answer, the connection closes
-            if request == b"\x98":
-                client.send(self.settings.link.encode("ascii"))
-                continue
-            self.requests += 1
-            reply = self.answer(request)
-            time.sleep(self.settings.latency + self.rng.uniform(0.0, self.settings.jitter))
-            if reply is not None:
-                client.send(reply)
 
     def answer(self, request: bytes) -> bytes | None:
         """The reply telegram to ``request`` (None when no reply is asked for)."""
@@ -187,6 +205,9 @@ class Twin:
         if port not in (0, 1, 2):
             return BAD_PORT, b""
         self.plant.power[port] = max(-100, min(100, power))
+        self.plant.last_command = self.plant.time
+        if power and self.plant.release_time is None:  # the robot starts balancing: let go
+            self.plant.release_time = self.plant.time
         return 0, b""
 
     def _get_output_state(self, body):
@@ -229,6 +250,21 @@ class Twin:
 
     def _versions(self, body):
         return 0, bytes((124, 1, 31, 1))
+
+
+def split_telegrams(data: bytes):
+    """The telegrams in ``data``, cut by their known lengths (a last unknown one whole)."""
+    while data:
+        if data[0] in (0x98, 0x99):
+            yield data[:1]
+            data = data[1:]
+            continue
+        length = LENGTHS.get(data[1]) if len(data) > 1 else None
+        if length is None or length > len(data):
+            yield data
+            return
+        yield data[:length]
+        data = data[length:]
 
 
 _HANDLERS = {0x04: Twin._set_output_state, 0x06: Twin._get_output_state, 0x05: Twin._set_input_mode,

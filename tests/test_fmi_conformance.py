@@ -25,6 +25,7 @@ FEEDTHROUGH = {  # output -> inputs it depends on directly
     "GimbalFeedback": {"omega_G_cmd": {"omega_B", "phi_B", "phi_G"}},
     "SteeringController": {"alpha_cmd": {"x", "y", "theta", "v"}, "heading_error": {"x", "y", "theta", "v"},
                            "radius_error": {"x", "y"}, "phi_B_ref": {"v", "alpha"}},
+    "NXTRobot": {},
 }
 
 
@@ -55,16 +56,29 @@ def test_units_descriptions_and_dependencies(fmu_dir, name):
     outputs = {v.name for v in model.modelVariables if v.causality == "output"}
     assert set(declared) == outputs
     assert declared == {o: FEEDTHROUGH[name].get(o, set()) for o in outputs}
-    assert model.coSimulation.canGetAndSetFMUstate
+    assert model.coSimulation.canGetAndSetFMUstate == (name != "NXTRobot"), "hardware cannot roll back"
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
 def test_runs_standalone_with_fmpy_simulate(fmu_dir, tmp_path, name):
+    """Every FMU runs in `fmpy simulate`; the NXTRobot against the simulated brick."""
     csv = tmp_path / "out.csv"
-    result = subprocess.run([console_script("fmpy"), "simulate",
-                             str(fmu_dir / f"{name}.fmu"), "--output-interval", "0.001",
-                             "--output-file", str(csv)], capture_output=True, text=True, timeout=120)
+    command = [console_script("fmpy"), "simulate", str(fmu_dir / f"{name}.fmu"), "--output-interval", "0.001",
+               "--output-file", str(csv)]
+    twin = None
+    if name == "NXTRobot":
+        from hil.twin import Twin, TwinSettings
+        twin = Twin(TwinSettings(port=0, latency=0.001, jitter=0.0)).start()
+        command += ["--output-interval", "0.04", "--stop-time", "0.4", "--start-values", "server_port", str(twin.port)]
+    try:
+        result = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    finally:
+        if twin:
+            twin.stop()
     assert result.returncode == 0, result.stderr
+    if name == "NXTRobot":
+        assert len(csv.read_text().splitlines()) == 12
+        return
     stop = read_model_description(fmu_dir / f"{name}.fmu").defaultExperiment.stopTime
     assert len(csv.read_text().splitlines()) == round(float(stop) / 1e-3) + 2  # header + rows
 
@@ -84,7 +98,7 @@ def test_same_fmu_loads_many_times_in_one_process(fmu_dir):
 
 
 def test_all_fmus_share_one_process(load):
-    slaves = {name: load(name) for name in FMU_NAMES}
+    slaves = {name: load(name) for name in FMU_NAMES if name != "NXTRobot"}  # that one needs a brick
     slaves["Encoder"].set({"phi": 0.1})
     slaves["DCMotor"].set({"U": 5.0})
     for slave in slaves.values():

@@ -28,7 +28,10 @@ def outputs(slave):
     return [v.name for v in slave.model.modelVariables if v.causality == "output"]
 
 
-@pytest.mark.parametrize("name", FMU_NAMES)
+SIMULATED = [name for name in FMU_NAMES if name != "NXTRobot"]  # hardware cannot roll back
+
+
+@pytest.mark.parametrize("name", SIMULATED)
 def test_rollback_repeats_the_run_exactly(load, name):
     start_values, inputs = CASES[name]
     slave = load(name, **start_values)

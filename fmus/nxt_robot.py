@@ -1,0 +1,165 @@
+"""The NXT robot as an FMU: hardware in the loop through nxt-python.
+
+In place of the plant group (motors, body, sensors) it has the same sensor-level
+interface: the voltage of the reaction-wheel motors (ports A and B, geared together) and of
+the drive motor (port C) in; the HiTechnic gyro's raw counts (sensor port 1), the wheel
+motor's tacho count and the battery voltage out. Each step it
+
+- sends power 100 U / battery voltage to A and B (and C), with the NXT's speed regulation
+  off (the thesis: the motors' own PID must be off), as commands without reply;
+- reads the gyro with the direct input-value call (never nxt-python's sleeping
+  ``get_valid_input_values``) and the tacho from A's output state;
+- reads the battery every ``battery_every`` steps.
+
+With ``read_late`` the reads are timed to end just before the step does, so the controller
+gets measurements a few milliseconds old rather than most of a step.
+
+It connects at initialisation (``nxt.locator.find``: the socket backend of nxt-server or the
+simulated brick, USB or Bluetooth), refuses a battery below ``min_battery``, and stops the
+motors whenever it stops: at termination, on a lost link (no answer within ``timeout``),
+on any error. ``round_trip`` is the time the step's telegrams took (its waiting excluded). The master paces a run
+with this FMU to the wall clock (the FMU says so in its VendorAnnotations).
+"""
+
+import logging
+import socket
+import time
+
+from pythonfmu import Boolean, Fmi2Variability, Integer
+from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+
+from .plumbing import SingletrackSlave
+
+
+class NXTRobot(SingletrackSlave):
+    """The LEGO NXT single-track robot behind nxt-python."""
+
+    description = "The NXT robot through nxt-python: motor voltages in, gyro and tacho counts out"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.04)
+    real_time = True
+    can_roll_back = False  # the robot cannot be put back where it was
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.string_parameter("backend", "socket", "nxt-python backend: socket (nxt-server or the twin), usb, "
+                              "bluetooth")
+        self.string_parameter("server_host", "localhost", "nxt-server host (socket backend)")
+        self.integer_parameter("server_port", 2727, "nxt-server port (socket backend)", minimum=0, maximum=65535)
+        self.string_parameter("brick_name", "", "the brick's name to look for (empty: any)")
+        self.integer_parameter("gyro_port", 1, "sensor port of the HiTechnic gyro", minimum=1, maximum=4)
+        self.parameter("timeout", 0.5, "s", "a reply later than this is a lost link", above=0.0)
+        self.parameter("min_battery", 6.5, "V", "refuse to start below this battery voltage", minimum=0.0)
+        self.integer_parameter("battery_every", 25, "read the battery every n steps", minimum=1)
+        self.boolean_parameter("read_late", True, "read the sensors at the end of the step, just before the "
+                               "controller needs them (shortest measurement-to-actuation delay)")
+        self.input("U", 0.0, "V", "voltage of the reaction-wheel motors (ports A and B)")
+        self.input("U_drive", 0.0, "V", "voltage of the drive motor (port C)")
+        discrete = dict(variability=Fmi2Variability.discrete)
+        self.output("gyro_counts", None, "raw gyro reading, counts", kind=Integer, start=0, **discrete)
+        self.output("encoder_count", None, "wheel motor tacho count, degrees", kind=Integer, start=0, **discrete)
+        self.output("battery", "V", "battery voltage", start=0.0, **discrete)
+        self.output("round_trip", "s", "time the last step's telegrams took", start=0.0, **discrete)
+        self.output("link_ok", None, "false once the link is lost", kind=Boolean, start=True, **discrete)
+        self._brick = None
+        self._steps = 0
+        self._read_time = 0.03  # s: how long reading the sensors takes, learnt as the run goes
+
+    def initialize(self):
+        import nxt.error
+        import nxt.locator
+        import nxt.sensor
+        options = {"backends": [self.backend], "config": None}
+        if self.backend == "socket":
+            options.update(server_host=self.server_host, server_port=self.server_port)
+        if self.brick_name:
+            options["name"] = self.brick_name
+        quiet = logging.getLogger("nxt")
+        level, quiet.level = quiet.level, logging.CRITICAL  # nxt-python logs a traceback per failed try
+        try:
+            self._brick = nxt.locator.find(**options)
+        except nxt.locator.BrickNotFoundError:
+            self._broken = f"no NXT brick found ({self._where()}); is it on and connected?"
+            self.log(self._broken, Fmi2Status.error)
+            return
+        finally:
+            quiet.setLevel(level)
+        raw = getattr(self._brick._sock, "_sock", None)
+        if isinstance(raw, socket.socket):
+            raw.settimeout(self.timeout)
+            raw.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self._gyro = nxt.sensor.Port(self.gyro_port - 1)
+        try:
+            self.battery = self._brick.get_battery_level() / 1000.0
+            if self.battery < self.min_battery:
+                self._stop(f"battery {self.battery:.2f} V is below min_battery {self.min_battery} V; charge it")
+                return
+            self._brick.set_input_mode(self._gyro, nxt.sensor.Type.ANGLE, nxt.sensor.Mode.RAW)
+            self._brick.reset_motor_position(self._wheel_ports()[0], False)
+            self._read_sensors()
+        except (OSError, nxt.error.ProtocolError) as error:
+            self._stop(f"the brick ({self._where()}) failed at start: {error}")
+
+    def advance(self, time_point, step):
+        if self._brick is None:
+            raise RuntimeError(self._broken or "not connected")
+        started = time.perf_counter()
+        try:
+            self._drive(self.U, self.U_drive)
+            if self.read_late:  # read so that the values are fresh when the step ends
+                wait = started + step - 1.3 * self._read_time - time.perf_counter()
+                if wait > 0:
+                    time.sleep(wait)
+            reading = time.perf_counter()
+            self._read_sensors()
+            self._read_time = 0.8 * self._read_time + 0.2 * (time.perf_counter() - reading)
+            self._steps += 1
+            if self._steps % self.battery_every == 0:
+                self.battery = self._brick.get_battery_level() / 1000.0
+        except Exception as error:  # noqa: BLE001 (a timeout, a closed socket, a cut telegram: the link)
+            self.link_ok = False
+            self._stop(f"lost the link to the brick at t={time_point:g} s: {error or type(error).__name__}")
+            raise RuntimeError(self._broken) from None
+        self.round_trip = time.perf_counter() - reading
+
+    def terminate(self):
+        self._stop(None)
+
+    def __del__(self):  # an importer that frees the instance without terminating it
+        self._stop(None)
+
+    def _where(self):
+        return f"{self.backend} {self.server_host}:{self.server_port}" if self.backend == "socket" else self.backend
+
+    def _wheel_ports(self):
+        import nxt.motor
+        return nxt.motor.Port.A, nxt.motor.Port.B
+
+    def _drive(self, wheel_volts, drive_volts):
+        import nxt.motor
+        battery = max(self.battery, 1.0)
+        for port, volts in ((nxt.motor.Port.A, wheel_volts), (nxt.motor.Port.B, wheel_volts),
+                            (nxt.motor.Port.C, drive_volts)):
+            power = int(round(max(-100.0, min(100.0, 100.0 * volts / battery))))
+            self._brick.set_output_state(port, power, nxt.motor.Mode.ON | nxt.motor.Mode.BRAKE,
+                                         nxt.motor.RegulationMode.IDLE, 0, nxt.motor.RunState.RUNNING, 0)
+
+    def _read_sensors(self):
+        self.gyro_counts = int(self._brick.get_input_values(self._gyro)[5])  # the direct call, no sleeping
+        self.encoder_count = int(self._brick.get_output_state(self._wheel_ports()[0])[7])
+
+    def _stop(self, reason):
+        """Stop every motor (as well as the link allows), close the link, log the reason."""
+        if reason:
+            self._broken = reason
+            self.log(reason, Fmi2Status.error)
+        if self._brick is not None:
+            try:
+                self._drive(0.0, 0.0)
+            except Exception:  # noqa: BLE001 (the link may be gone; nothing more to do)
+                pass
+            try:
+                self._brick.close()
+            except Exception:  # noqa: BLE001
+                pass
+            self._brick = None

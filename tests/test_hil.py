@@ -1,0 +1,126 @@
+"""Hardware in the loop end to end: the master, the BalanceController FMU, the NXTRobot FMU,
+nxt-python's socket backend and the simulated brick, in real time at USB latency."""
+
+import os
+import signal
+import socket
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+from fmpy.util import read_csv
+
+import cosim
+from conftest import console_script, cosim_root
+from hil.twin import Twin, TwinSettings
+
+SCENARIO = cosim_root() / "scenarios" / "hil_balance.yaml"
+LEAN = 0.0524  # 3 degrees
+
+
+class Watched:
+    """A twin whose true lean is sampled every 20 ms while a test runs."""
+
+    def __init__(self, **settings):
+        self.twin = Twin(TwinSettings(port=0, latency=0.012, jitter=0.003, **settings)).start()
+        self.samples = []
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._watch, daemon=True)
+        self._thread.start()
+
+    def _watch(self):
+        while not self._stop.is_set():
+            plant = self.twin.plant
+            with plant.lock:
+                self.samples.append((plant.time, plant.body.get("phi_B"), plant.body.get("on_ground"),
+                                     plant.release_time, dict(plant.power)))
+            time.sleep(0.02)
+
+    def close(self):
+        self._stop.set()
+        self._thread.join()
+        self.twin.stop()
+
+
+@pytest.fixture
+def watched():
+    made = []
+
+    def make(**settings):
+        made.append(Watched(**settings))
+        return made[-1]
+    yield make
+    for item in made:
+        item.close()
+
+
+def values(twin, **more):
+    return {"robot.server_port": twin.port, "controller.calibration_time": 2.0, **more}
+
+
+def test_balances_from_3_degrees_for_10_s_at_usb_latency(watched, tmp_path):
+    robot = watched(phi0=LEAN)
+    results = cosim.run(SCENARIO, tmp_path, stop_time=12.0, progress=False,
+                        set_values=values(robot.twin, **{"controller.phi_B_initial": LEAN}))
+    released = [s for s in robot.samples if s[3] is not None and s[0] >= s[3]]
+    assert released and released[-1][0] - released[0][0] > 9.0, "10 s of balancing after the release"
+    lean = np.abs([s[1] for s in released])
+    assert not any(s[2] for s in released), "it never fell"
+    assert lean.max() < 0.2  # measured at most 0.095 rad over runs on this machine
+    figures = results.summary["real_time"]["components"]["robot"]
+    assert 20 < figures["latency_median_ms"] < 60 and figures["steps"] == 240
+    assert len(read_csv(str(results.csv))) == 241
+
+
+def test_a_link_drop_stops_the_motors_reports_and_keeps_the_log(watched, tmp_path):
+    robot = watched(phi0=0.0, drop_at=4.0, watchdog=0.3)
+    with pytest.raises(cosim.RunError, match="lost the link to the brick") as caught:
+        cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot.twin))
+    assert "kept in" in str(caught.value)
+    data = read_csv(str(tmp_path / "result.csv"))
+    assert 3.0 < data["time"][-1] < 5.5
+    time.sleep(0.5)
+    assert robot.samples[-1][4] == {0: 0, 1: 0, 2: 0}, "the brick's motors stopped"
+
+
+def test_sigint_stops_the_motors_and_keeps_the_log(watched, tmp_path):
+    robot = watched(phi0=0.0)
+    settings = values(robot.twin)
+    command = [console_script("singletrack"), "run", str(SCENARIO), "-o", str(tmp_path), "--stop-time", "20"]
+    for name, value in settings.items():
+        command += ["--set", f"{name}={value}"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 30
+    while time.time() < deadline and not any(any(s[4].values()) for s in robot.samples[-5:]):
+        time.sleep(0.1)  # wait until the motors run
+    assert any(any(s[4].values()) for s in robot.samples), "the motors never started"
+    process.send_signal(signal.SIGINT)
+    _, stderr = process.communicate(timeout=30)
+    stopped_at = time.time()
+    assert process.returncode == 1 and "interrupted" in stderr and len(stderr.strip().splitlines()) == 1
+    while time.time() - stopped_at < 0.1:
+        time.sleep(0.02)
+    assert robot.samples[-1][4] == {0: 0, 1: 0, 2: 0}, "the motors were stopped by the adapter, not the watchdog"
+    assert len(read_csv(str(tmp_path / "result.csv"))) > 10
+
+
+def test_a_fall_stops_the_motors(watched, tmp_path):
+    robot = watched(phi0=0.35)
+    results = cosim.run(SCENARIO, tmp_path, stop_time=5.0, progress=False,
+                        set_values=values(robot.twin, **{"controller.phi_B_initial": 0.35}))
+    assert results["controller.fallen"][-1] == 1
+    assert results["controller.U"][-1] == 0.0
+    assert robot.samples[-1][4] == {0: 0, 1: 0, 2: 0}
+
+
+def test_no_brick_is_one_clear_line(tmp_path):
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        free_port = probe.getsockname()[1]
+    result = subprocess.run([console_script("singletrack"), "run", str(SCENARIO), "-o", str(tmp_path),
+                             "--set", f"robot.server_port={free_port}"], capture_output=True, text=True,
+                            timeout=60, env={**os.environ})
+    assert result.returncode == 1
+    assert "no NXT brick found" in result.stderr and len(result.stderr.strip().splitlines()) == 1
