@@ -98,6 +98,7 @@ class Execution:
         self.loop_seconds = 0.0  # wall time of the step loop, set-up excluded
         self.missed_deadlines = 0  # real-time runs: macro steps that started late
         self.hardware_steps: dict = {}  # real-time runs: each hardware component's step times, s
+        self.round_trips: dict = {}  # real-time runs: the round_trip output of hardware components, s
 
     # --- the run ------------------------------------------------------------------------
 
@@ -297,6 +298,7 @@ class Execution:
         real_time = self.system.real_time
         hardware = {n for n, c in self.system.components.items() if c.real_time}
         self.hardware_steps = {name: [] for name in hardware}
+        self.round_trips = {name: [] for name in hardware}  # their links' telegram times, if they report them
         wall_start = time.perf_counter()
         for k in range(total + 1):
             self.step_index = k
@@ -335,6 +337,8 @@ class Execution:
                     self.slaves[name].step(min(self.multiples[name], total - k) * scenario.step)
                 if read:
                     read(t + scenario.step)
+                if name in hardware and (name, "round_trip") in self.cache:
+                    self.round_trips[name].append(self.cache[(name, "round_trip")])
             progress.update(k + 1, self._time(k + 1))
 
     def _pace(self, wall_start, k):
@@ -424,7 +428,7 @@ class Execution:
     def _real_time_summary(self):
         if not self.system.real_time:
             return None
-        return _real_time_summary_of(self.hardware_steps, self.missed_deadlines)
+        return _real_time_summary_of(self.hardware_steps, self.round_trips, self.missed_deadlines)
 
     def _summary(self, wall, rows, error, plots):
         simulated = self._time(self.step_index) - self.scenario.start
@@ -455,14 +459,19 @@ class Execution:
         }
 
 
-def _real_time_summary_of(steps: dict, missed: int):
+def _real_time_summary_of(steps: dict, round_trips: dict, missed: int):
+    """Per hardware component: its doStep's wall time and, where it reports one (an output
+    named round_trip), its link's latency: median, 95th percentile, maximum, in ms."""
+    def stats(prefix, seconds):
+        values = np.array(seconds) * 1000.0
+        return {f"{prefix}_median_ms": float(np.median(values)), f"{prefix}_p95_ms": float(np.percentile(values, 95)),
+                f"{prefix}_max_ms": float(values.max())}
     figures = {}
     for name, durations in steps.items():
         if durations:
-            values = np.array(durations) * 1000.0
-            figures[name] = {"steps": len(values), "latency_median_ms": float(np.median(values)),
-                             "latency_p95_ms": float(np.percentile(values, 95)),
-                             "latency_max_ms": float(values.max())}
+            figures[name] = {"steps": len(durations), **stats("step_time", durations)}
+            if round_trips.get(name):
+                figures[name].update(stats("latency", round_trips[name]))
     return {"missed_deadlines": missed, "components": figures}
 
 

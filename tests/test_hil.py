@@ -71,6 +71,8 @@ def test_balances_from_3_degrees_for_10_s_at_usb_latency(watched, tmp_path):
     assert lean.max() < 0.2  # measured at most 0.095 rad over runs on this machine
     figures = results.summary["real_time"]["components"]["robot"]
     assert 20 < figures["latency_median_ms"] < 60 and figures["steps"] == 240
+    assert figures["latency_median_ms"] <= figures["latency_p95_ms"] <= figures["latency_max_ms"]
+    assert figures["step_time_median_ms"] < 60
     assert len(read_csv(str(results.csv))) == 241
 
 
