@@ -17,6 +17,7 @@ else is answered with the NXT's status 0xBE (unknown opcode); a short telegram w
 (insane packet); a port out of range with 0xF0 (bad input or output).
 """
 
+import collections
 import random
 import socket
 import struct
@@ -70,6 +71,7 @@ class Plant:
         self.last_command = None  # plant time of the last motor command (the watchdog's)
         self.tacho_zero = {0: 0, 1: 0, 2: 0}
         self.time = 0.0
+        self.history = collections.deque(maxlen=200_000)  # (time, phi_B, on_ground) every 10 ms
         self.release_time = None  # plant time of the release: set at the client's first request
         self.current = 0.0
         self._stop = threading.Event()
@@ -111,6 +113,8 @@ class Plant:
         for slave in (self.motor, self.body, self.gyro, self.encoder):
             slave.step(STEP)
         self.time += STEP
+        if round(self.time / STEP) % 10 == 0:
+            self.history.append((self.time, self.body.get("phi_B"), self.body.get("on_ground")))
 
     def tacho(self, port):
         count = self.encoder.get("count") if port in (0, 1) else 0

@@ -5,7 +5,6 @@ import os
 import signal
 import socket
 import subprocess
-import threading
 import time
 
 import numpy as np
@@ -21,26 +20,25 @@ LEAN = 0.0524  # 3 degrees
 
 
 class Watched:
-    """A twin whose true lean is sampled every 20 ms while a test runs."""
+    """A simulated brick, its true lean history kept by its own plant (the test adds no load)."""
 
     def __init__(self, **settings):
         self.twin = Twin(TwinSettings(port=0, latency=0.012, jitter=0.003, **settings)).start()
-        self.samples = []
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._watch, daemon=True)
-        self._thread.start()
 
-    def _watch(self):
-        while not self._stop.is_set():
-            plant = self.twin.plant
-            with plant.lock:
-                self.samples.append((plant.time, plant.body.get("phi_B"), plant.body.get("on_ground"),
-                                     plant.release_time, dict(plant.power)))
-            time.sleep(0.02)
+    @property
+    def released(self):
+        """(time, phi_B, on_ground) since the stand let go."""
+        plant = self.twin.plant
+        with plant.lock:
+            start = plant.release_time
+            return [] if start is None else [h for h in plant.history if h[0] >= start]
+
+    @property
+    def power(self):
+        with self.twin.plant.lock:
+            return dict(self.twin.plant.power)
 
     def close(self):
-        self._stop.set()
-        self._thread.join()
         self.twin.stop()
 
 
@@ -64,7 +62,7 @@ def test_balances_from_3_degrees_for_10_s_at_usb_latency(watched, tmp_path):
     robot = watched(phi0=LEAN)
     results = cosim.run(SCENARIO, tmp_path, stop_time=12.0, progress=False,
                         set_values=values(robot.twin, **{"controller.phi_B_initial": LEAN}))
-    released = [s for s in robot.samples if s[3] is not None and s[0] >= s[3]]
+    released = robot.released
     assert released and released[-1][0] - released[0][0] > 9.0, "10 s of balancing after the release"
     lean = np.abs([s[1] for s in released])
     assert not any(s[2] for s in released), "it never fell"
@@ -84,7 +82,7 @@ def test_a_link_drop_stops_the_motors_reports_and_keeps_the_log(watched, tmp_pat
     data = read_csv(str(tmp_path / "result.csv"))
     assert 3.0 < data["time"][-1] < 5.5
     time.sleep(0.5)
-    assert robot.samples[-1][4] == {0: 0, 1: 0, 2: 0}, "the brick's motors stopped"
+    assert robot.power == {0: 0, 1: 0, 2: 0}, "the brick's motors stopped"
 
 
 def test_sigint_stops_the_motors_and_keeps_the_log(watched, tmp_path):
@@ -95,16 +93,16 @@ def test_sigint_stops_the_motors_and_keeps_the_log(watched, tmp_path):
         command += ["--set", f"{name}={value}"]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 30
-    while time.time() < deadline and not any(any(s[4].values()) for s in robot.samples[-5:]):
+    while time.time() < deadline and not any(robot.power.values()):
         time.sleep(0.1)  # wait until the motors run
-    assert any(any(s[4].values()) for s in robot.samples), "the motors never started"
+    assert any(robot.power.values()), "the motors never started"
     process.send_signal(signal.SIGINT)
     _, stderr = process.communicate(timeout=30)
     stopped_at = time.time()
     assert process.returncode == 1 and "interrupted" in stderr and len(stderr.strip().splitlines()) == 1
     while time.time() - stopped_at < 0.1:
         time.sleep(0.02)
-    assert robot.samples[-1][4] == {0: 0, 1: 0, 2: 0}, "the motors were stopped by the adapter, not the watchdog"
+    assert robot.power == {0: 0, 1: 0, 2: 0}, "the motors were stopped by the adapter, not the watchdog"
     assert len(read_csv(str(tmp_path / "result.csv"))) > 10
 
 
@@ -114,7 +112,7 @@ def test_a_fall_stops_the_motors(watched, tmp_path):
                         set_values=values(robot.twin, **{"controller.phi_B_initial": 0.35}))
     assert results["controller.fallen"][-1] == 1
     assert results["controller.U"][-1] == 0.0
-    assert robot.samples[-1][4] == {0: 0, 1: 0, 2: 0}
+    assert robot.power == {0: 0, 1: 0, 2: 0}
 
 
 def test_no_brick_is_one_clear_line(tmp_path):
