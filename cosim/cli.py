@@ -155,6 +155,7 @@ def _parser():
     twin.add_argument("--gyro-noise", type=float, default=0.6)
     twin.add_argument("--gyro-drift", type=float, default=0.02)
     twin.add_argument("--battery", type=float, default=8.2, help="unloaded battery voltage, V")
+    twin.add_argument("--history", type=Path, help="on exit, write the true lean and motor powers here (CSV)")
     twin.set_defaults(command=_twin)
 
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
@@ -250,8 +251,12 @@ def _twin(args) -> int:
     try:
         while True:
             time.sleep(1.0)
+    except KeyboardInterrupt:
+        return 0
     finally:
         twin.stop()
+        if args.history:
+            twin.write_history(args.history)
 
 
 def _run(args) -> int:

@@ -13,6 +13,7 @@ A component with ``step_multiple`` m takes part only every m-th macro step, with
 of m macro steps; in between its inputs and outputs hold.
 """
 
+import gc
 import math
 import platform
 import signal
@@ -122,10 +123,14 @@ class Execution:
             self._instantiate()
             self._prepare()
             loop_started = time.perf_counter()
+            if self.system.real_time:  # what exists now is never collected again: short collector pauses
+                gc.collect()
+                gc.freeze()
             try:
                 self._loop(recorder, history, progress)
             finally:
                 self.loop_seconds = time.perf_counter() - loop_started
+                gc.unfreeze()
         except (FmuError, RunError) as failure:
             error = failure
         except KeyboardInterrupt:

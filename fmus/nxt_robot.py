@@ -160,6 +160,9 @@ class NXTRobot(SingletrackSlave):
                 pass
             try:
                 self._brick.close()
-            except Exception:  # noqa: BLE001
-                pass
+            except Exception:  # noqa: BLE001 (a dead link cannot say goodbye: drop the socket, so
+                raw = getattr(self._brick._sock, "_sock", None)  # nxt-python's __del__ won't retry)
+                if raw is not None:
+                    raw.close()
+                self._brick._sock = None
             self._brick = None

@@ -19,6 +19,7 @@ else is answered with the NXT's status 0xBE (unknown opcode); a short telegram w
 
 import collections
 import random
+from pathlib import Path
 import socket
 import struct
 import threading
@@ -146,6 +147,16 @@ class Twin:
     def stop(self):
         self.server.close()
         self.plant.stop()
+
+    def write_history(self, path):
+        """The true lean since the start (every 10 ms), the release time and the last motor powers."""
+        plant = self.plant
+        lines = ["time,phi_B,on_ground,released,power_A,power_B,power_C"]
+        powers = ",".join(str(plant.power[p]) for p in (0, 1, 2))
+        for t, phi, ground in plant.history:
+            released = int(plant.release_time is not None and t >= plant.release_time)
+            lines.append(f"{t!r},{phi!r},{int(ground)},{released},{powers}")
+        Path(path).write_text("\n".join(lines) + "\n")
 
     def _serve(self):
         while True:

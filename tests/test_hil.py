@@ -2,6 +2,7 @@
 nxt-python's socket backend and the simulated brick, in real time at USB latency."""
 
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -58,15 +59,28 @@ def values(twin, **more):
     return {"robot.server_port": twin.port, "controller.calibration_time": 2.0, **more}
 
 
-def test_balances_from_3_degrees_for_10_s_at_usb_latency(watched, tmp_path):
-    robot = watched(phi0=LEAN)
-    results = cosim.run(SCENARIO, tmp_path, stop_time=12.0, progress=False,
-                        set_values=values(robot.twin, **{"controller.phi_B_initial": LEAN}))
-    released = robot.released
-    assert released and released[-1][0] - released[0][0] > 9.0, "10 s of balancing after the release"
-    lean = np.abs([s[1] for s in released])
-    assert not any(s[2] for s in released), "it never fell"
-    assert lean.max() < 0.2  # measured at most 0.095 rad over runs on this machine
+def test_balances_from_3_degrees_for_10_s_at_usb_latency(tmp_path):
+    # The brick runs in its own process, as a real one does: in this one it would share the GIL
+    # with the master and the test's load would become the robot's.
+    history = tmp_path / "brick.csv"
+    brick = subprocess.Popen([console_script("singletrack"), "twin", "--port", "0", "--phi0", str(LEAN),
+                              "--latency", "0.012", "--jitter", "0.003", "--history", str(history)],
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        port = int(re.search(r"127\.0\.0\.1:(\d+)", brick.stdout.readline()).group(1))
+        results = cosim.run(SCENARIO, tmp_path, stop_time=12.0, progress=False,
+                            set_values={"robot.server_port": port, "controller.calibration_time": 2.0,
+                                        "controller.phi_B_initial": LEAN})
+    finally:
+        brick.send_signal(signal.SIGINT)
+        brick.communicate(timeout=30)
+    true = np.genfromtxt(history, delimiter=",", names=True)
+    released = true[true["released"] == 1]
+    assert released.size and released["time"][-1] - released["time"][0] > 9.0, "10 s of balancing after the release"
+    released = released[released["time"] < released["time"][0] + 9.0]  # then the run ends, the motors stop
+    assert not released["on_ground"].any(), "it never fell"
+    assert np.abs(released["phi_B"]).max() < 0.2  # measured at most 0.095 rad over runs on this machine
+    assert (true["power_A"][-1], true["power_B"][-1]) == (0, 0), "the motors stopped at the end"
     figures = results.summary["real_time"]["components"]["robot"]
     assert 20 < figures["latency_median_ms"] < 60 and figures["steps"] == 240
     assert figures["latency_median_ms"] <= figures["latency_p95_ms"] <= figures["latency_max_ms"]
