@@ -148,6 +148,7 @@ def _parser():
     twin.add_argument("--latency", type=float, help="s per request (default: 0.012 usb, 0.030 bluetooth)")
     twin.add_argument("--jitter", type=float, default=0.003, help="s, uniform on top of the latency")
     twin.add_argument("--drop-at", type=float, help="s after the first request: the link goes dead")
+    twin.add_argument("--sensor-fault-at", type=float, help="s after the first request: sensor reads fail (0xDD)")
     twin.add_argument("--release-at", type=float, default=None,
                       help="s after the first request the stand lets go (default: at the first motor command)")
     twin.add_argument("--phi0", type=float, default=0.0, help="lean on the stand, rad")
@@ -239,7 +240,8 @@ def _twin(args) -> int:
     from hil.twin import Twin, TwinSettings
     latency = args.latency if args.latency is not None else (0.012 if args.link == "usb" else 0.030)
     settings = TwinSettings(port=args.port, link=args.link, latency=latency, jitter=args.jitter,
-                            drop_at=args.drop_at, release_at=args.release_at, phi0=args.phi0,
+                            drop_at=args.drop_at, sensor_fault_at=args.sensor_fault_at,
+                            release_at=args.release_at, phi0=args.phi0,
                             battery=args.battery, gyro_offset=args.gyro_offset, gyro_noise=args.gyro_noise,
                             gyro_drift=args.gyro_drift)
     try:

@@ -31,6 +31,8 @@ from pythonfmu.enums import Fmi2Status
 
 from .plumbing import SingletrackSlave
 
+OPEN_INPUT_COUNTS = 1020  # an analog input with nothing plugged in reads 1023; the gyro at rest about 600
+
 
 class NXTRobot(SingletrackSlave):
     """The LEGO NXT single-track robot behind nxt-python."""
@@ -97,10 +99,14 @@ class NXTRobot(SingletrackSlave):
             self._brick.set_input_mode(self._gyro, nxt.sensor.Type.ANGLE, nxt.sensor.Mode.RAW)
             self._brick.reset_motor_position(self._wheel_ports()[0], False)
             self._read_sensors()
+            if self.gyro_counts >= OPEN_INPUT_COUNTS:
+                self._stop(f"no gyro on sensor port {self.gyro_port} (it reads {self.gyro_counts}, an open "
+                           f"input); plug the HiTechnic gyro in there or set gyro_port")
         except (OSError, nxt.error.ProtocolError) as error:
             self._stop(f"the brick ({self._where()}) failed at start: {error}")
 
     def advance(self, time_point, step):
+        import nxt.error
         if self._brick is None:
             raise RuntimeError(self._broken or "not connected")
         started = time.perf_counter()
@@ -116,6 +122,9 @@ class NXTRobot(SingletrackSlave):
             self._steps += 1
             if self._steps % self.battery_every == 0:
                 self.battery = self._brick.get_battery_level() / 1000.0
+        except nxt.error.ProtocolError as error:  # the brick answered, with an error status
+            self._stop(f"the brick refused a request at t={time_point:g} s: {error or type(error).__name__}")
+            raise RuntimeError(self._broken) from None
         except Exception as error:  # noqa: BLE001 (a timeout, a closed socket, a cut telegram: the link)
             self.link_ok = False
             self._stop(f"lost the link to the brick at t={time_point:g} s: {error or type(error).__name__}")

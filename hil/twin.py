@@ -14,7 +14,8 @@ position, battery level, keep alive, play tone; system: device info, versions. A
 stops the motors when no motor command has come for ``watchdog`` seconds (a lost link; the
 real brick needs a small on-brick program for that, see the README). Anything
 else is answered with the NXT's status 0xBE (unknown opcode); a short telegram with 0xBF
-(insane packet); a port out of range with 0xF0 (bad input or output).
+(insane packet); a port out of range with 0xF0 (bad input or output); from ``sensor_fault_at``
+on, sensor reads with 0xDD (communication bus error).
 """
 
 import collections
@@ -29,7 +30,7 @@ from dataclasses import dataclass
 from cosim.slave import FmuSlave
 from fmus.build import fmu_path
 
-UNKNOWN_OPCODE, INSANE_PACKET, BAD_PORT = 0xBE, 0xBF, 0xF0
+UNKNOWN_OPCODE, INSANE_PACKET, BUS_ERROR, BAD_PORT = 0xBE, 0xBF, 0xDD, 0xF0
 STEP = 1e-3  # s, the plant's step
 #: Telegram lengths by opcode: TCP may deliver two telegrams in one read.
 LENGTHS = {0x04: 12, 0x06: 3, 0x05: 5, 0x07: 3, 0x0A: 4, 0x0B: 2, 0x0D: 2, 0x03: 6, 0x9B: 2, 0x88: 2}
@@ -42,6 +43,7 @@ class TwinSettings:
     latency: float = 0.012  # s per request (USB 10-20 ms, Bluetooth about 30 ms)
     jitter: float = 0.003  # s, uniform on top
     drop_at: float | None = None  # s after the first connection: the link goes dead
+    sensor_fault_at: float | None = None  # s after the first connection: sensor reads fail (status 0xDD)
     release_at: float | None = None  # s after the first request the stand lets go; None: at the
     # first motor command, as a hand lets go when the robot starts balancing
     phi0: float = 0.0  # rad, the lean on the stand
@@ -239,6 +241,9 @@ class Twin:
         port = body[0]
         if port >= 4:
             return BAD_PORT, b""
+        fault_at = self.settings.sensor_fault_at
+        if fault_at is not None and time.perf_counter() - self._connected_at >= fault_at:
+            return BUS_ERROR, b""
         raw = self.plant.gyro.get("counts") if port == 0 else 1023  # only port 1 has a sensor
         return 0, struct.pack("<B??BBHHhh", port, True, False, 0x0E if port == 0 else 0x00, 0x00, raw, raw, raw, raw)
 

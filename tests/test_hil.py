@@ -99,7 +99,16 @@ def test_a_link_drop_stops_the_motors_reports_and_keeps_the_log(watched, tmp_pat
     assert robot.power == {0: 0, 1: 0, 2: 0}, "the brick's motors stopped"
 
 
-def test_sigint_stops_the_motors_and_keeps_the_log(watched, tmp_path):
+def test_an_error_status_stops_the_motors_in_one_clear_line_and_keeps_the_log(watched, tmp_path):
+    robot = watched(phi0=0.0, sensor_fault_at=4.0, watchdog=30.0)  # the watchdog cannot be what stops them
+    with pytest.raises(cosim.RunError, match=r"the brick refused a request at t=\S+ s: communication bus error"):
+        cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot.twin))
+    assert robot.power == {0: 0, 1: 0, 2: 0}, "the adapter stopped the motors"
+    assert 3.0 < read_csv(str(tmp_path / "result.csv"))["time"][-1] < 5.5
+
+
+@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_stops_the_motors_and_keeps_the_log(watched, tmp_path, stop_signal):
     robot = watched(phi0=0.0)
     settings = values(robot.twin)
     command = [console_script("singletrack"), "run", str(SCENARIO), "-o", str(tmp_path), "--stop-time", "20"]
@@ -110,7 +119,7 @@ def test_sigint_stops_the_motors_and_keeps_the_log(watched, tmp_path):
     while time.time() < deadline and not any(robot.power.values()):
         time.sleep(0.1)  # wait until the motors run
     assert any(robot.power.values()), "the motors never started"
-    process.send_signal(signal.SIGINT)
+    process.send_signal(stop_signal)
     _, stderr = process.communicate(timeout=30)
     stopped_at = time.time()
     assert process.returncode == 1 and "interrupted" in stderr and len(stderr.strip().splitlines()) == 1
@@ -138,3 +147,11 @@ def test_no_brick_is_one_clear_line(tmp_path):
                             timeout=60, env={**os.environ})
     assert result.returncode == 1
     assert "no NXT brick found" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+def test_a_gyro_missing_from_its_port_is_one_clear_line_and_no_motor_runs(watched, tmp_path):
+    robot = watched(phi0=0.0)  # the simulated brick has its gyro on port 1; port 3 is open
+    with pytest.raises(cosim.RunError, match="no gyro on sensor port 3 .*reads 1023"):
+        cosim.run(SCENARIO, tmp_path, stop_time=3.0, progress=False,
+                  set_values=values(robot.twin, **{"robot.gyro_port": 3}))
+    assert robot.power == {0: 0, 1: 0, 2: 0} and not robot.released
