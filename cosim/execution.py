@@ -98,6 +98,7 @@ class Execution:
         self.step_index = 0
         self.loop_seconds = 0.0  # wall time of the step loop, set-up excluded
         self.missed_deadlines = 0  # real-time runs: macro steps that started late
+        self.skipped_slots = 0  # real-time runs with overrun skip: step slots given up to catch up
         self.hardware_steps: dict = {}  # real-time runs: each hardware component's step times, s
         self.round_trips: dict = {}  # real-time runs: the round_trip output of hardware components, s
 
@@ -311,7 +312,7 @@ class Execution:
             if self.interrupted.is_set():
                 raise KeyboardInterrupt
             if real_time:
-                self._pace(wall_start, k)
+                wall_start = self._pace(wall_start, k)
             active = {n for n in order if k % self.multiples[n] == 0} if multi_rate else everyone
             if self.events and self.events[0][0] <= t + 1e-9 * scenario.step:
                 stepped = stepped - self._apply_events(t)
@@ -347,16 +348,26 @@ class Execution:
             progress.update(k + 1, self._time(k + 1))
 
     def _pace(self, wall_start, k):
-        """Wait for macro step k's moment on the wall clock; count (or refuse) a late start."""
-        deadline = wall_start + k * self.scenario.step
-        lateness = time.perf_counter() - deadline
-        if lateness < 0:
-            time.sleep(-lateness)
-        elif lateness > 0.5 * self.scenario.step and k > 0:
+        """Wait for macro step k's moment on the wall clock; count a late start and, by the
+        overrun policy, go on (warn: late steps follow back to back until the loop catches up),
+        give up the missed slots (skip: the schedule moves on to the next slot, so the simulated
+        time falls behind the wall clock by the skipped slots) or stop (abort).
+        Returns the wall time of step 0 in the (possibly moved) schedule."""
+        step = self.scenario.step
+        lateness = time.perf_counter() - (wall_start + k * step)
+        if lateness > 0.5 * step and k > 0:
             self.missed_deadlines += 1
             if self.scenario.overrun == "abort":
                 raise RunError(f"macro step {k} (t={self._time(k):g} s) started {1000 * lateness:.1f} ms late: "
                                f"the loop cannot keep up with the wall clock; use a longer step")
+            if self.scenario.overrun == "skip":
+                slots = math.ceil(lateness / step)
+                self.skipped_slots += slots
+                wall_start += slots * step
+                lateness -= slots * step
+        if lateness < 0:
+            time.sleep(-lateness)
+        return wall_start
 
     def _apply_events(self, t):
         """Apply the events due at ``t``; returns the components they touched."""
@@ -433,7 +444,8 @@ class Execution:
     def _real_time_summary(self):
         if not self.system.real_time:
             return None
-        return _real_time_summary_of(self.hardware_steps, self.round_trips, self.missed_deadlines)
+        return _real_time_summary_of(self.hardware_steps, self.round_trips, self.missed_deadlines,
+                                      self.skipped_slots)
 
     def _summary(self, wall, rows, error, plots):
         simulated = self._time(self.step_index) - self.scenario.start
@@ -464,7 +476,7 @@ class Execution:
         }
 
 
-def _real_time_summary_of(steps: dict, round_trips: dict, missed: int):
+def _real_time_summary_of(steps: dict, round_trips: dict, missed: int, skipped: int):
     """Per hardware component: its doStep's wall time and, where it reports one (an output
     named round_trip), its link's latency: median, 95th percentile, maximum, in ms."""
     def stats(prefix, seconds):
@@ -477,7 +489,7 @@ def _real_time_summary_of(steps: dict, round_trips: dict, missed: int):
             figures[name] = {"steps": len(durations), **stats("step_time", durations)}
             if round_trips.get(name):
                 figures[name].update(stats("latency", round_trips[name]))
-    return {"missed_deadlines": missed, "components": figures}
+    return {"missed_deadlines": missed, "skipped_slots": skipped, "components": figures}
 
 
 def _version():

@@ -24,7 +24,7 @@ class Watched:
     """A simulated brick, its true lean history kept by its own plant (the test adds no load)."""
 
     def __init__(self, **settings):
-        self.twin = Twin(TwinSettings(port=0, latency=0.012, jitter=0.003, **settings)).start()
+        self.twin = Twin(TwinSettings(**{"port": 0, "latency": 0.012, "jitter": 0.003, **settings})).start()
 
     @property
     def released(self):
@@ -155,3 +155,27 @@ def test_a_gyro_missing_from_its_port_is_one_clear_line_and_no_motor_runs(watche
         cosim.run(SCENARIO, tmp_path, stop_time=3.0, progress=False,
                   set_values=values(robot.twin, **{"robot.gyro_port": 3}))
     assert robot.power == {0: 0, 1: 0, 2: 0} and not robot.released
+
+
+@pytest.mark.parametrize("policy", ["warn", "skip", "abort"])
+def test_the_overrun_policy_when_the_link_is_slower_than_the_step(watched, tmp_path, policy):
+    # 40 ms per reply and two replies per cycle: every 50 ms step takes about 80 ms
+    robot = watched(phi0=0.0, latency=0.04, jitter=0.0)
+    scenario = tmp_path / "slow.yaml"
+    scenario.write_text(f"include: {SCENARIO}\nexperiment: {{stop: 2.0, step: 0.05, overrun: {policy}}}\n")
+
+    def run():
+        return cosim.run(scenario, tmp_path / "out", progress=False, set_values=values(robot.twin))
+    if policy == "abort":
+        with pytest.raises(cosim.RunError, match=r"macro step 1 \(t=0.05 s\) started \S+ ms late.*use a longer step"):
+            run()
+        return
+    summary = run().summary
+    figures, loop = summary["real_time"], summary["step_loop_time_s"]
+    steps = figures["components"]["robot"]["step_time_median_ms"] / 1000.0
+    assert steps > 0.07 and figures["missed_deadlines"] > 30
+    if policy == "warn":  # late steps back to back: the loop takes what the steps take
+        assert figures["skipped_slots"] == 0 and loop == pytest.approx(40 * steps, rel=0.15)
+    else:  # each step waits for the next free slot: a regular 100 ms period, one slot given up per step
+        assert 30 <= figures["skipped_slots"] <= 50
+        assert loop == pytest.approx((40 + figures["skipped_slots"]) * 0.05, rel=0.1)
