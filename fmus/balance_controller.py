@@ -4,7 +4,9 @@ It reads only what the real robot gives: the gyro's raw counts and the wheel mot
 tacho count. Every ``sample_period`` it
 
 1. calibrates: for ``calibration_time`` after the start (robot held still) it averages the
-   gyro counts into the offset and commands 0 V (the thesis's 5 s calibration);
+   gyro counts into the offset and commands 0 V (the thesis's 5 s calibration); if their
+   spread (standard deviation) exceeds ``calibration_max_spread`` the robot moved, and the
+   controller refuses to go on (an error, 0 V);
 2. estimates x = [omega_B, phi_B, omega_W], with ``estimator`` = 0, the thesis's: the rate
    is counts minus a slowly tracked offset (a high-pass filter, time constant
    ``hp_time_constant``), the lean its integral, the wheel speed from tacho differences;
@@ -23,6 +25,7 @@ import math
 
 from pythonfmu import Boolean, Fmi2Variability
 from pythonfmu.default_experiment import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
 
 from .plumbing import SingletrackSlave
 
@@ -35,8 +38,8 @@ class BalanceController(SingletrackSlave):
 
     description = "Discrete balance controller: gyro and encoder counts in, motor voltage out"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
-    internal_state = ("_samples", "_time", "_calibration_sum", "_calibration_count", "_offset",
-                      "_tracked_offset", "_previous_count", "_x", "_torque", "_outputs", "_gain")
+    internal_state = ("_samples", "_time", "_calibration_sum", "_calibration_squares", "_calibration_count",
+                      "_offset", "_tracked_offset", "_previous_count", "_x", "_torque", "_outputs", "_gain")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -51,6 +54,8 @@ class BalanceController(SingletrackSlave):
                        minimum=0.0)
         self.parameter("gyro_offset", 595.0, "1", "gyro offset in counts, used when "
                        "calibration_time is 0", minimum=0.0)
+        self.parameter("calibration_max_spread", 5.0, "1", "largest standard deviation of the gyro "
+                       "counts during calibration (a robot held still: about 1)", above=0.0)
         self.parameter("phi_B_initial", 0.0, "rad", "lean at the end of calibration (the stand's angle)")
         self.parameter("gyro_sensitivity", 180.0 / math.pi, "s/rad", "gyro counts per rad/s", above=0.0)
         self.integer_parameter("counts_per_revolution", 360, "encoder counts per wheel revolution",
@@ -96,7 +101,7 @@ class BalanceController(SingletrackSlave):
                     getter=lambda: self._output(7), **estimate)
         self._samples = 0  # samples taken
         self._time = 0.0  # time since the start
-        self._calibration_sum, self._calibration_count = 0.0, 0
+        self._calibration_sum, self._calibration_squares, self._calibration_count = 0.0, 0.0, 0
         self._offset = 595.0  # gyro offset from the calibration, counts
         self._tracked_offset = None  # the high-pass estimator's slowly tracked offset
         self._previous_count = None
@@ -117,6 +122,14 @@ class BalanceController(SingletrackSlave):
         self._sample_if_due()
         self._time += step
 
+    def _check_stillness(self):
+        """Refuse to balance on an offset taken while the robot moved."""
+        spread = math.sqrt(max(self._calibration_squares / self._calibration_count - self._offset ** 2, 0.0))
+        if spread > self.calibration_max_spread:
+            self._broken = (f"the robot moved during the gyro calibration (spread {spread:.1f} counts > "
+                            f"calibration_max_spread {self.calibration_max_spread:g}); hold it still and restart")
+            self.log(self._broken, Fmi2Status.error)
+
     def _output(self, index):
         self._sample_if_due()
         return self._outputs[index]
@@ -129,8 +142,11 @@ class BalanceController(SingletrackSlave):
         counts, tacho = float(self.gyro_counts), int(self.encoder_count)
         if self._time < self.calibration_time - 1e-9:
             self._calibration_sum += counts
+            self._calibration_squares += counts * counts
             self._calibration_count += 1
             self._offset = self._calibration_sum / self._calibration_count
+            if self._time + self.sample_period >= self.calibration_time - 1e-9:  # its last sample
+                self._check_stillness()
             self._previous_count = tacho
             self._outputs = [0.0, 0.0, 0.0, self.phi_B_initial, 0.0, 0.0, True, False]
             return

@@ -9,6 +9,7 @@ import pytest
 from conftest import run
 from cosim.design import models
 from cosim.design.roa import max_recoverable, recovers
+from cosim.slave import FmuError
 
 SENSITIVITY = 180 / math.pi
 MASS_MOMENT_G = 2.1 * 0.109 * 9.8067
@@ -116,3 +117,14 @@ def test_on_a_drifting_gyro_the_kalman_filter_keeps_the_robot_up(tmp_path):
     released = data["time"] > 5.5
     error = np.abs(data["body_kf.phi_B"] - data["controller_kf.phi_B_hat"])[released]
     assert error.max() < 0.05 and np.sqrt((error ** 2).mean()) < 0.01
+
+
+def test_a_robot_moved_during_calibration_is_refused(load):
+    held = load("BalanceController", calibration_time=0.5)
+    run(held, 0.01, 60, ["U"], lambda t: {"gyro_counts": 600 + (1 if round(t * 100) % 2 else -1)})  # spread 1
+    assert not held.get("calibrating")
+    moved = load("BalanceController", calibration_time=0.5)
+    with pytest.raises(FmuError, match=r"moved during the gyro calibration \(spread 7\.\d counts > "
+                                       r"calibration_max_spread 5\); hold it still"):
+        run(moved, 0.01, 60, ["U"], lambda t: {"gyro_counts": 600 + round(10 * math.sin(2 * math.pi * 2 * t))})
+    assert moved.get("U") == 0.0
