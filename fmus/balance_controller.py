@@ -27,6 +27,7 @@ from pythonfmu import Boolean, Fmi2Variability
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
+from .motor_inversion import declare_motor_inversion, motor_voltage
 from .plumbing import SingletrackSlave
 
 HIGH_PASS, KALMAN = 0, 1
@@ -77,12 +78,7 @@ class BalanceController(SingletrackSlave):
         self.integer_parameter("voltage_law", DC_MODEL, "0: DC motor with back-EMF compensation, "
                                "1: measured characteristic (eq. 43)", minimum=0, maximum=1)
         self.integer_parameter("n_motors", 2, "motors driving the wheel", minimum=1)
-        self.parameter("k_e", 0.4952, "V.s/rad", "motor back-EMF constant", above=0.0)
-        self.parameter("k_t", 0.4952, "N.m/A", "motor torque constant", above=0.0)
-        self.parameter("R", 5.2628, "Ohm", "motor resistance", above=0.0)
-        self.parameter("c3", 48.6606, "V/(N.m)3", "eq. 43 cubic coefficient", minimum=0.0)
-        self.parameter("c1", 18.6752, "V/(N.m)", "eq. 43 linear coefficient", above=0.0)
-        self.parameter("U_max", 8.17, "V", "voltage limit", above=0.0)
+        declare_motor_inversion(self)
         self.parameter("fall_limit", 0.6, "rad", "estimated lean beyond which the motors stop", above=0.0)
         self.integer_input("gyro_counts", 595, "raw gyro reading, counts")
         self.integer_input("encoder_count", 0, "wheel motor tacho count")
@@ -189,11 +185,7 @@ class BalanceController(SingletrackSlave):
 
     def _voltage(self, torque, omega_rel):
         """(voltage, torque it gives) for a wheel torque, through the motor model, within +-U_max."""
-        per_motor = torque / self.n_motors
-        if self.voltage_law == MEASURED_CURVE:
-            voltage = self.c3 * per_motor ** 3 + self.c1 * per_motor
-        else:
-            voltage = self.R * per_motor / self.k_t + self.k_e * omega_rel
+        voltage = motor_voltage(self, torque / self.n_motors, omega_rel, self.voltage_law == MEASURED_CURVE)
         limited = min(max(voltage, -self.U_max), self.U_max)
         if limited == voltage:
             return voltage, torque

@@ -2,8 +2,8 @@
 
 Every FMU gets its own Python names so that FMUs sharing one interpreter never
 collide: the entry script ``singletrack_<name>.py`` and the package
-``singletrack_<name>_model`` that holds the physics module and a copy of the
-plumbing. A hash of those sources (and of pythonfmu's version) is stored inside the
+``singletrack_<name>_model`` that holds the physics module and copies of the shared
+modules (the plumbing, the motor inversion). A hash of those sources (and of pythonfmu's version) is stored inside the
 FMU as ``resources/singletrack_source.sha256``; an FMU whose hash matches is reused.
 """
 
@@ -21,6 +21,7 @@ from pythonfmu.builder import FmuBuilder
 from . import FMU_MODULES
 
 SOURCE_DIR = Path(__file__).resolve().parent
+SHARED_MODULES = ("plumbing.py", "motor_inversion.py")  # bundled into every FMU
 HASH_FILE = "singletrack_source.sha256"
 
 # pythonfmu 0.7's loader (findClass) runs the entry script again at every
@@ -52,7 +53,7 @@ def source_hash(name: str) -> str:
     """Hash of everything an FMU is built from."""
     digest = hashlib.sha256(pythonfmu.__version__.encode())
     digest.update(ENTRY_SCRIPT.encode())
-    for path in (SOURCE_DIR / "plumbing.py", SOURCE_DIR / f"{FMU_MODULES[name]}.py"):
+    for path in [SOURCE_DIR / shared for shared in SHARED_MODULES] + [SOURCE_DIR / f"{FMU_MODULES[name]}.py"]:
         digest.update(path.read_bytes())
     return digest.hexdigest()
 
@@ -121,7 +122,8 @@ def _stage_sources(name: str, staging: Path, digest: str) -> Path:
     package_dir = staging / "project" / package
     package_dir.mkdir(parents=True)
     (package_dir / "__init__.py").write_text(f'"""Model of the singletrack {name} FMU."""\n')
-    shutil.copyfile(SOURCE_DIR / "plumbing.py", package_dir / "plumbing.py")
+    for shared in SHARED_MODULES:
+        shutil.copyfile(SOURCE_DIR / shared, package_dir / shared)
     shutil.copyfile(SOURCE_DIR / f"{module}.py", package_dir / f"{module}.py")
     (staging / "project" / HASH_FILE).write_text(digest + "\n")
     entry = staging / "project" / f"singletrack_{lower}.py"

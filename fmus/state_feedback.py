@@ -16,6 +16,7 @@ characteristic eq. 43; 2: DC motor with back-EMF compensation), within +-U_max.
 
 from pythonfmu.default_experiment import DefaultExperiment
 
+from .motor_inversion import declare_motor_inversion, motor_voltage
 from .plumbing import SingletrackSlave
 
 TORQUE, MEASURED_CURVE, DC_MODEL = 0, 1, 2
@@ -39,12 +40,7 @@ class StateFeedback(SingletrackSlave):
         self.integer_parameter("voltage_law", TORQUE, "0: torque out only, 1: voltage by eq. 43, "
                                "2: voltage by the DC motor model", minimum=0, maximum=2)
         self.integer_parameter("n_motors", 1, "motors sharing the torque", minimum=1)
-        self.parameter("k_e", 0.4952, "V.s/rad", "motor back-EMF constant", above=0.0)
-        self.parameter("k_t", 0.4952, "N.m/A", "motor torque constant", above=0.0)
-        self.parameter("R", 5.2628, "Ohm", "motor resistance", above=0.0)
-        self.parameter("c3", 48.6606, "V/(N.m)3", "eq. 43 cubic coefficient", minimum=0.0)
-        self.parameter("c1", 18.6752, "V/(N.m)", "eq. 43 linear coefficient", above=0.0)
-        self.parameter("U_max", 8.17, "V", "voltage limit", above=0.0)
+        declare_motor_inversion(self)
         self.input("omega_B", 0.0, "rad/s", "lean rate")
         self.input("phi_B", 0.0, "rad", "lean")
         self.input("omega_W", 0.0, "rad/s", "wheel speed (ground frame)")
@@ -74,11 +70,6 @@ class StateFeedback(SingletrackSlave):
         torque = -(self.K_omega_B * self.omega_B + self.K_phi_B * (self.phi_B - self.phi_B_ref)
                    + self.K_omega_W * self.omega_W + self.K_alpha * self.alpha)
         torque = min(max(torque, -self.tau_max), self.tau_max)
-        per_motor = torque / self.n_motors
-        if self.voltage_law == MEASURED_CURVE:
-            voltage = self.c3 * per_motor ** 3 + self.c1 * per_motor
-        elif self.voltage_law == DC_MODEL:
-            voltage = self.R * per_motor / self.k_t + self.k_e * (self.omega_W - self.omega_B)
-        else:
-            voltage = 0.0
+        voltage = 0.0 if self.voltage_law == TORQUE else motor_voltage(
+            self, torque / self.n_motors, self.omega_W - self.omega_B, self.voltage_law == MEASURED_CURVE)
         return torque, min(max(voltage, -self.U_max), self.U_max)

@@ -1,0 +1,21 @@
+"""The motor model a controller inverts to turn a wheel torque into a motor voltage:
+the measured characteristic (eq. 43), U = c3 tau^3 + c1 tau, or the DC motor with back-EMF
+compensation, U = R tau / k_t + k_e omega_rel (tau per motor, omega_rel the wheel's speed
+relative to the body)."""
+
+
+def declare_motor_inversion(slave):
+    """The motor parameters (NXT motor, Table 3 and eq. 43) and the voltage limit."""
+    slave.parameter("k_e", 0.4952, "V.s/rad", "motor back-EMF constant", above=0.0)
+    slave.parameter("k_t", 0.4952, "N.m/A", "motor torque constant", above=0.0)
+    slave.parameter("R", 5.2628, "Ohm", "motor resistance", above=0.0)
+    slave.parameter("c3", 48.6606, "V/(N.m)3", "eq. 43 cubic coefficient", minimum=0.0)
+    slave.parameter("c1", 18.6752, "V/(N.m)", "eq. 43 linear coefficient", above=0.0)
+    slave.parameter("U_max", 8.17, "V", "voltage limit", above=0.0)
+
+
+def motor_voltage(slave, per_motor_torque, omega_rel, measured_curve):
+    """The voltage (not yet limited) that gives ``per_motor_torque`` at ``omega_rel``."""
+    if measured_curve:
+        return slave.c3 * per_motor_torque ** 3 + slave.c1 * per_motor_torque
+    return slave.R * per_motor_torque / slave.k_t + slave.k_e * omega_rel
