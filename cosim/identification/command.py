@@ -153,21 +153,21 @@ def _pendulum(args, folder):
 
 
 def _stall(args, folder):
-    _need(args, "input", "output")
-    data = load_columns(args.data, [args.input, args.output], time_column=None)
-    fit = physical.stall_curve(data[args.input], data[args.output])
-    _write_parameters(folder, args.component, {k: v.value for k, v in fit.items()})
-    return (f"stall curve U = c3 tau^3 + c1 tau: c3 = {fit['c3'].value:.4f} +- {fit['c3'].standard_error:.4f}, "
-            f"c1 = {fit['c1'].value:.4f} +- {fit['c1'].standard_error:.4f}\n  written {folder / 'parameters.yaml'}")
+    return _motor_curve(args, folder, physical.stall_curve, "stall curve U = c3 tau^3 + c1 tau")
 
 
 def _no_load(args, folder):
+    return _motor_curve(args, folder, physical.no_load_speed, "no-load speed omega = s1 U - s0")
+
+
+def _motor_curve(args, folder, fit_curve, formula):
+    """Fit a motor curve to the input and output columns; write and report its coefficients."""
     _need(args, "input", "output")
     data = load_columns(args.data, [args.input, args.output], time_column=None)
-    fit = physical.no_load_speed(data[args.input], data[args.output])
+    fit = fit_curve(data[args.input], data[args.output])
     _write_parameters(folder, args.component, {k: v.value for k, v in fit.items()})
-    return (f"no-load speed omega = s1 U - s0: s1 = {fit['s1'].value:.4f} +- {fit['s1'].standard_error:.4f}, "
-            f"s0 = {fit['s0'].value:.4f} +- {fit['s0'].standard_error:.4f}\n  written {folder / 'parameters.yaml'}")
+    figures = ", ".join(f"{name} = {e.value:.4f} +- {e.standard_error:.4f}" for name, e in fit.items())
+    return f"{formula}: {figures}\n  written {folder / 'parameters.yaml'}"
 
 
 def _write_parameters(folder, component, parameters):
