@@ -81,6 +81,10 @@ def _parser():
     plan.add_argument("--poles", help="closed-loop poles instead of LQR, e.g. '-20,-6+2j,-6-2j'")
     plan.add_argument("--gain", help="evaluate a given gain vector K (u = -K x)")
     plan.add_argument("--sample-period", type=float, default=0.01, help="controller period in s (default 0.01)")
+    plan.add_argument("--input-delay", type=float, default=0.0,
+                      help="s from a sample to its command taking effect (at most the sample period)")
+    plan.add_argument("--input-delay-from", type=Path, metavar="RUN",
+                      help="the input delay measured in a hardware run: its summary.json or result folder")
     plan.add_argument("--speed", type=float, default=1.0, help="forward speed for the planar model, m/s")
     plan.add_argument("--thesis", action="store_true", help="the thesis's model (eq. 51) and gain (eq. 52)")
     plan.add_argument("--json", action="store_true", help="print one JSON object")

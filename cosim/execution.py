@@ -34,6 +34,10 @@ from .scenario import Scenario, load_scenario
 from .slave import FmuError, FmuSlave
 from .system import System, build_system
 
+#: Outputs of a hardware component that describe its link, summarised per run (name in the summary):
+#: the step's telegram time, and the time from a sensor reading to the command computed from it.
+LINK_OUTPUTS = {"round_trip": "latency", "command_delay": "command_delay"}
+
 
 class RunError(UserError):
     """A run stopped; what it computed up to then is in its result folder."""
@@ -100,7 +104,7 @@ class Execution:
         self.missed_deadlines = 0  # real-time runs: macro steps that started late
         self.skipped_slots = 0  # real-time runs with overrun skip: step slots given up to catch up
         self.hardware_steps: dict = {}  # real-time runs: each hardware component's step times, s
-        self.round_trips: dict = {}  # real-time runs: the round_trip output of hardware components, s
+        self.link_figures: dict = {}  # real-time runs: component -> {LINK_OUTPUTS output: values, s}
 
     # --- the run ------------------------------------------------------------------------
 
@@ -304,7 +308,8 @@ class Execution:
         real_time = self.system.real_time
         hardware = {n for n, c in self.system.components.items() if c.real_time}
         self.hardware_steps = {name: [] for name in hardware}
-        self.round_trips = {name: [] for name in hardware}  # their links' telegram times, if they report them
+        self.link_figures = {name: {output: [] for output in LINK_OUTPUTS if output in self.slaves[name].variables}
+                             for name in hardware}
         wall_start = time.perf_counter()
         for k in range(total + 1):
             self.step_index = k
@@ -339,12 +344,12 @@ class Execution:
                     started = time.perf_counter()
                     self.slaves[name].step(min(self.multiples[name], total - k) * scenario.step)
                     self.hardware_steps[name].append(time.perf_counter() - started)
+                    for output, values in self.link_figures[name].items():
+                        values.append(self.slaves[name].get(output))
                 else:
                     self.slaves[name].step(min(self.multiples[name], total - k) * scenario.step)
                 if read:
                     read(t + scenario.step)
-                if name in hardware and (name, "round_trip") in self.cache:
-                    self.round_trips[name].append(self.cache[(name, "round_trip")])
             progress.update(k + 1, self._time(k + 1))
 
     def _pace(self, wall_start, k):
@@ -444,7 +449,7 @@ class Execution:
     def _real_time_summary(self):
         if not self.system.real_time:
             return None
-        return _real_time_summary_of(self.hardware_steps, self.round_trips, self.missed_deadlines,
+        return _real_time_summary_of(self.hardware_steps, self.link_figures, self.missed_deadlines,
                                       self.skipped_slots)
 
     def _summary(self, wall, rows, error, plots):
@@ -476,9 +481,9 @@ class Execution:
         }
 
 
-def _real_time_summary_of(steps: dict, round_trips: dict, missed: int, skipped: int):
-    """Per hardware component: its doStep's wall time and, where it reports one (an output
-    named round_trip), its link's latency: median, 95th percentile, maximum, in ms."""
+def _real_time_summary_of(steps: dict, link_figures: dict, missed: int, skipped: int):
+    """Per hardware component: its doStep's wall time and what its link outputs report
+    (LINK_OUTPUTS): median, 95th percentile, maximum, in ms."""
     def stats(prefix, seconds):
         values = np.array(seconds) * 1000.0
         return {f"{prefix}_median_ms": float(np.median(values)), f"{prefix}_p95_ms": float(np.percentile(values, 95)),
@@ -487,8 +492,9 @@ def _real_time_summary_of(steps: dict, round_trips: dict, missed: int, skipped: 
     for name, durations in steps.items():
         if durations:
             figures[name] = {"steps": len(durations), **stats("step_time", durations)}
-            if round_trips.get(name):
-                figures[name].update(stats("latency", round_trips[name]))
+            for output, values in link_figures.get(name, {}).items():
+                if values:
+                    figures[name].update(stats(LINK_OUTPUTS[output], values))
     return {"missed_deadlines": missed, "skipped_slots": skipped, "components": figures}
 
 

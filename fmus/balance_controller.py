@@ -12,10 +12,21 @@ tacho count. Every ``sample_period`` it
    ``hp_time_constant``), the lean its integral, the wheel speed from tacho differences;
    or 1, a Kalman filter on eq. 19 with the encoder angle and a gyro-bias state, whose
    bias the dynamics make observable (NOTES.md: the thesis fell over from gyro drift);
-3. applies u = -K x, limits the torque to +-tau_max and turns it into a voltage through
-   the motor model (``voltage_law`` 0: DC motor with back-EMF compensation,
-   U = R tau / (n k_t) + k_e omega_rel; 1: the measured characteristic, eq. 43), +-U_max;
-4. stops the motors (0 V, ``fallen``) once |phi_B estimate| exceeds ``fall_limit``.
+3. applies u = -K x - K_u_previous u_previous (the second term from a design with the
+   ``input_delay`` a link adds between the sample and the motors: ``singletrack design
+   --input-delay``; the Kalman filter predicts with the same delay, or with each cycle's own
+   timing when a hardware adapter's measured ``sample_interval`` and ``command_delay`` are
+   connected), limits the torque to
+   +-tau_max and turns it into a voltage through the motor model: ``voltage_law`` 0, the DC
+   motor with back-EMF compensation, U = R tau / (n k_t) + k_e omega_rel; 1, the measured
+   characteristic (eq. 43); 2, the motor in the design (``singletrack design
+   reaction-wheel-motor``): u is the stall torque v = n k_t U / R, the torque v - n k_t k_e
+   omega_rel / R its model's, so U = R v / (n k_t), for loops too slow to compensate the
+   back-EMF once a period (the wheel's speed changes within it); +-U_max;
+4. stops the motors (0 V, ``fallen``) once |phi_B estimate| exceeds ``fall_limit``, or once
+   the torque demand has stayed beyond tau_max for ``saturation_time_limit``: a robot that
+   fell while its gyro was past its range (360 deg/s) lies on the ground with a lean
+   estimate short of the limit, its motors stalled at full voltage.
 
 The outputs are computed at the sampling instant from the inputs then present (they are
 a direct feedthrough of the sensor readings) and held until the next one.
@@ -31,7 +42,7 @@ from .motor_inversion import declare_motor_inversion, motor_voltage
 from .plumbing import SingletrackSlave
 
 HIGH_PASS, KALMAN = 0, 1
-DC_MODEL, MEASURED_CURVE = 0, 1
+DC_MODEL, MEASURED_CURVE, MOTOR_IN_MODEL = 0, 1, 2
 
 
 class BalanceController(SingletrackSlave):
@@ -40,7 +51,8 @@ class BalanceController(SingletrackSlave):
     description = "Discrete balance controller: gyro and encoder counts in, motor voltage out"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=0.01)
     internal_state = ("_samples", "_time", "_calibration_sum", "_calibration_squares", "_calibration_count",
-                      "_offset", "_tracked_offset", "_previous_count", "_x", "_torque", "_outputs", "_gain")
+                      "_offset", "_tracked_offset", "_previous_count", "_x", "_torque", "_torque_before",
+                      "_outputs", "_gain", "_saturated_since")
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -49,6 +61,10 @@ class BalanceController(SingletrackSlave):
                        "(u = -K x; default: the thesis's gain, eq. 52)")
         self.parameter("K_phi_B", -4.32037, "N.m/rad", "feedback gain on the lean")
         self.parameter("K_omega_W", -4.2e-5, "N.m.s/rad", "feedback gain on the wheel speed")
+        self.parameter("K_u_previous", 0.0, "1", "feedback gain on the previous torque command "
+                       "(a delay-aware design)")
+        self.parameter("input_delay", 0.0, "s", "time from a sample to its command acting on the motors "
+                       "(at most sample_period; the Kalman filter's prediction)", minimum=0.0)
         self.integer_parameter("estimator", HIGH_PASS, "0: high-pass drift filter (thesis), "
                                "1: Kalman filter with a gyro-bias state", minimum=0, maximum=1)
         self.parameter("calibration_time", 5.0, "s", "gyro calibration at rest after the start",
@@ -76,15 +92,24 @@ class BalanceController(SingletrackSlave):
         self.parameter("k_W", 2.1756e-5, "N.m.s/rad", "wheel friction of the model", minimum=0.0)
         self.parameter("tau_max", 0.684, "N.m", "torque limit (two NXT motors, 0.342 N m each)", above=0.0)
         self.integer_parameter("voltage_law", DC_MODEL, "0: DC motor with back-EMF compensation, "
-                               "1: measured characteristic (eq. 43)", minimum=0, maximum=1)
+                               "1: measured characteristic (eq. 43), 2: the motor in the design (the gain "
+                               "gives the stall torque n k_t U / R)", minimum=0, maximum=2)
         self.integer_parameter("n_motors", 2, "motors driving the wheel", minimum=1)
         declare_motor_inversion(self)
         self.parameter("fall_limit", 0.6, "rad", "estimated lean beyond which the motors stop", above=0.0)
+        self.parameter("saturation_time_limit", 1.0, "s", "the motors stop when the torque demand stays "
+                       "beyond tau_max this long (a fall the lean estimate misses)", above=0.0)
         self.integer_input("gyro_counts", 595, "raw gyro reading, counts")
         self.integer_input("encoder_count", 0, "wheel motor tacho count")
-        estimate = dict(depends_on=("gyro_counts", "encoder_count"), variability=Fmi2Variability.discrete)
+        self.input("sample_interval", 0.0, "s", "time since the previous sample, as a hardware adapter "
+                   "measures it (0: sample_period)")
+        self.input("command_delay", 0.0, "s", "delay the last command had, as a hardware adapter measures "
+                   "it (0: input_delay)")
+        estimate = dict(depends_on=("gyro_counts", "encoder_count", "sample_interval", "command_delay"),
+                        variability=Fmi2Variability.discrete)
         self.output("U", "V", "motor voltage command", getter=lambda: self._output(0), **estimate)
-        self.output("tau_cmd", "N.m", "wheel torque command after the limit",
+        self.output("tau_cmd", "N.m", "wheel torque command after the limits (voltage_law 2: the stall "
+                    "torque n k_t U / R)",
                     getter=lambda: self._output(1), **estimate)
         self.output("omega_B_hat", "rad/s", "estimated lean rate", getter=lambda: self._output(2), **estimate)
         self.output("phi_B_hat", "rad", "estimated lean", getter=lambda: self._output(3), **estimate)
@@ -102,11 +127,17 @@ class BalanceController(SingletrackSlave):
         self._tracked_offset = None  # the high-pass estimator's slowly tracked offset
         self._previous_count = None
         self._x = [0.0] * 5  # omega_B, phi_B, omega_W, phi_rel, bias
-        self._torque = 0.0  # torque applied since the last sample (Kalman prediction)
+        self._torque = 0.0  # torque commanded at the last sample: acts input_delay after it
+        self._torque_before = 0.0  # the one before, acting until then
         self._outputs = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True, False]
         self._gain = None  # steady-state Kalman gain and model, made at initialisation
+        self._saturated_since = None  # time since which the torque demand is beyond tau_max
 
     def initialize(self):
+        if self.input_delay > self.sample_period:
+            self._broken = (f"input_delay {self.input_delay:g} s exceeds sample_period {self.sample_period:g} s; "
+                            f"use a longer sample period")
+            self.log(self._broken, Fmi2Status.error)
         self._offset = self.gyro_offset
         self._x = [0.0, self.phi_B_initial, 0.0, 0.0, 0.0]
         if self.estimator == KALMAN:
@@ -154,17 +185,24 @@ class BalanceController(SingletrackSlave):
         else:
             omega_B, phi_B, omega_W, bias = self._high_pass(counts, tacho)
         self._previous_count = tacho
-        torque = -(self.K_omega_B * omega_B + self.K_phi_B * phi_B + self.K_omega_W * omega_W)
-        torque = min(max(torque, -self.tau_max), self.tau_max)
-        voltage, self._torque = self._voltage(torque, omega_W - omega_B)
-        fallen = abs(phi_B) > self.fall_limit
+        demand = -(self.K_omega_B * omega_B + self.K_phi_B * phi_B + self.K_omega_W * omega_W
+                   + self.K_u_previous * self._torque)
+        voltage, applied = self._voltage(demand, omega_W - omega_B)
+        if applied != demand:
+            self._saturated_since = self._time if self._saturated_since is None else self._saturated_since
+        else:
+            self._saturated_since = None
+        stuck = self._saturated_since is not None and \
+            self._time - self._saturated_since >= self.saturation_time_limit - 1e-9
+        fallen = abs(phi_B) > self.fall_limit or stuck
         if fallen:
-            voltage, self._torque = 0.0, 0.0
-        self._outputs = [voltage, self._torque, omega_B, phi_B, omega_W, bias, False, fallen]
+            voltage, applied = 0.0, 0.0
+        self._torque_before, self._torque = self._torque, applied
+        self._outputs = [voltage, applied, omega_B, phi_B, omega_W, bias, False, fallen]
 
     def _high_pass(self, counts, tacho):
         """The thesis's estimator: offset tracked slowly, lean integrated, wheel speed differenced."""
-        period = self.sample_period
+        period = self.sample_interval if self.sample_interval > 0.0 else self.sample_period
         tracked = self._offset if self._tracked_offset is None else self._tracked_offset
         self._tracked_offset = tracked + period / self.hp_time_constant * (counts - tracked)
         omega_B = (counts - self._tracked_offset) / self.gyro_sensitivity
@@ -175,16 +213,31 @@ class BalanceController(SingletrackSlave):
         return omega_B, self._x[1], omega_rel + omega_B, bias
 
     def _kalman(self, counts, relative_angle):
-        """One predict-correct step of the steady-state Kalman filter."""
-        Ad, Bd, L = self._gain
-        x = [sum(a * v for a, v in zip(row, self._x)) + b * self._torque for row, b in zip(Ad, Bd)]
+        """One predict-correct step of the steady-state Kalman filter, its prediction over the
+        cycle's measured interval and delay when an adapter gives them."""
+        A, B, hold, L = self._gain
+        if self.sample_interval > 0.0:
+            delay = self.command_delay if self.command_delay > 0.0 else self.input_delay
+            hold = delayed_hold(A, B, self.sample_interval, min(delay, self.sample_interval))
+        Ad, B_now, B_before = hold
+        x = [sum(a * v for a, v in zip(row, self._x)) + b * self._torque + c * self._torque_before
+             for row, b, c in zip(Ad, B_now, B_before)]
         measured = ((counts - self._offset) / self.gyro_sensitivity, relative_angle)
         innovation = (measured[0] - (x[0] + x[4]), measured[1] - x[3])
         self._x = [v + l0 * innovation[0] + l1 * innovation[1] for v, (l0, l1) in zip(x, L)]
         return self._x[0], self._x[1], self._x[2], self._x[4]
 
-    def _voltage(self, torque, omega_rel):
-        """(voltage, torque it gives) for a wheel torque, through the motor model, within +-U_max."""
+    def _voltage(self, demand, omega_rel):
+        """(voltage, input it gives) for the law's demand: the torque within +-tau_max through
+        the motor model, or (voltage_law 2) the stall torque within the current and voltage
+        limits; the voltage within +-U_max."""
+        if self.voltage_law == MOTOR_IN_MODEL:
+            back_emf = motor_damping(self) * omega_rel  # the torque the back-EMF takes, N m
+            stall_limit = self.n_motors * self.k_t * self.U_max / self.R
+            stall = min(max(demand, back_emf - self.tau_max), back_emf + self.tau_max)
+            stall = min(max(stall, -stall_limit), stall_limit)
+            return self.R * stall / (self.n_motors * self.k_t), stall
+        torque = min(max(demand, -self.tau_max), self.tau_max)
         voltage = motor_voltage(self, torque / self.n_motors, omega_rel, self.voltage_law == MEASURED_CURVE)
         limited = min(max(voltage, -self.U_max), self.U_max)
         if limited == voltage:
@@ -194,18 +247,26 @@ class BalanceController(SingletrackSlave):
         return limited, self.n_motors * self.k_t * (limited - self.k_e * omega_rel) / self.R
 
 
+def motor_damping(p):
+    """n k_t k_e / R: the torque per rad/s of relative wheel speed the motors' back-EMF takes."""
+    return p.n_motors * p.k_t * p.k_e / p.R
+
+
 def kalman_model(p):
-    """(Ad, Bd, L): eq. 19 with the encoder angle and a bias state, discretised at the sample
-    period (ZOH), and the steady-state Kalman gain for measurements [gyro rate, encoder angle]."""
+    """(A, B, (Ad, B_now, B_before), L): eq. 19 (with the motors' back-EMF for voltage_law 2)
+    with the encoder angle and a bias state, its hold over the sample period with the input
+    delay, and the steady-state Kalman gain for measurements [gyro rate, encoder angle]."""
     T = p.sample_period
     M = p.mass_moment
-    A = [[-(p.k_B + p.k_W) / p.J_B, p.g * M / p.J_B, p.k_W / p.J_B, 0.0, 0.0],
+    c = motor_damping(p) if p.voltage_law == MOTOR_IN_MODEL else 0.0  # the input is then the stall torque
+    A = [[-(p.k_B + p.k_W + c) / p.J_B, p.g * M / p.J_B, (p.k_W + c) / p.J_B, 0.0, 0.0],
          [1.0, 0.0, 0.0, 0.0, 0.0],
-         [p.k_W / p.J_W, 0.0, -p.k_W / p.J_W, 0.0, 0.0],
+         [(p.k_W + c) / p.J_W, 0.0, -(p.k_W + c) / p.J_W, 0.0, 0.0],
          [-1.0, 0.0, 1.0, 0.0, 0.0],
          [0.0, 0.0, 0.0, 0.0, 0.0]]
     B = [-1.0 / p.J_B, 0.0, 1.0 / p.J_W, 0.0, 0.0]
-    Ad, Bd = _discretise(A, B, T)
+    hold = delayed_hold(A, B, T, p.input_delay)
+    Ad = hold[0]
     C = [[1.0, 0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0, 0.0]]
     torque_rate = (p.torque_noise / p.J_B) ** 2 * T
     bias_walk = (p.bias_random_walk / p.gyro_sensitivity) ** 2 * T
@@ -222,19 +283,35 @@ def kalman_model(p):
         P = updated
         if change < 1e-16:
             break
-    return Ad, Bd, L
+    return A, B, hold, L
 
 
-def _discretise(A, B, T, terms=25):
-    """exp(A T) and its integral times B, by the Taylor series (|A T| is below 1)."""
+def delayed_hold(A, B, period, delay):
+    """(Ad, B_now, B_before) of x+ = Ad x + B_now u + B_before u_before over ``period``: the
+    last command u acts for its last period - delay, the one before for its first delay."""
+    Ad, _ = _discretise(A, B, period)
+    after_delay, B_now = _discretise(A, B, period - delay)
+    during_delay = _discretise(A, B, delay)[1]
+    return Ad, B_now, [sum(a * b for a, b in zip(row, during_delay)) for row in after_delay]
+
+
+def _discretise(A, B, T, terms=20):
+    """exp(A T) and its integral times B: the Taylor series on T / 2^s with |A| T / 2^s below
+    1/2, then doubled s times (exp(2h) = exp(h)^2, integral(2h) = integral(h) + exp(h) integral(h))."""
     n = len(A)
+    norm = max(sum(abs(v) for v in row) for row in A) * T
+    halvings = max(0, math.ceil(math.log2(norm / 0.5))) if norm > 0.5 else 0
+    h = T / 2 ** halvings
     Ad = _diagonal([1.0] * n)
-    integral = _diagonal([T] * n)
+    integral = _diagonal([h] * n)
     term = _diagonal([1.0] * n)
     for k in range(1, terms):
-        term = [[v * T / k for v in row] for row in _mul(term, A)]
+        term = [[v * h / k for v in row] for row in _mul(term, A)]
         Ad = _add(Ad, term)
-        integral = _add(integral, [[v * T / (k + 1) for v in row] for row in term])
+        integral = _add(integral, [[v * h / (k + 1) for v in row] for row in term])
+    for _ in range(halvings):
+        integral = _add(integral, _mul(Ad, integral))
+        Ad = _mul(Ad, Ad)
     return Ad, [sum(a * b for a, b in zip(row, B)) for row in integral]
 
 

@@ -7,9 +7,9 @@ motor's tacho count and the battery voltage out. Each step it
 
 - sends power 100 U / battery voltage to A and B (and C), with the NXT's speed regulation
   off (the thesis: the motors' own PID must be off), as commands without reply;
+- reads the battery every ``battery_every`` steps;
 - reads the gyro with the direct input-value call (never nxt-python's sleeping
-  ``get_valid_input_values``) and the tacho from A's output state;
-- reads the battery every ``battery_every`` steps.
+  ``get_valid_input_values``) and the tacho from A's output state.
 
 With ``read_late`` the reads are timed to end just before the step does, so the controller
 gets measurements a few milliseconds old rather than most of a step.
@@ -17,8 +17,15 @@ gets measurements a few milliseconds old rather than most of a step.
 It connects at initialisation (``nxt.locator.find``: the socket backend of nxt-server or the
 simulated brick, USB or Bluetooth), refuses a battery below ``min_battery``, and stops the
 motors whenever it stops: at termination, on a lost link (no answer within ``timeout``),
-on any error. ``round_trip`` is the time the step's telegrams took (its waiting excluded). The master paces a run
-with this FMU to the wall clock (the FMU says so in its VendorAnnotations).
+on any error. ``round_trip`` is the time the step's sensor telegrams took (its waiting
+excluded); ``command_delay`` the time from the gyro read's request to the motor command of
+the next step, computed from it: the loop's input delay, which a delay-aware design takes
+(``singletrack design --input-delay-from RUN``); ``sample_interval`` the time between the
+last two gyro reads. A BalanceController given both predicts each cycle with its own timing.
+The brick samples a request when it arrives and acts on a command when it arrives; with the
+same one-way time both ways, the delay from its sample to its motors is this difference of
+send times. The master paces a run with this FMU to the wall clock (the FMU says so in its
+VendorAnnotations).
 """
 
 import logging
@@ -62,10 +69,15 @@ class NXTRobot(SingletrackSlave):
         self.output("encoder_count", None, "wheel motor tacho count, degrees", kind=Integer, start=0, **discrete)
         self.output("battery", "V", "battery voltage", start=0.0, **discrete)
         self.output("round_trip", "s", "time the last step's telegrams took", start=0.0, **discrete)
+        self.output("command_delay", "s", "time from the last gyro reading's request to the motor command "
+                    "computed from it (the loop's input delay)", start=0.0, **discrete)
+        self.output("sample_interval", "s", "time between the last two gyro readings' requests", start=0.0,
+                    **discrete)
         self.output("link_ok", None, "false once the link is lost", kind=Boolean, start=True, **discrete)
         self._brick = None
         self._steps = 0
         self._read_time = 0.03  # s: how long reading the sensors takes, learnt as the run goes
+        self._gyro_requested = None  # perf_counter time of the last gyro read's request
 
     def initialize(self):
         import nxt.error
@@ -110,8 +122,13 @@ class NXTRobot(SingletrackSlave):
         if self._brick is None:
             raise RuntimeError(self._broken or "not connected")
         started = time.perf_counter()
+        if self._gyro_requested is not None:
+            self.command_delay = started - self._gyro_requested
         try:
             self._drive(self.U, self.U_drive)
+            self._steps += 1
+            if self._steps % self.battery_every == 0:  # before the sensors, which end the step
+                self.battery = self._brick.get_battery_level() / 1000.0
             if self.read_late:  # read so that the values are fresh when the step ends
                 wait = started + step - 1.3 * self._read_time - time.perf_counter()
                 if wait > 0:
@@ -119,9 +136,6 @@ class NXTRobot(SingletrackSlave):
             reading = time.perf_counter()
             self._read_sensors()
             self._read_time = 0.8 * self._read_time + 0.2 * (time.perf_counter() - reading)
-            self._steps += 1
-            if self._steps % self.battery_every == 0:
-                self.battery = self._brick.get_battery_level() / 1000.0
         except nxt.error.ProtocolError as error:  # the brick answered, with an error status
             self._stop(f"the brick refused a request at t={time_point:g} s: {error or type(error).__name__}")
             raise RuntimeError(self._broken) from None
@@ -154,6 +168,10 @@ class NXTRobot(SingletrackSlave):
                                          nxt.motor.RegulationMode.IDLE, 0, nxt.motor.RunState.RUNNING, 0)
 
     def _read_sensors(self):
+        requested = time.perf_counter()
+        if self._gyro_requested is not None:
+            self.sample_interval = requested - self._gyro_requested
+        self._gyro_requested = requested
         self.gyro_counts = int(self._brick.get_input_values(self._gyro)[5])  # the direct call, no sleeping
         self.encoder_count = int(self._brick.get_output_state(self._wheel_ports()[0])[7])
 

@@ -173,7 +173,11 @@ class SingletrackSlave(Fmi2Slave):
 
     def exit_initialization_mode(self):
         self._real_inputs = self._real_getters(Fmi2Causality.input)
-        self._real_outputs = self._real_getters(Fmi2Causality.output)
+        # The outputs a step computes; not those fed through from inputs: at the step's end the
+        # importer has not set the new inputs yet, and reading a sampled one there would take
+        # its sample from the old inputs.
+        self._real_outputs = [(name, getter) for name, getter in self._real_getters(Fmi2Causality.output)
+                              if not self._info[name].depends_on]
         self._parameter_problem = self._check_parameters()
         if self._parameter_problem:
             self.log(self._parameter_problem, Fmi2Status.error)

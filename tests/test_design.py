@@ -7,10 +7,12 @@ import subprocess
 import control
 import numpy as np
 import pytest
+import yaml
+from scipy.integrate import solve_ivp
 
 from conftest import console_script
 from cosim.design import linearize, models
-from cosim.design.lqr import design
+from cosim.design.lqr import delayed_discretisation, design
 from cosim.errors import UserError
 
 
@@ -52,6 +54,7 @@ def test_analytic_models_match_the_fmus(name):
     p = models.parameters()
     analytic = models.model(name, p, v=1.0)
     numeric = {"reaction-wheel": linearize.reaction_wheel, "gyroscopic": linearize.gyroscopic,
+               "reaction-wheel-motor": linearize.reaction_wheel_motor,
                "planar": lambda: linearize.planar(1.0)}[name]()
     for ours, theirs in ((numeric.A, analytic.A), (numeric.B, analytic.B)):
         scale = np.abs(theirs).max()
@@ -85,11 +88,77 @@ def test_pole_placement():
     (["--poles=-1,-2"], "give 3 poles"),
     (["--Q", "one,two,three"], "write numbers"),
     (["bogus-model"], "give a model"),
+    (["--sample-period", "0.1", "--input-delay", "0.15"], "between 0 and the sample period 0.1 s"),
+    (["--input-delay", "0.005", "--thesis"], "a given --gain is not redesigned"),
+    (["--input-delay-from", "no-such-run"], "no real-time figures"),
 ])
 def test_bad_design_input(options, message):
     result = singletrack("design", *options)
     assert result.returncode == 1
     assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr, result.stderr
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.03, 0.08, 0.1])
+def test_delayed_model_is_the_sampled_continuous_system(delay):
+    """x[k+1] = Phi x + Gamma_0 u[k] + Gamma_1 u[k-1] against scipy integrating eq. 19 with the
+    previous input until ``delay``, then the new one."""
+    system = models.reaction_wheel(models.parameters())
+    A, B = np.asarray(system.A), np.asarray(system.B)
+    x0, previous, new, T = np.array([0.2, 0.05, -3.0]), 0.3, -0.5, 0.1
+    Phi, Gamma_0, Gamma_1 = delayed_discretisation(A, B, T, delay)
+    x = x0
+    for start, end, u in ((0.0, delay, previous), (delay, T, new)):
+        if end > start:
+            x = solve_ivp(lambda t, x, u=u: A @ x + B[:, 0] * u, (start, end), x, method="DOP853",
+                          rtol=1e-12, atol=1e-14).y[:, -1]
+    np.testing.assert_allclose(Phi @ x0 + Gamma_0[:, 0] * new + Gamma_1[:, 0] * previous, x, rtol=1e-9, atol=1e-12)
+
+
+def test_delay_aware_design():
+    """No delay: the plain dlqr gain and nothing on the previous input. At Bluetooth's delay (80 ms
+    of a 100 ms period) the plain gain of these weights is unstable and the delay-aware one is not;
+    the largest |z| of each is the growth per period scipy finds sampling the continuous loop."""
+    system = models.reaction_wheel(models.parameters())
+    plain = design(system, Q=[1, 100, 0.01], R=[1], sample_period=0.1)
+    none = design(system, Q=[1, 100, 0.01], R=[1], sample_period=0.1, input_delay=0.0)
+    np.testing.assert_array_equal(none.K_discrete, plain.K_discrete)
+    assert none.K_u_previous == 0.0 and none.blind_poles_discrete is None
+    aware = design(system, Q=[1, 100, 0.01], R=[1], sample_period=0.1, input_delay=0.08)
+    assert max(abs(aware.blind_poles_discrete)) > 1.0 > max(abs(aware.closed_loop_poles_discrete))
+    for K, K_u, poles in ((plain.K_discrete, 0.0, aware.blind_poles_discrete),
+                          (aware.K_discrete, aware.K_u_previous, aware.closed_loop_poles_discrete)):
+        norms = _sampled_loop(system, K.ravel(), K_u, 0.1, 0.08, 40)
+        growth = np.exp(np.polyfit(np.arange(20, 40), np.log(norms[20:40]), 1)[0])
+        assert growth == pytest.approx(max(abs(poles)), rel=0.05)
+
+
+def _sampled_loop(system, K, K_u, T, delay, periods):
+    """|x| at each sample of the continuous eq. 19 under u[k] = -K x[k] - K_u u[k-1], each u[k]
+    acting from ``delay`` after its sample (scipy, DOP853)."""
+    A, B = np.asarray(system.A), np.asarray(system.B)[:, 0]
+    x, previous, norms = np.array([0.0, 0.05, 0.0]), 0.0, []
+    for _ in range(periods):
+        norms.append(np.linalg.norm(x))
+        u = -K @ x - K_u * previous
+        for start, end, acting in ((0.0, delay, previous), (delay, T, u)):
+            x = solve_ivp(lambda t, x, v=acting: A @ x + B * v, (start, end), x, method="DOP853",
+                          rtol=1e-11, atol=1e-14).y[:, -1]
+        previous = u
+    return np.array(norms)
+
+
+def test_input_delay_from_a_measured_run(tmp_path):
+    figures = {"robot": {"steps": 80, "command_delay_median_ms": 81.2, "command_delay_p95_ms": 95.0}}
+    (tmp_path / "summary.json").write_text(json.dumps({"real_time": {"components": figures}}))
+    result = singletrack("design", "--Q", "1,100,0.01", "--sample-period", "0.1", "--input-delay-from",
+                         tmp_path, "--json")
+    assert result.returncode == 0, result.stderr
+    measured = json.loads(result.stdout)
+    by_hand = design(models.reaction_wheel(models.parameters()), Q=[1, 100, 0.01], R=[1], sample_period=0.1,
+                     input_delay=0.0812)
+    assert measured["input_delay"] == pytest.approx(0.0812)
+    np.testing.assert_allclose(measured["K_discrete"], by_hand.K_discrete.ravel(), rtol=1e-12)
+    assert measured["K_u_previous"] == pytest.approx(by_hand.K_u_previous, rel=1e-12)
 
 
 def test_uncontrollable_model_is_refused():
@@ -103,7 +172,11 @@ def test_gains_file_for_a_scenario(tmp_path):
     result = singletrack("design", "--Q", "1,100,0.01", "-o", target)
     assert result.returncode == 0, result.stderr
     text = target.read_text()
-    assert "K_phi_B" in text and "sample_period: 0.01" in text
+    assert "K_phi_B" in text and "sample_period: 0.01" in text and "K_u_previous" not in text
+    delayed = tmp_path / "delayed.yaml"
+    assert singletrack("design", "--sample-period", "0.1", "--input-delay", "0.08", "-o", delayed).returncode == 0
+    parameters = yaml.safe_load(delayed.read_text())["components"]["controller"]["parameters"]
+    assert parameters["input_delay"] == 0.08 and parameters["K_u_previous"] > 0.0
 
 
 def test_wheel_position_study_fig5(tmp_path):

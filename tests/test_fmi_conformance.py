@@ -18,7 +18,7 @@ FEEDTHROUGH = {  # output -> inputs it depends on directly
     "PlanarKinematics": {"alpha_dot": {"alpha_cmd"}, "v": {"v_cmd"}, "yaw_rate": {"v_cmd"}},
     "GyroSensor": {},
     "Encoder": {"count": {"phi"}, "angle": {"phi"}},
-    "BalanceController": {name: {"gyro_counts", "encoder_count"} for name in
+    "BalanceController": {name: {"gyro_counts", "encoder_count", "sample_interval", "command_delay"} for name in
                           ("U", "tau_cmd", "omega_B_hat", "phi_B_hat", "omega_W_hat", "bias_hat",
                            "calibrating", "fallen")},
     "StateFeedback": {name: {"omega_B", "phi_B", "omega_W", "alpha", "phi_B_ref"} for name in ("tau", "U")},

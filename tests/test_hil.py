@@ -1,5 +1,5 @@
 """Hardware in the loop end to end: the master, the BalanceController FMU, the NXTRobot FMU,
-nxt-python's socket backend and the simulated brick, in real time at USB latency."""
+nxt-python's socket backend and the simulated brick, in real time at USB and Bluetooth latency."""
 
 import os
 import re
@@ -13,10 +13,12 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from conftest import console_script, cosim_root
+from conftest import console_script, cosim_root, write_scenario
 from hil.twin import Twin, TwinSettings
 
 SCENARIO = cosim_root() / "scenarios" / "hil_balance.yaml"
+BLUETOOTH = cosim_root() / "scenarios" / "hil_balance_bluetooth.yaml"
+ROBOT = cosim_root() / "scenarios" / "params" / "hil_robot.yaml"
 LEAN = 0.0524  # 3 degrees
 
 
@@ -59,33 +61,58 @@ def values(twin, **more):
     return {"robot.server_port": twin.port, "controller.calibration_time": 2.0, **more}
 
 
-def test_balances_from_3_degrees_for_10_s_at_usb_latency(tmp_path):
-    # The brick runs in its own process, as a real one does: in this one it would share the GIL
-    # with the master and the test's load would become the robot's.
-    history = tmp_path / "brick.csv"
-    brick = subprocess.Popen([console_script("singletrack"), "twin", "--port", "0", "--phi0", str(LEAN),
-                              "--latency", "0.012", "--jitter", "0.003", "--history", str(history)],
-                             stdout=subprocess.PIPE, text=True)
+def balance_against_a_brick_process(scenario, link, folder):
+    """Run ``scenario`` from 3 deg against ``singletrack twin --link LINK`` in its own process, as
+    a real brick is (in this one it would share the GIL with the master and the test's load
+    would become the robot's): (results, the brick's true history after the release)."""
+    history = folder / "brick.csv"
+    brick = subprocess.Popen([console_script("singletrack"), "twin", "--port", "0", "--link", link,
+                              "--phi0", str(LEAN), "--history", str(history)], stdout=subprocess.PIPE, text=True)
     try:
         port = int(re.search(r"127\.0\.0\.1:(\d+)", brick.stdout.readline()).group(1))
-        results = cosim.run(SCENARIO, tmp_path, stop_time=12.0, progress=False,
+        results = cosim.run(scenario, folder, stop_time=12.0, progress=False,
                             set_values={"robot.server_port": port, "controller.calibration_time": 2.0,
                                         "controller.phi_B_initial": LEAN})
     finally:
         brick.send_signal(signal.SIGINT)
         brick.communicate(timeout=30)
     true = np.genfromtxt(history, delimiter=",", names=True)
-    released = true[true["released"] == 1]
+    assert (true["power_A"][-1], true["power_B"][-1]) == (0, 0), "the motors stopped at the end"
+    return results, true[true["released"] == 1]
+
+
+@pytest.mark.parametrize("link, scenario, step, latency", [
+    ("usb", SCENARIO, 0.05, (20, 60)), ("bluetooth", BLUETOOTH, 0.1, (55, 100))])
+def test_the_delay_aware_design_balances_from_3_degrees_for_10_s(tmp_path, link, scenario, step, latency):
+    results, released = balance_against_a_brick_process(scenario, link, tmp_path)
     assert released.size and released["time"][-1] - released["time"][0] > 9.0, "10 s of balancing after the release"
     released = released[released["time"] < released["time"][0] + 9.0]  # then the run ends, the motors stop
     assert not released["on_ground"].any(), "it never fell"
-    assert np.abs(released["phi_B"]).max() < 0.2  # measured at most 0.095 rad over runs on this machine
-    assert (true["power_A"][-1], true["power_B"][-1]) == (0, 0), "the motors stopped at the end"
+    # measured over runs on this machine: at most 0.053 rad (it leans on for one delay after the
+    # release, then comes back), rms 0.007 (USB) and 0.011-0.014 (Bluetooth)
+    assert np.abs(released["phi_B"]).max() < 0.12
+    assert np.sqrt(np.mean(released["phi_B"] ** 2)) < 0.04
     figures = results.summary["real_time"]["components"]["robot"]
-    assert 20 < figures["latency_median_ms"] < 60 and figures["steps"] == 240
+    assert latency[0] < figures["latency_median_ms"] < latency[1] and figures["steps"] == round(12.0 / step)
     assert figures["latency_median_ms"] <= figures["latency_p95_ms"] <= figures["latency_max_ms"]
-    assert figures["step_time_median_ms"] < 60
-    assert len(read_csv(str(results.csv))) == 241
+    assert figures["command_delay_median_ms"] < 1000 * step, "the command acts within the period"
+    assert len(read_csv(str(results.csv))) == round(12.0 / step) + 1
+
+
+def test_the_delay_blind_design_falls_at_bluetooth_latency(tmp_path):
+    """The same weights designed without the delay, the estimator unaware of it: at Bluetooth's
+    delay (about 85 ms of the 100 ms period) the robot falls, and the fall stops the motors."""
+    gains = tmp_path / "blind_gains.yaml"
+    designed = subprocess.run([console_script("singletrack"), "design", "reaction-wheel-motor", "--sample-period",
+                               "0.1", "-o", str(gains)], capture_output=True, text=True, timeout=120)
+    assert designed.returncode == 0, designed.stderr
+    blind = write_scenario(tmp_path, f"description: delay-blind\ninclude: [{ROBOT}, {gains}]\n"
+                                     f"experiment: {{step: 0.1}}\n", "blind.yaml")
+    results, released = balance_against_a_brick_process(blind, "bluetooth", tmp_path / "run")
+    fallen = results["controller.fallen"]
+    assert fallen[-1] == 1 and results["controller.U"][-1] == 0.0
+    assert results["time"][np.argmax(fallen > 0)] < 2.0 + 3.0, "it fell within 3 s of the release"
+    assert released["on_ground"].any()
 
 
 def test_a_link_drop_stops_the_motors_reports_and_keeps_the_log(watched, tmp_path):

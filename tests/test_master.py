@@ -263,9 +263,10 @@ def test_shipped_scenarios_validate_and_run(tmp_path):
     """Every shipped scenario runs (the long drift study for its first 20 s; see test_controllers)."""
     from cosim.scenario import load_scenario
     for path in sorted((cosim_root() / "scenarios").glob("*.yaml")):
-        if path.name == "hil_balance.yaml":
+        scenario = load_scenario(path)
+        if any(c.fmu == "NXTRobot" for c in scenario.components.values()):
             continue  # it needs a brick: tests/test_hil.py runs it against the simulated one
-        stop = min(load_scenario(path).stop, 20.0)
+        stop = min(scenario.stop, 20.0)
         results = cosim.run(path, tmp_path / path.stem, progress=False, stop_time=stop)
         assert results.summary["status"] == "completed", path.name
         assert results.plots and all(p.stat().st_size > 5000 for p in results.plots), path.name

@@ -13,9 +13,11 @@ from .lqr import design, design_planar
 
 #: State names of each model, in the order of K (the controller FMU's parameter names follow).
 STATE_NAMES = {"reaction-wheel": ["omega_B", "phi_B", "omega_W"],
+               "reaction-wheel-motor": ["omega_B", "phi_B", "omega_W"],
                "gyroscopic": ["omega_B", "phi_B", "phi_G"],
                "planar": ["omega_B", "phi_B", "omega_W", "alpha"]}
-DEFAULT_Q = {"reaction-wheel": [1.0, 100.0, 0.01], "gyroscopic": [1.0, 100.0, 1.0],
+DEFAULT_Q = {"reaction-wheel": [1.0, 100.0, 0.01], "reaction-wheel-motor": [1.0, 100.0, 0.01],
+             "gyroscopic": [1.0, 100.0, 1.0],
              "planar": [1.0, 100.0, 0.01]}
 
 
@@ -32,7 +34,8 @@ def parse_matrix(text: str, option: str):
 
 
 def body_parameters(source: str | None) -> tuple[str, dict]:
-    """The model name and parameters: a model name, or a scenario whose body (and gimbal) give them."""
+    """The model name and parameters: a model name, or a scenario whose body (and gimbal, and
+    motor's constants) give them."""
     if source is None or source in models.MODELS:
         return source or "reaction-wheel", {}
     path = Path(source)
@@ -43,15 +46,34 @@ def body_parameters(source: str | None) -> tuple[str, dict]:
     for component in scenario.components.values():
         if component.fmu in ("ReactionWheelBody", "GyroGimbal"):
             values.update({k: v for k, v in component.parameters.items() if isinstance(v, float)})
+        if component.fmu == "DCMotor":
+            values.update({k: v for k, v in component.parameters.items() if k in models.MOTORS})
         if component.fmu == "GyroGimbal":
             model = "gyroscopic"
     return model, values
 
 
+def measured_input_delay(path: Path) -> float:
+    """The median command delay a hardware run measured (its summary.json's real-time figures)."""
+    summary = path / "summary.json" if path.is_dir() else path
+    try:
+        components = json.loads(summary.read_text())["real_time"]["components"]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise UserError(f"--input-delay-from {path}: no real-time figures in {summary}; give the summary.json "
+                        f"of a run with the robot or the twin") from None
+    delays = [figures["command_delay_median_ms"] for figures in components.values()
+              if "command_delay_median_ms" in figures]
+    if not delays:
+        raise UserError(f"--input-delay-from {path}: {summary} has no measured command delay (a run with "
+                        f"NXTRobot gives one)")
+    return max(delays) / 1000.0
+
+
 def run_design(args) -> int:
+    delay = measured_input_delay(args.input_delay_from) if args.input_delay_from else args.input_delay
     if args.thesis:
         name, system = "reaction-wheel", models.thesis_reaction_wheel()
-        result = design(system, gain=models.THESIS_GAIN, sample_period=args.sample_period)
+        result = design(system, gain=models.THESIS_GAIN, sample_period=args.sample_period, input_delay=delay)
     else:
         name, overrides = body_parameters(args.model)
         system = models.model(name, models.parameters(overrides), args.speed)
@@ -63,9 +85,10 @@ def run_design(args) -> int:
             p = models.parameters(overrides)
             lean_per_alpha = args.speed ** 2 / (p["g"] * p["a"])
             result = design_planar(system, lean_per_alpha, Q=Q[:3] if Q.ndim == 1 else Q[:3, :3], R=R,
-                                   poles=poles, sample_period=args.sample_period)
+                                   poles=poles, sample_period=args.sample_period, input_delay=delay)
         else:
-            result = design(system, Q=Q, R=R, poles=poles, gain=gain, sample_period=args.sample_period)
+            result = design(system, Q=Q, R=R, poles=poles, gain=gain, sample_period=args.sample_period,
+                            input_delay=delay)
     if args.output:
         write_gains(args.output, args.component, STATE_NAMES[name], result)
     if args.json:
@@ -78,6 +101,8 @@ def run_design(args) -> int:
 def write_gains(path: Path, component: str, states: list, result) -> None:
     """A parameter file a scenario includes: the discrete gain and its sample period."""
     gains = {f"K_{state}": float(k) for state, k in zip(states, result.K_discrete.ravel())}
+    if result.input_delay:
+        gains.update(K_u_previous=result.K_u_previous, input_delay=result.input_delay)
     document = {"components": {component: {"parameters": {**gains, "sample_period": result.sample_period}}}}
     try:
         path.write_text(f"# written by singletrack design ({result.method})\n" + yaml.safe_dump(document))
@@ -87,15 +112,28 @@ def write_gains(path: Path, component: str, states: list, result) -> None:
 
 def report(name: str, result) -> str:
     np.set_printoptions(precision=4, suppress=False, linewidth=100)
+    discrete = f"K (discrete, ZOH): {result.K_discrete.ravel()}"
+    if result.input_delay:
+        discrete = (f"K (discrete, ZOH, input delay {result.input_delay:g} s): {result.K_discrete.ravel()}, "
+                    f"K_u_previous {result.K_u_previous:.4f}")
     lines = [f"model: {name} ({result.method}, sample period {result.sample_period:g} s)",
              f"A =\n{result.A}", f"B =\n{result.B}",
              f"open-loop poles: {_poles(result.open_loop_poles)}",
              f"controllability rank: {result.controllability_rank} of {result.A.shape[0]}",
-             f"K (continuous, u = -K x): {result.K.ravel()}",
-             f"K (discrete, ZOH): {result.K_discrete.ravel()}",
+             f"K (continuous, u = -K x): {result.K.ravel()}", discrete,
              f"closed-loop poles (continuous): {_poles(result.closed_loop_poles)}",
              f"closed-loop poles (discrete): {_poles(result.closed_loop_poles_discrete)}"]
+    if result.input_delay:
+        lines += [f"  largest |z| {_radius(result.closed_loop_poles_discrete)}",
+                  f"delay-blind gain (this design without the delay) under the delay: "
+                  f"{_poles(result.blind_poles_discrete)}",
+                  f"  largest |z| {_radius(result.blind_poles_discrete)}"]
     return "\n".join(lines)
+
+
+def _radius(poles) -> str:
+    radius = float(np.max(np.abs(poles)))
+    return f"{radius:.4f} ({'stable' if radius < 1.0 else 'unstable'})"
 
 
 def _poles(values):

@@ -86,6 +86,19 @@ def reaction_wheel(p: dict | None = None) -> control.StateSpace:
     return control.ss(A, B, [[0, 1, 0]], [[0]])
 
 
+def reaction_wheel_motor(p: dict | None = None) -> control.StateSpace:
+    """Eq. 19 through the DC motors, measured through ReactionWheelBody.fmu and DCMotor.fmu
+    (no inductance, n_motors geared): tau = dtau/dU U + dtau/domega omega_rel, the input the
+    stall torque v = n k_t U / R."""
+    p = parameters(p)
+    A, B = jacobians("ReactionWheelBody", BODY_STATES, ["tau"], _body_parameters(p), {})
+    motor = {"k_t": p["k_t"], "k_e": p["k_e"], "R": p["R"], "n_motors": p["n_motors"], "torque_law": 0}
+    per_volt, per_speed = output_jacobian("DCMotor", "tau", ["U", "omega"], motor, {})
+    volts_per_stall_torque = p["R"] / (p["n_motors"] * p["k_t"])
+    return control.ss(A + per_speed * B @ np.array([[-1.0, 0.0, 1.0]]), B * per_volt * volts_per_stall_torque,
+                      [[0, 1, 0]], [[0]])
+
+
 def planar(v: float, p: dict | None = None) -> control.StateSpace:
     """Eq. 34 (corrected) measured through ReactionWheelBody.fmu at forward speed ``v``; the
     steering angle is an input of the FMU and a state of the model, with alpha' = alpha_dot."""

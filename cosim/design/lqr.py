@@ -1,13 +1,17 @@
 """State feedback u = -K x by LQR or pole placement, continuous and discrete (ZOH).
 
 Conventions as in MATLAB and python-control: ``lqr(A, B, Q, R)``; the discrete gain is
-``dlqr`` on the zero-order-hold model at the controller's sample period.
+``dlqr`` on the zero-order-hold model at the controller's sample period. With an input
+delay (MATLAB's ``InputDelay``: the time from a sample to its command taking effect, as a
+link to the robot adds) the discrete model carries the previous input as a state and the
+gain acts on it too.
 """
 
 from dataclasses import dataclass
 
 import control
 import numpy as np
+import scipy.linalg
 
 from ..errors import UserError
 
@@ -26,6 +30,9 @@ class Design:
     closed_loop_poles: np.ndarray
     closed_loop_poles_discrete: np.ndarray
     method: str
+    input_delay: float = 0.0
+    K_u_previous: float = 0.0  # gain on the previous input (u = -K_discrete x - K_u_previous u_previous)
+    blind_poles_discrete: np.ndarray | None = None  # the delay-free gain's closed loop with the delay
 
     def as_json(self) -> dict:
         return {"A": self.A.tolist(), "B": self.B.tolist(),
@@ -35,19 +42,51 @@ class Design:
                 "sample_period": self.sample_period,
                 "closed_loop_poles": _complex_list(self.closed_loop_poles),
                 "closed_loop_poles_discrete": _complex_list(self.closed_loop_poles_discrete),
-                "method": self.method}
+                "method": self.method, "input_delay": self.input_delay, "K_u_previous": self.K_u_previous,
+                "blind_poles_discrete": None if self.blind_poles_discrete is None
+                else _complex_list(self.blind_poles_discrete)}
 
 
 def _complex_list(values):
     return [[float(np.real(v)), float(np.imag(v))] for v in values]
 
 
+def delayed_discretisation(A, B, sample_period: float, input_delay: float):
+    """(Phi, Gamma_0, Gamma_1) of x[k+1] = Phi x[k] + Gamma_0 u[k] + Gamma_1 u[k-1]: the
+    zero-order-hold model whose input u[k], computed from the sample x[k], takes effect
+    ``input_delay`` after it (0 <= delay <= T; Astrom and Wittenmark, Computer-Controlled
+    Systems, 2.3)."""
+    n = A.shape[0]
+
+    def hold(duration):  # exp(A t) and the integral of exp(A s) B over [0, t]
+        block = np.zeros((n + 1, n + 1))
+        block[:n, :n], block[:n, n:] = A, B
+        exponential = scipy.linalg.expm(block * duration)
+        return exponential[:n, :n], exponential[:n, n:]
+
+    Phi, _ = hold(sample_period)
+    after_delay, Gamma_0 = hold(sample_period - input_delay)
+    _, during_delay = hold(input_delay)
+    return Phi, Gamma_0, after_delay @ during_delay
+
+
+def delayed_model(A, B, sample_period: float, input_delay: float):
+    """The delayed ZOH model with the previous input as a state: z = [x; u[k-1]]."""
+    Phi, Gamma_0, Gamma_1 = delayed_discretisation(A, B, sample_period, input_delay)
+    n = A.shape[0]
+    Az = np.block([[Phi, Gamma_1], [np.zeros((1, n + 1))]])
+    return Az, np.vstack([Gamma_0, [[1.0]]])
+
+
 def design(system: control.StateSpace, *, Q=None, R=None, poles=None, gain=None,
-           sample_period: float = 0.01, control_input: int = 0) -> Design:
+           sample_period: float = 0.01, control_input: int = 0, input_delay: float = 0.0) -> Design:
     """Design state feedback for input ``control_input`` of ``system``.
 
     Give ``Q`` and ``R`` (LQR), or ``poles`` (placement), or a given ``gain`` (the discrete
-    gain then places the discrete poles at exp(p T) of the continuous closed loop).
+    gain then places the discrete poles at exp(p T) of the continuous closed loop). With an
+    ``input_delay`` the discrete gain is designed on the delayed model (LQR: the previous
+    input unweighted; placement: its extra pole at z = 0) and the delay-free gain's poles
+    with the delay are reported beside it.
     """
     A = np.asarray(system.A, dtype=float)
     B = np.asarray(system.B, dtype=float)[:, [control_input]]
@@ -78,8 +117,31 @@ def design(system: control.StateSpace, *, Q=None, R=None, poles=None, gain=None,
         Kd, _, _ = control.dlqr(Ad, Bd, Q, R)
         method = "LQR"
     K, Kd = np.atleast_2d(K), np.atleast_2d(Kd)
-    return Design(A, B, np.linalg.eigvals(A), rank, K, Kd, sample_period,
-                  np.linalg.eigvals(A - B @ K), np.linalg.eigvals(Ad - Bd @ Kd), method)
+    result = Design(A, B, np.linalg.eigvals(A), rank, K, Kd, sample_period,
+                    np.linalg.eigvals(A - B @ K), np.linalg.eigvals(Ad - Bd @ Kd), method)
+    return _with_delay(result, Q, R, poles, gain, input_delay) if input_delay else result
+
+
+def _with_delay(result: Design, Q, R, poles, gain, input_delay: float) -> Design:
+    """The design redone on the model with the input delay."""
+    T, n = result.sample_period, result.A.shape[0]
+    if not 0.0 <= input_delay <= T:
+        raise UserError(f"--input-delay {input_delay:g}: the delay must be between 0 and the sample period "
+                        f"{T:g} s; use a longer --sample-period")
+    if gain is not None:
+        raise UserError("--input-delay: give LQR weights or --poles; a given --gain is not redesigned")
+    Az, Bz = delayed_model(result.A, result.B, T, input_delay)
+    if poles is not None:
+        wanted = np.append(np.exp(np.asarray(poles, dtype=complex) * T), 0.0)
+        Kz = _place(Az, Bz, wanted, "--poles")
+    else:
+        Kz, _, _ = control.dlqr(Az, Bz, scipy.linalg.block_diag(Q, 0.0), R)
+    Kz = np.atleast_2d(Kz)
+    blind = np.hstack([result.K_discrete, [[0.0]]])
+    result.K_discrete, result.K_u_previous, result.input_delay = Kz[:, :n], float(Kz[0, n]), input_delay
+    result.closed_loop_poles_discrete = np.linalg.eigvals(Az - Bz @ Kz)
+    result.blind_poles_discrete = np.linalg.eigvals(Az - Bz @ blind)
+    return result
 
 
 def _vector(values, n, option):
@@ -130,4 +192,5 @@ def design_planar(system: control.StateSpace, lean_per_alpha: float, **options) 
     rank = int(np.linalg.matrix_rank(control.ctrb(A, B[:, :1])))
     closed = np.linalg.eigvals(A - B[:, :1] @ K)
     return Design(A, B[:, :1], np.linalg.eigvals(A), rank, K, Kd, part.sample_period, closed,
-                  part.closed_loop_poles_discrete, part.method + " on the controllable part")
+                  part.closed_loop_poles_discrete, part.method + " on the controllable part",
+                  part.input_delay, part.K_u_previous, part.blind_poles_discrete)

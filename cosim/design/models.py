@@ -11,12 +11,13 @@ import numpy as np
 BODY = {"J_B": 0.0400, "J_W": 0.0092, "m_B": 1.0, "m_W": 1.1, "l_1": 0.1090, "l_2": 0.0,
         "k_B": 0.4000, "k_W": 2.1756e-5, "g": 9.8067, "a": 0.25, "b": 0.12}
 GYROSCOPE = {"J_S": 9.0e-4, "omega_S": 800.0}
-MODELS = ("reaction-wheel", "gyroscopic", "planar")
+MOTORS = {"k_t": 0.4952, "k_e": 0.4952, "R": 5.2628, "n_motors": 2}  # the DCMotor FMU's (Table 5), two geared
+MODELS = ("reaction-wheel", "reaction-wheel-motor", "gyroscopic", "planar")
 
 
 def parameters(overrides: dict | None = None, thesis: bool = False) -> dict:
     """The body's parameters with ``overrides``; with ``thesis`` g = 9.81 as eq. 51 used."""
-    values = {**BODY, **GYROSCOPE, **(overrides or {})}
+    values = {**BODY, **GYROSCOPE, **MOTORS, **(overrides or {})}
     if thesis:
         values["g"] = 9.81
     return values
@@ -36,6 +37,18 @@ def reaction_wheel(p: dict) -> control.StateSpace:
     B = [[-1.0 / J_B], [0.0], [1.0 / J_W]]
     return control.ss(A, B, [[0.0, 1.0, 0.0]], [[0.0]], inputs=["tau"], outputs=["phi_B"],
                       states=["omega_B", "phi_B", "omega_W"], name="reaction_wheel")
+
+
+def reaction_wheel_motor(p: dict) -> control.StateSpace:
+    """Eq. 19 driven through the DC motors (eq. 1 without inductance): the torque is
+    v - c omega_rel with c = n k_t k_e / R, the input v = n k_t U / R the stall torque of the
+    voltage U. For loops too slow to compensate the back-EMF once a period (BalanceController
+    voltage_law 2)."""
+    system = reaction_wheel(p)
+    damping = p["n_motors"] * p["k_t"] * p["k_e"] / p["R"]
+    A = system.A - system.B @ (damping * np.array([[-1.0, 0.0, 1.0]]))
+    return control.ss(A, system.B, system.C, system.D, inputs=["v"], outputs=["phi_B"],
+                      states=["omega_B", "phi_B", "omega_W"], name="reaction_wheel_motor")
 
 
 def gyroscopic(p: dict) -> control.StateSpace:
@@ -78,6 +91,8 @@ def model(name: str, p: dict, v: float = 0.0) -> control.StateSpace:
     """One of :data:`MODELS` by name."""
     if name == "reaction-wheel":
         return reaction_wheel(p)
+    if name == "reaction-wheel-motor":
+        return reaction_wheel_motor(p)
     if name == "gyroscopic":
         return gyroscopic(p)
     return planar(p, v)
