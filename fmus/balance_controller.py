@@ -289,10 +289,10 @@ def kalman_model(p):
 def delayed_hold(A, B, period, delay):
     """(Ad, B_now, B_before) of x+ = Ad x + B_now u + B_before u_before over ``period``: the
     last command u acts for its last period - delay, the one before for its first delay."""
-    Ad, _ = _discretise(A, B, period)
     after_delay, B_now = _discretise(A, B, period - delay)
-    during_delay = _discretise(A, B, delay)[1]
-    return Ad, B_now, [sum(a * b for a, b in zip(row, during_delay)) for row in after_delay]
+    over_delay, during_delay = _discretise(A, B, delay)
+    return (_mul(after_delay, over_delay), B_now,  # exp(A T) = exp(A (T - delay)) exp(A delay)
+            [sum(a * b for a, b in zip(row, during_delay)) for row in after_delay])
 
 
 def _discretise(A, B, T, terms=20):

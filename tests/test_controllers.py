@@ -165,6 +165,22 @@ def test_the_motor_law_gives_the_stall_torque_s_voltage_within_the_current_limit
     assert spinning.get("U") == pytest.approx(8.17)
 
 
+@pytest.mark.parametrize("period, delay", [(0.1, 0.0), (0.1, 0.084), (0.1, 0.1), (0.05, 0.037)])
+def test_the_filter_s_hold_is_scipy_s(period, delay):
+    """The FMU's own (pure Python) delayed hold against cosim.design's, which uses scipy's expm."""
+    from cosim.design.lqr import delayed_discretisation
+    from fmus.balance_controller import delayed_hold
+    system = models.reaction_wheel_motor(models.parameters())
+    A = np.zeros((5, 5))
+    A[:3, :3], A[3] = system.A, [-1.0, 0.0, 1.0, 0.0, 0.0]  # the encoder angle; the bias is constant
+    B = np.zeros((5, 1))
+    B[:3] = system.B
+    ours = delayed_hold(A.tolist(), B.ravel().tolist(), period, delay)
+    theirs = delayed_discretisation(A, B, period, delay)
+    for mine, reference in zip(ours, theirs):
+        np.testing.assert_allclose(np.squeeze(mine), np.squeeze(reference), rtol=1e-12, atol=1e-13)
+
+
 def test_measured_timing_replaces_the_nominal_one(load):
     """The adapter's measured sample interval and command delay drive the prediction: given the
     nominal values as inputs, a controller without an input_delay estimates what one with it
