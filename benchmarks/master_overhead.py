@@ -16,29 +16,27 @@ from pathlib import Path
 
 import cosim
 
-SCENARIO = """
-include: {root}/scenarios/params/robot.yaml
-components:
-  body:
-    start: {{phi_B: 3.1415926, tau_ext: 0, v: 0, alpha: 0, alpha_dot: 0}}
-    parameters: {{ground_contact: false}}
-  gyro: {{fmu: GyroSensor}}
-  encoder: {{fmu: Encoder}}
-connections:
-  - body.omega_B -> gyro.omega
-  - {{from: motor.i, to: gyro.load, gain: 2.0}}
-  - body.phi_rel -> encoder.phi
-inputs:
-  motor.U: {{signal: prbs, amplitude: 4.0, bit_time: 0.2}}
-experiment: {{stop: {stop}, step: 0.001}}
-"""
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def scenario(stop: float) -> dict:
+    """The hanging robot with its sensors, driven by a PRBS voltage."""
+    return {
+        "include": str(ROOT / "scenarios" / "params" / "robot.yaml"),
+        "components": {
+            "body": {"start": {"phi_B": 3.1415926, "tau_ext": 0, "v": 0, "alpha": 0, "alpha_dot": 0},
+                     "parameters": {"ground_contact": False}},
+            "gyro": {"fmu": "GyroSensor"},
+            "encoder": {"fmu": "Encoder"}},
+        "connections": ["body.omega_B -> gyro.omega", {"from": "motor.i", "to": "gyro.load", "gain": 2.0},
+                        "body.phi_rel -> encoder.phi"],
+        "inputs": {"motor.U": {"signal": "prbs", "amplitude": 4.0, "bit_time": 0.2}},
+        "experiment": {"stop": stop, "step": 0.001},
+    }
 
 
 def measure(stop: float, folder: Path) -> dict:
-    root = Path(__file__).resolve().parent.parent
-    path = folder / "benchmark.yaml"
-    path.write_text(SCENARIO.format(root=root, stop=stop))
-    return cosim.run(path, folder / "out", progress=False).summary
+    return cosim.run(scenario(stop), folder / "out", progress=False).summary
 
 
 def report(summary: dict):

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.sweep import parse_figure, run_sweep
+from singletrack.sweep import parse_figure, run_sweep
 
 SCENARIO = Path(__file__).resolve().parent.parent / "scenarios" / "fig20_thesis_5deg.yaml"
 

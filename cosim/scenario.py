@@ -1,5 +1,7 @@
-"""Scenario files: read YAML safely, keep every key's file and line, merge includes,
-check the structure against the shipped JSON Schema, and turn it into plain data.
+"""Scenarios, from a YAML file or a mapping of the same schema: read YAML safely, keep every
+key's file and line, merge includes, check the structure against the shipped JSON Schema,
+and turn it into plain data. Errors name the file and line of a file's key, or the key
+path of a mapping's.
 
 What needs the FMUs themselves (variables, causality, types, units) is checked in
 :mod:`cosim.system`.
@@ -32,6 +34,8 @@ class Where:
     key: str
 
     def __str__(self):
+        if self.file is None:  # a mapping: the key path says where
+            return self.key
         line = f":{self.line}" if self.line else ""
         return f"{self.file}{line}: {self.key}"
 
@@ -104,21 +108,43 @@ def read_yaml(path: Path):
 def load_document(path: Path, _seen=()):
     """The scenario file with its includes merged under it (includes first, this file wins)."""
     path = Path(path).resolve()
-    document = read_yaml(path)
+    return _with_includes(read_yaml(path), path.parent, path, _seen)
+
+
+def _with_includes(document, folder: Path, path: Path | None, seen=()):
+    """``document`` merged over the files it includes (relative to ``folder``)."""
     includes = document.pop("include", [])
-    _, line = document.key_lines.pop("include", (path, None))
-    merged = Mapping(file=path, line=document.line)
+    place = where(document, "include", "include")
+    document.key_lines.pop("include", None)
+    merged = Mapping(file=document.file, line=document.line)
     for name in [includes] if isinstance(includes, str) else includes:
         if not isinstance(name, str):
-            raise ScenarioError(f"{path}:{line}: include: give file names (strings)")
-        target = (path.parent / name).resolve()
-        if target in _seen or target == path:
-            raise ScenarioError(f"{path}:{line}: include: {name} includes itself; remove the cycle")
+            raise ScenarioError(f"{place}: give file names (strings)")
+        target = (folder / name).resolve()
+        if target in seen or target == path:
+            raise ScenarioError(f"{place}: {name} includes itself; remove the cycle")
         if not target.is_file():
-            raise ScenarioError(f"{path}:{line}: include: {name} does not exist (looked for {target}); "
-                                f"fix the path, relative to {path.parent}")
-        merged = merge(merged, load_document(target, _seen + (path,)))
+            raise ScenarioError(f"{place}: {name} does not exist (looked for {target}); "
+                                f"fix the path, relative to {folder}")
+        merged = merge(merged, load_document(target, seen + ((path,) if path else ())))
     return merge(merged, document)
+
+
+def as_document(value, key: str = ""):
+    """A mapping given in Python as the trees a file is read into (no file, no lines);
+    numpy scalars become Python numbers, tuples lists."""
+    if isinstance(value, dict):
+        tree = Mapping(file=None, line=None)
+        for name, item in value.items():
+            tree[name] = as_document(item, f"{key}.{name}" if key else str(name))
+        return tree
+    if isinstance(value, (list, tuple)):
+        return Sequence([as_document(item, f"{key}[{i}]") for i, item in enumerate(value)], file=None, line=None)
+    if isinstance(value, Path):
+        return str(value)
+    if hasattr(value, "item") and not isinstance(value, (str, bytes)):  # a numpy scalar
+        return value.item()
+    return value
 
 
 def merge(base, override):
@@ -158,8 +184,11 @@ def check_structure(document):
     node, parent, key = document, None, None
     for step in error.absolute_path:
         parent, key, node = node, step, node[step]
-    path_text = ".".join(str(p) for p in error.absolute_path) or "(top level)"
+    path_text = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in error.absolute_path).lstrip(".") \
+        or "(top level)"
     place = where(parent, key, path_text) if parent is not None else Where(document.file, None, path_text)
+    if place.file is None and path_text == "(top level)":
+        place = Where(None, None, "scenario")
     raise ScenarioError(f"{place}: {_explain(error)}")
 
 
@@ -191,9 +220,16 @@ def _explain(error) -> str:
         symbol = {"exclusiveMinimum": ">", "minimum": ">=", "maximum": "<="}[kind]
         return f"{value} must be {symbol} {error.validator_value}"
     if kind == "pattern":
-        if isinstance(value, str) and "->" in value:
+        pattern = error.validator_value
+        if "->" in pattern:
             return f"'{value}' must read 'component.output -> component.input'"
-        return f"'{value}' must name a variable as 'component.variable'"
+        if "\\." in pattern and pattern.startswith("^[A-Za-z_]"):
+            return f"'{value}' must name a variable as 'component.variable'"
+        if pattern.endswith("\\.png$"):
+            return f"'{value}' must be a file name ending in .png"
+        if pattern.startswith("^[A-Za-z_]"):
+            return f"'{value}' must start with a letter or '_', then letters, digits or '_'"
+        return f"'{value}' may hold only letters, digits, '_', '.' and '-'"
     if kind in ("minProperties", "minItems"):
         return "must not be empty"
     return error.message
@@ -247,7 +283,9 @@ class PlotSpec:
 
 @dataclass
 class Scenario:
-    path: Path
+    path: Path | None  # the file, None for a mapping
+    folder: Path  # what relative paths (FMUs, tables, includes) are relative to
+    name: str  # the file's stem, or the mapping's ``name`` (default "scenario")
     description: str
     components: dict  # name -> ComponentSpec, in file order
     connections: list
@@ -269,6 +307,11 @@ class Scenario:
     def steps(self) -> int:
         return round((self.stop - self.start) / self.step)
 
+    @property
+    def origin(self) -> str:
+        """Where the scenario came from, for messages: its file or its name."""
+        return str(self.path) if self.path else f"scenario '{self.name}'"
+
 
 def split_path(text: str) -> tuple:
     """'component.variable' -> ('component', 'variable'); the variable may contain dots."""
@@ -276,13 +319,21 @@ def split_path(text: str) -> tuple:
     return component, variable
 
 
-def load_scenario(path, overrides: dict | None = None) -> Scenario:
-    """Read, merge and check a scenario file. ``overrides`` may hold ``stop`` and ``algorithm``."""
-    path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"{path}: no such scenario file; see `singletrack run` for the shipped ones")
-    document = load_document(path)
+def load_scenario(source, overrides: dict | None = None, folder: Path | None = None) -> Scenario:
+    """Read, merge and check a scenario: a file, or a mapping of the same schema (whose
+    relative paths are relative to ``folder``, default the working folder). ``overrides``
+    may hold ``stop`` and ``algorithm``."""
+    if isinstance(source, dict):
+        path, folder = None, Path(folder or ".").resolve()
+        document = _with_includes(as_document(source), folder, None)
+    else:
+        path = Path(source)
+        if not path.is_file():
+            raise ScenarioError(f"{path}: no such scenario file; see `singletrack run` for the shipped ones")
+        document = load_document(path)
+        path, folder = path.resolve(), path.resolve().parent
     check_structure(document)
+    name = document.get("name", path.stem if path else "scenario")
     overrides = overrides or {}
     experiment = document["experiment"]
     start = float(experiment.get("start", 0.0))
@@ -305,7 +356,7 @@ def load_scenario(path, overrides: dict | None = None) -> Scenario:
     algorithm = overrides.get("algorithm", algorithm)
     record = document.get("record", {})
     return Scenario(
-        path=path.resolve(),
+        path=path, folder=folder, name=name,
         description=document.get("description", ""),
         components=_components(document["components"]),
         connections=_connections(document.get("connections", [])),

@@ -78,9 +78,36 @@ def _prbs(amplitude, bit_time, order, seed, offset, spec):
 
 
 def _table(spec: SignalSpec, base_dir: Path):
-    """Values from a CSV file with a header row, interpolated in time."""
+    """Values given inline (``times``, ``values``) or by a CSV file with a header row,
+    interpolated in time."""
     options = spec.options
-    path = (base_dir / options["file"]).resolve()
+    if "file" in options:
+        times, values = _read_table(spec, (base_dir / options["file"]).resolve())
+    else:
+        times, values = [float(t) for t in options["times"]], [float(v) for v in options["values"]]
+        if len(times) != len(values):
+            raise ScenarioError(f"{spec.where}: {len(times)} times but {len(values)} values; give one "
+                                f"value per time")
+        if any(b <= a for a, b in zip(times, times[1:])):
+            raise ScenarioError(f"{spec.where}: the times must increase strictly")
+    previous_only = options.get("interpolation", "linear") == "previous"
+
+    def table(t):
+        if t <= times[0]:
+            return values[0]
+        if t >= times[-1]:
+            return values[-1]
+        k = bisect.bisect_right(times, t) - 1
+        if previous_only:
+            return values[k]
+        fraction = (t - times[k]) / (times[k + 1] - times[k])
+        return values[k] + fraction * (values[k + 1] - values[k])
+    return table
+
+
+def _read_table(spec: SignalSpec, path: Path):
+    """The time and value columns of a CSV table."""
+    options = spec.options
     time_column = options.get("time_column", "time")
     try:
         with path.open(newline="") as handle:
@@ -110,16 +137,4 @@ def _table(spec: SignalSpec, base_dir: Path):
                                 f"columns {time_column} and {column}") from None
     if any(b <= a for a, b in zip(times, times[1:])):
         raise ScenarioError(f"{spec.where}: the time column of {path} must increase strictly")
-    previous_only = options.get("interpolation", "linear") == "previous"
-
-    def table(t):
-        if t <= times[0]:
-            return values[0]
-        if t >= times[-1]:
-            return values[-1]
-        k = bisect.bisect_right(times, t) - 1
-        if previous_only:
-            return values[k]
-        fraction = (t - times[k]) / (times[k + 1] - times[k])
-        return values[k] + fraction * (values[k + 1] - values[k])
-    return table
+    return times, values

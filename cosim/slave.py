@@ -14,19 +14,11 @@ from fmpy.fmi1 import FMICallException
 from ctypes import byref
 
 from fmpy import calloc, free
-from fmpy.fmi2 import (FMU2Slave, fmi2Boolean, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Integer, fmi2Real, fmi2True,
-                       fmi2ValueReference)
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2True, fmi2ValueReference)
 
 from .errors import FmuLog
-
-_GETTERS = {"Real": "getReal", "Integer": "getInteger", "Boolean": "getBoolean", "Enumeration": "getInteger",
-            "String": "getString"}
-_SETTERS = {"Real": "setReal", "Integer": "setInteger", "Boolean": "setBoolean", "Enumeration": "setInteger",
-            "String": "setString"}
-_C_TYPES = {"Real": (fmi2Real, "Real"), "Integer": (fmi2Integer, "Integer"),
-            "Enumeration": (fmi2Integer, "Integer"), "Boolean": (fmi2Boolean, "Boolean")}
-
+from .fmi_types import TYPES
 
 class FmuError(Exception):
     """An FMU call failed; the message names the FMU, the call, the time and the FMU's reason.
@@ -48,9 +40,11 @@ class FmuError(Exception):
 class FmuSlave:
     """An instance of a co-simulation FMU."""
 
-    def __init__(self, path, instance_name: str | None = None):
+    def __init__(self, path, instance_name: str | None = None, model=None, unzip_dir: Path | None = None):
+        """``model`` (fmpy's ModelDescription) and ``unzip_dir`` (the FMU extracted there) spare
+        reading and extracting the FMU again; a given folder is left for its owner to remove."""
         self.path = Path(path)
-        self.model = read_model_description(self.path)
+        self.model = model or read_model_description(self.path)
         if self.model.coSimulation is None:
             raise FmuError(f"{self.path.name} is not a co-simulation FMU")
         self.name = instance_name or self.model.modelName
@@ -58,8 +52,10 @@ class FmuSlave:
         self.log = FmuLog(self.name)
         self.time = 0.0
         self.call_seconds = 0.0  # wall time spent in the FMU's calls made by reader/writer/step
+        self.last_step_seconds = 0.0  # wall time of the last doStep
         self.can_roll_back = bool(self.model.coSimulation.canGetAndSetFMUstate)
-        self._unzip_dir = extract(self.path)
+        self._owns_unzip_dir = unzip_dir is None
+        self._unzip_dir = extract(self.path) if unzip_dir is None else str(unzip_dir)
         self._fmu = self._instantiate()
 
     def _instantiate(self):
@@ -96,23 +92,26 @@ class FmuSlave:
         """Set variables by name."""
         for name, value in values.items():
             variable = self.variables[name]
-            getattr(self._fmu, _SETTERS[variable.type])([variable.valueReference], [value])
+            getattr(self._fmu, "set" + TYPES[variable.type].accessor)([variable.valueReference], [value])
 
     def get(self, name: str):
         """The present value of one variable."""
         variable = self.variables[name]
-        return getattr(self._fmu, _GETTERS[variable.type])([variable.valueReference])[0]
+        return getattr(self._fmu, "get" + TYPES[variable.type].accessor)([variable.valueReference])[0]
 
     def get_many(self, names) -> list:
         return [self.get(name) for name in names]
 
-    def step(self, step_size: float):
-        """Advance by one communication step."""
+    def step(self, step_size: float, at: float | None = None):
+        """Advance by one communication step, from ``at`` (default: where the last step ended)."""
+        if at is not None:
+            self.time = at
         start = time.perf_counter()
         try:
             self._call("doStep", self._fmu.fmi2DoStep, self._fmu.component, self.time, step_size, fmi2True)
         finally:
-            self.call_seconds += time.perf_counter() - start
+            self.last_step_seconds = time.perf_counter() - start
+            self.call_seconds += self.last_step_seconds
         self.time += step_size
 
     def reader(self, names):
@@ -174,7 +173,7 @@ class FmuSlave:
             groups.setdefault(variable.type, []).append((position, variable.valueReference))
         batches = []
         for kind, members in groups.items():
-            c_type, suffix = _C_TYPES[kind]
+            c_type, suffix = TYPES[kind].c_type, TYPES[kind].accessor
             positions = [p for p, _ in members]
             references = (fmi2ValueReference * len(members))(*[r for _, r in members])
             batches.append((getattr(self._fmu, prefix + suffix), positions, references,
@@ -201,7 +200,8 @@ class FmuSlave:
                 pass  # a failed FMU may refuse to terminate; it is freed all the same
             self._fmu.freeInstance()
             self._fmu = None
-            shutil.rmtree(self._unzip_dir, ignore_errors=True)
+            if self._owns_unzip_dir:
+                shutil.rmtree(self._unzip_dir, ignore_errors=True)
 
     def __enter__(self):
         return self

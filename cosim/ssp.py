@@ -20,6 +20,7 @@ from xml.etree import ElementTree as ET
 import yaml
 
 from .errors import UserError
+from .fmi_types import TYPES
 from .scenario import ScenarioError, load_scenario
 from .system import build_system, unit_of
 
@@ -31,7 +32,6 @@ ST = "https://singletrack.invalid/ssp"
 for prefix, uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("st", ST)):
     ET.register_namespace(prefix, uri)
 
-_TYPES = {"Real": "Real", "Integer": "Integer", "Boolean": "Boolean", "Enumeration": "Integer", "String": "String"}
 
 
 def export_ssp(scenario_path, target: Path) -> Path:
@@ -54,7 +54,7 @@ def export_ssp(scenario_path, target: Path) -> Path:
             connector = ET.SubElement(connectors, f"{{{SSD}}}Connector",
                                       {"name": variable.name, "kind": variable.causality})
             unit = unit_of(variable)
-            typed = ET.SubElement(connector, f"{{{SSC}}}{_TYPES.get(variable.type, 'Real')}")
+            typed = ET.SubElement(connector, f"{{{SSC}}}{TYPES[variable.type].ssp}")
             if unit and variable.type == "Real":
                 typed.set("unit", unit)
                 units.add(unit)
@@ -116,7 +116,7 @@ def _parameter_set(component) -> bytes:
     for variable, value in component.start_values.items():
         kind = component.variables[variable].type
         parameter = ET.SubElement(parameters, f"{{{SSV}}}Parameter", {"name": variable})
-        tag = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean"}[kind]
+        tag = TYPES[kind].ssp
         text = str(value).lower() if kind == "Boolean" else repr(value)
         ET.SubElement(parameter, f"{{{SSV}}}{tag}", {"value": text})
     return ET.tostring(root, xml_declaration=True, encoding="UTF-8")

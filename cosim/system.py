@@ -8,10 +8,10 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from fmus import FMU_NAMES
-from fmus.build import BuildError, fmu_path
-
+from .errors import UserError
+from .fmi_types import NUMERIC, typed
 from .graph import Loop, resolution_plan
+from .resolver import resolve
 from .scenario import Scenario, ScenarioError
 from .signals import make_signal
 
@@ -73,13 +73,9 @@ def unit_of(variable):
     return getattr(declared, "unit", None) if declared else None
 
 
-def build_system(scenario: Scenario, overrides: dict | None = None) -> System:
-    """Check ``scenario`` against its FMUs; ``overrides`` maps (component, variable) to a value."""
+def build_system(scenario: Scenario) -> System:
+    """Check ``scenario`` against its FMUs."""
     components = {name: _component(spec, scenario) for name, spec in scenario.components.items()}
-    for (name, variable), value in (overrides or {}).items():
-        component = _known_component(components, name, f"--set {name}.{variable}")
-        _variable(component, variable, f"--set {name}.{variable}")
-        component.start_values[variable] = value
     connections = _connections(scenario, components)
     fed = {c.target for c in connections}
     signals = []
@@ -92,7 +88,7 @@ def build_system(scenario: Scenario, overrides: dict | None = None) -> System:
         if spec.target in fed:
             raise ScenarioError(f"{spec.where}: {'.'.join(spec.target)} is connected already; "
                                 f"remove the signal or the connection")
-        signals.append((spec.target, make_signal(spec, scenario.path.parent)))
+        signals.append((spec.target, make_signal(spec, scenario.folder)))
     driven = fed | {target for target, _ in signals}
     events = [(event.time, _event_values(event, components, driven)) for event in scenario.events]
     record = _record(scenario, components)
@@ -103,18 +99,26 @@ def build_system(scenario: Scenario, overrides: dict | None = None) -> System:
     return system
 
 
+def start_values_with(system: System, values: dict) -> dict:
+    """Per component, its start values with ``values`` ((component, variable) -> value, text
+    parsed as the variable's type) over them; checked as a scenario's are."""
+    start_values = {name: dict(c.start_values) for name, c in system.components.items()}
+    for (name, variable_name), value in values.items():
+        where = f"set {name}.{variable_name}"
+        component = _known_component(system.components, name, where)
+        variable = _variable(component, variable_name, where)
+        if variable.causality not in ("parameter", "input") and variable.initial not in ("exact", "approx"):
+            raise ScenarioError(f"{where}: {variable_name} has no settable start value "
+                                f"(causality {variable.causality}, initial {variable.initial})")
+        start_values[name][variable_name] = _typed(variable, value, where)
+    return start_values
+
+
 def _component(spec, scenario):
-    if spec.fmu in FMU_NAMES:
-        try:
-            path = fmu_path(spec.fmu)
-        except BuildError as error:
-            raise ScenarioError(f"{spec.where}.fmu: {error}") from None
-    else:
-        path = (scenario.path.parent / spec.fmu).resolve()
-        if path.suffix != ".fmu" or not path.is_file():
-            raise ScenarioError(f"{spec.where}.fmu: unknown FMU '{spec.fmu}'; use one of "
-                                f"{', '.join(FMU_NAMES)} or the path of a .fmu file "
-                                f"(relative to {scenario.path.parent})")
+    try:
+        path = resolve(spec.fmu, scenario.folder)
+    except UserError as error:
+        raise ScenarioError(f"{spec.where}.fmu: {error}") from None
     try:
         model = read_model_description(path)
     except Exception as error:  # noqa: BLE001 (fmpy raises many kinds for a broken FMU)
@@ -163,23 +167,17 @@ def _variable(component, name, where):
     if name not in component.variables:
         close = difflib.get_close_matches(name, component.variables, n=3)
         hint = f"did you mean {', '.join(close)}?" if close else \
-            f"see `singletrack fmus {component.model.modelName}`"
+            f"see the FMU's variables (`fmpy info {component.path}`)"
         raise ScenarioError(f"{where}: {component.path.name} (component {component.name}) has no "
                             f"variable '{name}'; {hint}")
     return component.variables[name]
 
 
 def _typed(variable, value, where):
-    kind = variable.type
-    if kind == "Real" and isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value)
-    if kind in ("Integer", "Enumeration") and isinstance(value, int) and not isinstance(value, bool):
-        return value
-    if kind == "Boolean" and isinstance(value, bool):
-        return value
-    if kind == "String" and isinstance(value, str):
-        return value
-    raise ScenarioError(f"{where}: {value!r} is not a {kind} value for {variable.name}")
+    try:
+        return typed(variable, value)
+    except ValueError as error:
+        raise ScenarioError(f"{where}: {error}") from None
 
 
 def _connections(scenario, components):
@@ -202,7 +200,7 @@ def _connections(scenario, components):
         if target.type != "Real" and source.type != target.type:
             raise ScenarioError(f"{spec.where}: {text}: {_a(source.type)} output cannot feed "
                                 f"{_a(target.type)} input; types must match (or feed a Real input)")
-        if source.type not in ("Real", "Integer", "Boolean", "Enumeration"):
+        if source.type not in NUMERIC:
             raise ScenarioError(f"{spec.where}: {text}: {source.type} variables cannot be connected")
         source_unit, target_unit = unit_of(source), unit_of(target)
         transformed = spec.gain != 1.0 or spec.offset != 0.0
@@ -249,9 +247,9 @@ def _record(scenario, components):
                 record.append(signal)
     for name, variable in record:
         component = _known_component(components, name, "record.variables")
-        found = _variable(component, variable, f"{scenario.path}: record/plots: {name}.{variable}")
-        if found.type not in ("Real", "Integer", "Boolean", "Enumeration"):
-            raise ScenarioError(f"{scenario.path}: record: {name}.{variable} is {_a(found.type)}; "
+        found = _variable(component, variable, f"{scenario.origin}: record/plots: {name}.{variable}")
+        if found.type not in NUMERIC:
+            raise ScenarioError(f"{scenario.origin}: record: {name}.{variable} is {_a(found.type)}; "
                                 f"only numbers and Booleans are recorded")
     return record
 
@@ -297,12 +295,12 @@ def _check_loop(system, loop):
     members = [system.components[name] for name in loop.components]
     stateless = [c.name for c in members if not c.model.coSimulation.canGetAndSetFMUstate]
     if stateless:
-        raise ScenarioError(f"{system.scenario.path}: algebraic loop {cycle} (components "
+        raise ScenarioError(f"{system.scenario.origin}: algebraic loop {cycle} (components "
                             f"{', '.join(loop.components)}): {', '.join(stateless)} cannot get and set "
                             f"its FMU state, so the loop cannot be iterated with rollback; break the "
                             f"loop (an output without direct feedthrough in it) or use FMUs that can")
     if len({c.step_multiple for c in members}) > 1:
-        raise ScenarioError(f"{system.scenario.path}: algebraic loop {cycle}: its components step at "
+        raise ScenarioError(f"{system.scenario.origin}: algebraic loop {cycle}: its components step at "
                             f"different rates; give them the same step_multiple")
     system.warnings.append(f"algebraic loop {cycle} (components {', '.join(loop.components)}) is "
                            f"solved by fixed-point iteration with rollback, tolerance "

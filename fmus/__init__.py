@@ -1,21 +1,25 @@
 """The singletrack FMUs: physics sources, the shared FMI plumbing and their builder.
 
-Each FMU's physics is one module here; :mod:`fmus.build` packages it with pythonfmu.
+Each FMU's physics is one module here (the NXT robot's, which touches the brick, lives in
+:mod:`hil`); :mod:`fmus.build` packages it with pythonfmu.
 """
 
-#: FMU name -> physics module in this package (the class in it has the FMU's name).
+#: FMU name -> the module holding its class (the class has the FMU's name).
 FMU_MODULES = {
-    "DCMotor": "dc_motor",
-    "ReactionWheelBody": "reaction_wheel_body",
-    "GyroGimbal": "gyro_gimbal",
-    "PlanarKinematics": "planar_kinematics",
-    "GyroSensor": "gyro_sensor",
-    "Encoder": "encoder",
-    "BalanceController": "balance_controller",
-    "StateFeedback": "state_feedback",
-    "GimbalFeedback": "gimbal_feedback",
-    "SteeringController": "steering_controller",
-    "NXTRobot": "nxt_robot",
+    "DCMotor": "fmus.dc_motor",
+    "ReactionWheelBody": "fmus.reaction_wheel_body",
+    "GyroGimbal": "fmus.gyro_gimbal",
+    "PlanarKinematics": "fmus.planar_kinematics",
+    "GyroSensor": "fmus.gyro_sensor",
+    "Encoder": "fmus.encoder",
+    "BalanceController": "fmus.balance_controller",
+    "StateFeedback": "fmus.state_feedback",
+    "GimbalFeedback": "fmus.gimbal_feedback",
+    "SteeringController": "fmus.steering_controller",
+    "NXTRobot": "hil.nxt_robot",
 }
+
+#: Modules an FMU's class imports besides the plumbing (bundled beside it, see fmus.build).
+FMU_EXTRA_MODULES = {"NXTRobot": ("hil.protocol",)}
 
 FMU_NAMES = tuple(FMU_MODULES)

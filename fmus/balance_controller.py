@@ -11,7 +11,7 @@ tacho count. Every ``sample_period`` it
    is counts minus a slowly tracked offset (a high-pass filter, time constant
    ``hp_time_constant``), the lean its integral, the wheel speed from tacho differences;
    or 1, a Kalman filter on eq. 19 with the encoder angle and a gyro-bias state, whose
-   bias the dynamics make observable (NOTES.md: the thesis fell over from gyro drift);
+   bias the dynamics make observable (docs/thesis-errata.md, "The robot fell over from gyro drift");
 3. applies u = -K x - K_u_previous u_previous (the second term from a design with the
    ``input_delay`` a link adds between the sample and the motors: ``singletrack design
    --input-delay``; the Kalman filter predicts with the same delay, or with each cycle's own

@@ -8,6 +8,7 @@ FMU as ``resources/singletrack_source.sha256``; an FMU whose hash matches is reu
 """
 
 import hashlib
+import importlib.util
 import os
 import shutil
 import sys
@@ -18,7 +19,7 @@ from pathlib import Path
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
-from . import FMU_MODULES
+from . import FMU_EXTRA_MODULES, FMU_MODULES
 
 SOURCE_DIR = Path(__file__).resolve().parent
 SHARED_MODULES = ("plumbing.py", "motor_inversion.py")  # bundled into every FMU
@@ -53,9 +54,24 @@ def source_hash(name: str) -> str:
     """Hash of everything an FMU is built from."""
     digest = hashlib.sha256(pythonfmu.__version__.encode())
     digest.update(ENTRY_SCRIPT.encode())
-    for path in [SOURCE_DIR / shared for shared in SHARED_MODULES] + [SOURCE_DIR / f"{FMU_MODULES[name]}.py"]:
+    for path in _bundled(name) + [source_file(name)]:
         digest.update(path.read_bytes())
     return digest.hexdigest()
+
+
+def _module_file(module: str) -> Path:
+    return Path(importlib.util.find_spec(module).origin)
+
+
+def source_file(name: str) -> Path:
+    """The source file of the FMU ``name``'s class (found, not imported)."""
+    return _module_file(FMU_MODULES[name])
+
+
+def _bundled(name: str) -> list[Path]:
+    """The modules bundled beside the FMU's class: the shared ones and its own extras."""
+    return [SOURCE_DIR / shared for shared in SHARED_MODULES] + \
+        [_module_file(module) for module in FMU_EXTRA_MODULES.get(name, ())]
 
 
 def fmu_path(name: str, out_dir: Path | None = None) -> Path:
@@ -81,16 +97,16 @@ def build_fmu(name: str, out_dir: Path, force: bool = False) -> Path:
     with tempfile.TemporaryDirectory(prefix=f"singletrack_{name}_") as staging:
         staging = Path(staging)
         entry = _stage_sources(name, staging, wanted)
-        built = _run_pythonfmu(entry, staging, _can_roll_back(FMU_MODULES[name]))
+        built = _run_pythonfmu(entry, staging, _can_roll_back(name))
         partial = out_dir / f".{name}.fmu.partial"
         shutil.copyfile(built, partial)
         os.replace(partial, target)
     return target
 
 
-def _can_roll_back(module: str) -> bool:
+def _can_roll_back(name: str) -> bool:
     """Whether the FMU's class can get and set its state (not so for hardware)."""
-    source = (SOURCE_DIR / f"{module}.py").read_text()
+    source = source_file(name).read_text()
     return "can_roll_back = False" not in source
 
 
@@ -118,13 +134,13 @@ def _stage_sources(name: str, staging: Path, digest: str) -> Path:
     """Lay out the entry script, the model package and the hash file; return the entry script."""
     lower = name.lower()
     package = f"singletrack_{lower}_model"
-    module = FMU_MODULES[name]
+    source = source_file(name)
+    module = source.stem
     package_dir = staging / "project" / package
     package_dir.mkdir(parents=True)
     (package_dir / "__init__.py").write_text(f'"""Model of the singletrack {name} FMU."""\n')
-    for shared in SHARED_MODULES:
-        shutil.copyfile(SOURCE_DIR / shared, package_dir / shared)
-    shutil.copyfile(SOURCE_DIR / f"{module}.py", package_dir / f"{module}.py")
+    for path in _bundled(name) + [source]:
+        shutil.copyfile(path, package_dir / path.name)
     (staging / "project" / HASH_FILE).write_text(digest + "\n")
     entry = staging / "project" / f"singletrack_{lower}.py"
     entry.write_text(ENTRY_SCRIPT.format(name=name, package=package, module=module))

@@ -8,7 +8,7 @@ the body the lean torque (eq. 20, 21)
 
 ``mode = 0`` is the thesis's kinematic model: the gimbal rate is the input.
 ``mode = 1`` drives the gimbal by a motor torque ``tau_G``; the gimbal axis then also
-feels the gyroscopic reaction of the body's lean rate (NOTES.md erratum 8):
+feels the gyroscopic reaction of the body's lean rate (docs/thesis-errata.md, erratum 8):
 
     J_G omega_G' = tau_G + J_S omega_S omega_B cos(phi_G) - k_G omega_G
 

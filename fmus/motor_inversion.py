@@ -5,7 +5,7 @@ relative to the body)."""
 
 
 def declare_motor_inversion(slave):
-    """The motor parameters (NXT motor, Table 3 and eq. 43) and the voltage limit."""
+    """The motor parameters (NXT motor, Table 5 and eq. 43) and the voltage limit."""
     slave.parameter("k_e", 0.4952, "V.s/rad", "motor back-EMF constant", above=0.0)
     slave.parameter("k_t", 0.4952, "N.m/A", "motor torque constant", above=0.0)
     slave.parameter("R", 5.2628, "Ohm", "motor resistance", above=0.0)

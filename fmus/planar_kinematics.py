@@ -2,7 +2,7 @@
 
     x' = v cos(theta),  y' = v sin(theta),  theta' = (v / a) tan(alpha)
 
-The wheelbase ``a`` divides, not the height ``l`` (NOTES.md erratum 7). The front
+The wheelbase ``a`` divides, not the height ``l`` (docs/thesis-errata.md, erratum 7). The front
 wheel is turned by a steering servo: it follows the command with the time constant
 ``T_steer``, at most at ``alpha_dot_max`` and within ``+-alpha_max``:
 

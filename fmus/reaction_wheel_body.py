@@ -9,7 +9,7 @@ friction term ``k_W (omega_W - omega_B)`` implies. With ``M = m_B l_1 + m_W (l_1
 
 ``tau`` is the motor torque on the wheel (the body feels ``-tau``), ``tau_ext`` any other
 lean torque (a push, a gyroscope). The steering forcing of the planar model is taken
-once, from eq. 27 multiplied by the mass moment (NOTES.md erratum 6; the thesis's
+once, from eq. 27 multiplied by the mass moment (docs/thesis-errata.md, erratum 6; the thesis's
 eq. 29 counts it twice):
 
     tau_steer = M ((v^2 / a) alpha cos(phi_B) + (b v / a) alpha')
@@ -41,7 +41,7 @@ class ReactionWheelBody(SingletrackSlave):
         self.parameter("J_B", 0.0400, "kg.m2", "moment of inertia of the body about the ground "
                        "contact line, wheel mass included (Table 4, eq. 4)", above=0.0)
         self.parameter("J_W", 0.0092, "kg.m2", "moment of inertia of the reaction wheel and motor "
-                       "rotors about the wheel axis (Table 4; see NOTES.md erratum 5)", above=0.0)
+                       "rotors about the wheel axis (Table 4; see docs/thesis-errata.md, erratum 5)", above=0.0)
         self.parameter("m_B", 1.0, "kg", "mass of the body (Table 4)", above=0.0)
         self.parameter("m_W", 1.1, "kg", "mass of the reaction wheel (Table 4)", minimum=0.0)
         self.parameter("l_1", 0.1090, "m", "height of the body's centre of mass above the ground "
@@ -49,9 +49,9 @@ class ReactionWheelBody(SingletrackSlave):
         self.parameter("l_2", 0.0, "m", "height of the wheel axis above the body's centre of mass "
                        "(negative: below)")
         self.parameter("k_B", 0.4000, "N.m.s/rad", "viscous friction of the body at the ground "
-                       "(Table 4; NOTES.md erratum 4)", minimum=0.0)
+                       "(Table 4; docs/thesis-errata.md, erratum 4)", minimum=0.0)
         self.parameter("k_W", 2.1756e-5, "N.m.s/rad", "viscous friction of the wheel bearing "
-                       "(Table 4; NOTES.md erratum 4)", minimum=0.0)
+                       "(Table 4; docs/thesis-errata.md, erratum 4)", minimum=0.0)
         self.parameter("g", 9.8067, "m/s2", "gravitational acceleration (Table 4)", minimum=0.0)
         self.parameter("a", 0.25, "m", "wheelbase (not given in the thesis; chosen for the NXT "
                        "robot)", above=0.0)

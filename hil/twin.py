@@ -27,13 +27,16 @@ import threading
 import time
 from dataclasses import dataclass
 
-from cosim.slave import FmuSlave
-from fmus.build import fmu_path
+from cosim.execution import Execution
+from cosim.scenario import load_scenario
+from cosim.system import build_system
 
-UNKNOWN_OPCODE, INSANE_PACKET, BUS_ERROR, BAD_PORT = 0xBE, 0xBF, 0xDD, 0xF0
+from .protocol import (BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, DEVICE_INFO, GET_INPUT_VALUES, GET_OUTPUT_STATE,
+                       INSANE_PACKET, KEEP_ALIVE, LINK_TYPE, MAX_POWER, PLAY_TONE, RESET_POSITION, SET_INPUT_MODE,
+                       SET_OUTPUT_STATE, UNKNOWN_OPCODE, UNPLUGGED_COUNTS, VERSIONS, split_telegrams, volts_for)
+
 STEP = 1e-3  # s, the plant's step
-#: Telegram lengths by opcode: TCP may deliver two telegrams in one read.
-LENGTHS = {0x04: 12, 0x06: 3, 0x05: 5, 0x07: 3, 0x0A: 4, 0x0B: 2, 0x0D: 2, 0x03: 6, 0x9B: 2, 0x88: 2}
+HISTORY_EVERY = 10  # plant steps between two entries of the true lean's history
 
 
 @dataclass
@@ -57,28 +60,34 @@ class TwinSettings:
 
 
 class Plant:
-    """The robot's FMUs, advanced with the wall clock by a thread."""
+    """The robot's FMUs on the master's execution, advanced with the wall clock by a thread:
+    the reaction-wheel body, the wheel motors, the gyro and the tacho, connected as in
+    ``scenarios/params/robot.yaml``; the brick's commands set the motors' voltage."""
 
     def __init__(self, settings: TwinSettings):
         self.settings = settings
         self.lock = threading.Lock()
-        self.body = FmuSlave(fmu_path("ReactionWheelBody"), "twin_body").initialize(
-            start_values={"phi_B": settings.phi0, "held": settings.release_at is None or settings.release_at > 0})
-        self.motor = FmuSlave(fmu_path("DCMotor"), "twin_motor").initialize(
-            start_values={"n_motors": 2, "current_limit": True, "I_max": 0.6906})
-        self.gyro = FmuSlave(fmu_path("GyroSensor"), "twin_gyro").initialize(start_values={
-            "offset": settings.gyro_offset, "noise_std": settings.gyro_noise,
-            "bias_random_walk": settings.gyro_drift, "seed": settings.seed})
-        self.encoder = FmuSlave(fmu_path("Encoder"), "twin_encoder").initialize()
+        self.history = collections.deque(maxlen=200_000)  # (time, phi_B, on_ground) every 10 ms
+        system = build_system(load_scenario(_plant_scenario(settings)))
+        self.execution = Execution(system, observers=[self]).initialize()
         self.power = {0: 0, 1: 0, 2: 0}  # ports A, B, C: -100..100
         self.last_command = None  # plant time of the last motor command (the watchdog's)
         self.tacho_zero = {0: 0, 1: 0, 2: 0}
-        self.time = 0.0
-        self.history = collections.deque(maxlen=200_000)  # (time, phi_B, on_ground) every 10 ms
         self.release_time = None  # plant time of the release: set at the client's first request
         self.current = 0.0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="twin-plant", daemon=True)
+
+    @property
+    def time(self) -> float:
+        return self.execution.time
+
+    def value(self, component: str, variable: str):
+        return self.execution.value(component, variable)
+
+    def record(self, t, row):
+        """The execution's recorded rows (every 10 ms): the true lean."""
+        self.history.append((t, *row))
 
     def start(self):
         self._thread.start()
@@ -86,8 +95,7 @@ class Plant:
     def stop(self):
         self._stop.set()
         self._thread.join(timeout=2)
-        for slave in (self.body, self.motor, self.gyro, self.encoder):
-            slave.close()
+        self.execution.close()
 
     def battery_voltage(self):
         return self.settings.battery - self.settings.internal_resistance * abs(self.current)
@@ -103,25 +111,42 @@ class Plant:
                 self._step()
 
     def _step(self):
+        """The brick's part of a plant step (watchdog, stand, motor voltage, current drawn),
+        then the execution's macro step."""
+        execution = self.execution
         if self.last_command is not None and self.time - self.last_command > self.settings.watchdog:
             self.power = {0: 0, 1: 0, 2: 0}
-        if self.release_time is not None and self.time >= self.release_time and self.body.get("held"):
-            self.body.set({"held": False})
-        volts = self.battery_voltage() * (self.power[0] + self.power[1]) / 200.0
-        self.motor.set({"U": volts, "omega": self.body.get("omega_rel")})
-        self.body.set({"tau": self.motor.get("tau")})
-        self.current = 2 * abs(self.motor.get("i")) + 0.05 * abs(self.power[2])
-        self.gyro.set({"omega": self.body.get("omega_B"), "load": self.current})
-        self.encoder.set({"phi": self.body.get("phi_rel")})
-        for slave in (self.motor, self.body, self.gyro, self.encoder):
-            slave.step(STEP)
-        self.time += STEP
-        if round(self.time / STEP) % 10 == 0:
-            self.history.append((self.time, self.body.get("phi_B"), self.body.get("on_ground")))
+        if self.release_time is not None and self.time >= self.release_time and self.value("body", "held"):
+            execution.set("body", {"held": False})
+        battery = self.battery_voltage()
+        execution.set("motor", {"U": volts_for((self.power[0] + self.power[1]) / 2, battery)})
+        self.current = 2 * abs(self.value("motor", "i")) + 0.05 * abs(self.power[2])
+        execution.set("gyro", {"load": self.current})
+        execution.step()
 
     def tacho(self, port):
-        count = self.encoder.get("count") if port in (0, 1) else 0
+        count = self.value("encoder", "count") if port in (0, 1) else 0
         return count - self.tacho_zero[port]
+
+
+def _plant_scenario(settings: TwinSettings) -> dict:
+    """The plant as a scenario for the master: it runs until the twin stops."""
+    return {
+        "name": "twin",
+        "components": {
+            "motor": {"fmu": "DCMotor", "parameters": {"n_motors": 2, "current_limit": True, "I_max": 0.6906}},
+            "body": {"fmu": "ReactionWheelBody", "start": {
+                "phi_B": settings.phi0, "held": settings.release_at is None or settings.release_at > 0}},
+            "gyro": {"fmu": "GyroSensor", "parameters": {
+                "offset": settings.gyro_offset, "noise_std": settings.gyro_noise,
+                "bias_random_walk": settings.gyro_drift, "seed": settings.seed}},
+            "encoder": {"fmu": "Encoder"}},
+        "connections": ["body.omega_rel -> motor.omega", "motor.tau -> body.tau", "body.omega_B -> gyro.omega",
+                        "body.phi_rel -> encoder.phi"],
+        "experiment": {"stop": 1e7 * STEP, "step": STEP},
+        "algorithm": "jacobi",
+        "record": {"variables": ["body.phi_B", "body.on_ground"], "decimation": HISTORY_EVERY},
+    }
 
 
 class Twin:
@@ -177,7 +202,7 @@ class Twin:
             except OSError:
                 return
             for request in split_telegrams(data):
-                if request == b"\x99":
+                if request == bytes((CLOSE,)):
                     return
                 if self._connected_at is None:
                     self._connected_at = time.perf_counter()
@@ -187,7 +212,7 @@ class Twin:
                 if self.settings.drop_at is not None and \
                         time.perf_counter() - self._connected_at >= self.settings.drop_at:
                     return  # the link is gone: no answer, the connection closes
-                if request == b"\x98":
+                if request == bytes((LINK_TYPE,)):
                     client.send(self.settings.link.encode("ascii"))
                     continue
                 self.requests += 1
@@ -221,7 +246,7 @@ class Twin:
         port, power = struct.unpack_from("<Bb", body)
         if port not in (0, 1, 2):
             return BAD_PORT, b""
-        self.plant.power[port] = max(-100, min(100, power))
+        self.plant.power[port] = max(-MAX_POWER, min(MAX_POWER, power))
         self.plant.last_command = self.plant.time
         if power and self.plant.release_time is None:  # the robot starts balancing: let go
             self.plant.release_time = self.plant.time
@@ -244,7 +269,7 @@ class Twin:
         fault_at = self.settings.sensor_fault_at
         if fault_at is not None and time.perf_counter() - self._connected_at >= fault_at:
             return BUS_ERROR, b""
-        raw = self.plant.gyro.get("counts") if port == 0 else 1023  # only port 1 has a sensor
+        raw = self.plant.value("gyro", "counts") if port == 0 else UNPLUGGED_COUNTS  # only port 1 has a sensor
         return 0, struct.pack("<B??BBHHhh", port, True, False, 0x0E if port == 0 else 0x00, 0x00, raw, raw, raw, raw)
 
     def _reset_position(self, body):
@@ -272,21 +297,7 @@ class Twin:
         return 0, bytes((124, 1, 31, 1))
 
 
-def split_telegrams(data: bytes):
-    """The telegrams in ``data``, cut by their known lengths (a last unknown one whole)."""
-    while data:
-        if data[0] in (0x98, 0x99):
-            yield data[:1]
-            data = data[1:]
-            continue
-        length = LENGTHS.get(data[1]) if len(data) > 1 else None
-        if length is None or length > len(data):
-            yield data
-            return
-        yield data[:length]
-        data = data[length:]
-
-
-_HANDLERS = {0x04: Twin._set_output_state, 0x06: Twin._get_output_state, 0x05: Twin._set_input_mode,
-             0x07: Twin._get_input_values, 0x0A: Twin._reset_position, 0x0B: Twin._battery,
-             0x0D: Twin._keep_alive, 0x03: Twin._play_tone, 0x9B: Twin._device_info, 0x88: Twin._versions}
+_HANDLERS = {SET_OUTPUT_STATE: Twin._set_output_state, GET_OUTPUT_STATE: Twin._get_output_state,
+             SET_INPUT_MODE: Twin._set_input_mode, GET_INPUT_VALUES: Twin._get_input_values,
+             RESET_POSITION: Twin._reset_position, BATTERY_LEVEL: Twin._battery, KEEP_ALIVE: Twin._keep_alive,
+             PLAY_TONE: Twin._play_tone, DEVICE_INFO: Twin._device_info, VERSIONS: Twin._versions}

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 from fmpy.util import read_csv
 
-from conftest import console_script
+from helpers import console_script
 from fmus import FMU_NAMES, build
 
 
@@ -61,7 +61,7 @@ def test_simulate_writes_csv_and_plot(tmp_path):
 @pytest.mark.parametrize("setting, fragments", [
     ("R=0", ["DCMotor.fmu", "parameter R = 0.0 Ohm is out of range", "> 0"]),
     ("Rr=1", ["no variable 'Rr'", "did you mean R"]),
-    ("R=abc", ["'abc' is not a valid Real"]),
+    ("R=abc", ["'abc' is not a Real value"]),
 ])
 def test_simulate_with_bad_settings(tmp_path, setting, fragments):
     assert_one_line_error(singletrack("simulate", "DCMotor", "--set", setting, "-o", tmp_path), *fragments)

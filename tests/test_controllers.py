@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from conftest import run
-from cosim.design import models
-from cosim.design.lqr import design
-from cosim.design.roa import max_recoverable, recovers
+from helpers import run
+from singletrack.design import models
+from singletrack.design.lqr import design
+from singletrack.design.roa import max_recoverable, recovers
 from cosim.slave import FmuError
 
 SENSITIVITY = 180 / math.pi
@@ -168,7 +168,7 @@ def test_the_motor_law_gives_the_stall_torque_s_voltage_within_the_current_limit
 @pytest.mark.parametrize("period, delay", [(0.1, 0.0), (0.1, 0.084), (0.1, 0.1), (0.05, 0.037)])
 def test_the_filter_s_hold_is_scipy_s(period, delay):
     """The FMU's own (pure Python) delayed hold against cosim.design's, which uses scipy's expm."""
-    from cosim.design.lqr import delayed_discretisation
+    from singletrack.design.lqr import delayed_discretisation
     from fmus.balance_controller import delayed_hold
     system = models.reaction_wheel_motor(models.parameters())
     A = np.zeros((5, 5))
@@ -218,8 +218,8 @@ def test_state_feedback_law_and_sampling(load):
 def test_thesis_gain_recovers_7_degrees_and_nothing_beyond_the_torque_bound(tmp_path):
     """Torque limit only: the static bound is asin(tau_max / (M g)); the thesis's 7 deg recovers."""
     bound = math.asin(0.342 / MASS_MOMENT_G)
-    assert recovers(0.1222, models.THESIS_GAIN, "torque", tmp_path)
-    assert not recovers(bound + 0.002, models.THESIS_GAIN, "torque", tmp_path)
+    assert recovers(0.1222, models.THESIS_GAIN, "torque")
+    assert not recovers(bound + 0.002, models.THESIS_GAIN, "torque")
     angle = max_recoverable(models.THESIS_GAIN, "torque", tolerance=1e-3)
     assert bound - 0.005 < angle <= bound
 
@@ -229,15 +229,15 @@ def test_thesis_gain_cannot_hold_against_the_speed_limit(tmp_path):
     pole is at -0.0024): it does not recover even from 2 deg; an LQR gain that weighs the wheel
     speed does."""
     ours = [-0.69882, -9.44084, -0.03164]  # LQR Q = diag(0.1, 10, 0.001), R = 1
-    assert not recovers(math.radians(2), models.THESIS_GAIN, "speed", tmp_path)
-    assert recovers(math.radians(6), ours, "speed", tmp_path)
+    assert not recovers(math.radians(2), models.THESIS_GAIN, "speed")
+    assert recovers(math.radians(6), ours, "speed")
 
 
 def test_on_a_drifting_gyro_the_kalman_filter_keeps_the_robot_up(tmp_path):
     """scenarios/drift_120s.yaml for 30 s: the thesis's high-pass estimator loses its zero and
     the robot falls; the Kalman filter follows the drift and the lean error stays small."""
     from cosim import run as run_scenario
-    from conftest import cosim_root
+    from helpers import cosim_root
     data = run_scenario(cosim_root() / "scenarios" / "drift_120s.yaml", tmp_path, stop_time=30.0,
                         progress=False).data
     assert data["body_hp.on_ground"].any(), "the high-pass estimator drifts until the robot falls"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from conftest import run
+from helpers import run
 
 K_E = K_T = 0.4952
 R, L, U_MAX = 5.2628, 0.0047, 8.17

@@ -10,9 +10,9 @@ import pytest
 import yaml
 from scipy.integrate import solve_ivp
 
-from conftest import console_script
-from cosim.design import linearize, models
-from cosim.design.lqr import delayed_discretisation, design
+from helpers import console_script
+from singletrack.design import linearize, models
+from singletrack.design.lqr import delayed_discretisation, design
 from cosim.errors import UserError
 
 
@@ -182,7 +182,7 @@ def test_gains_file_for_a_scenario(tmp_path):
 def test_wheel_position_study_fig5(tmp_path):
     """The wheel lower (l_2 < 0) needs less torque (thesis 2.2.3, Fig. 5); with no torque limit
     the peak is the initial -K x0 = -K_phi phi0 of each position's LQR."""
-    from cosim.design.studies import wheel_position, write_wheel_position
+    from singletrack.design.studies import wheel_position, write_wheel_position
     rows = wheel_position([-0.05, 0.0, 0.1])
     peaks = [row["peak_torque"] for row in rows]
     assert peaks[0] < peaks[1] < peaks[2]

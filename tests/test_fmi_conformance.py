@@ -7,7 +7,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from conftest import console_script, run
+from helpers import console_script, run
 from cosim.slave import FmuError, FmuSlave
 from fmus import FMU_NAMES
 

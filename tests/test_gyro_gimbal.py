@@ -5,7 +5,7 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from conftest import run
+from helpers import run
 
 J_S, OMEGA_S, J_G, K_G = 9.0e-4, 800.0, 2e-3, 1e-3
 H = J_S * OMEGA_S

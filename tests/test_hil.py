@@ -13,8 +13,10 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from conftest import console_script, cosim_root, write_scenario
+from helpers import console_script, cosim_root, write_scenario
 from hil.twin import Twin, TwinSettings
+
+pytestmark = pytest.mark.realtime
 
 SCENARIO = cosim_root() / "scenarios" / "hil_balance.yaml"
 BLUETOOTH = cosim_root() / "scenarios" / "hil_balance_bluetooth.yaml"

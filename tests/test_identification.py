@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import cosim
-from conftest import console_script, cosim_root
-from cosim.identification import arx, physical
+from helpers import console_script, cosim_root
+from singletrack.identification import arx, physical
 
 SCENARIOS = cosim_root() / "scenarios"
 

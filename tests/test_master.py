@@ -10,8 +10,8 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from conftest import console_script, write_scenario
-from cosim.observer import Progress, ThinnedHistory
+from helpers import console_script, write_scenario
+from cosim.observers import Progress, ThinnedHistory
 from cosim.scenario import ScenarioError
 
 MOTOR_BODY = """
@@ -295,3 +295,27 @@ def test_csv_writer_keeps_complete_rows_when_its_input_stops(tmp_path):
     path.write_text("time,a,flag\n")
     write_blocks(stream, str(path), 3, [2])
     assert path.read_text() == "time,a,flag\n0.0,1.5,1\n0.001,2.5,0\n"
+
+
+@pytest.mark.crosstool
+@pytest.mark.parametrize("which", ["c", "ours"])
+def test_a_mapping_in_memory_is_fmpy_s_simulation(tmp_path, monkeypatch, lowpass_fmu, fmu_dir, which):
+    """The front door with a mapping and no result folder writes no file and returns, column
+    by column, what fmpy.simulate_fmu computes for the same FMU and start values: the same
+    communication points, values to the last bits (fmpy steps by next point minus this one,
+    the master by the fixed step)."""
+    from fmpy import simulate_fmu
+    fmu, start = (lowpass_fmu, {"u": 1.0, "T": 0.05}) if which == "c" else \
+        (fmu_dir / "ReactionWheelBody.fmu", {"phi_B": 0.05})
+    monkeypatch.chdir(tmp_path)
+    results = cosim.run({"components": {"f": {"fmu": str(fmu), "start": {k: v for k, v in start.items() if k != "T"},
+                                              "parameters": {k: v for k, v in start.items() if k == "T"}}},
+                         "experiment": {"stop": 0.5, "step": 0.01}})
+    assert results.folder is None and list(tmp_path.iterdir()) == [], "nothing is written"
+    reference = simulate_fmu(str(fmu), stop_time=0.5, output_interval=0.01, start_values=start)
+    assert len(results.data) == len(reference) == 51
+    outputs = [name for name in reference.dtype.names if name != "time"]
+    assert outputs, "the FMU has outputs to compare"
+    assert np.array_equal(results["time"], reference["time"])
+    for name in outputs:
+        assert np.allclose(results[f"f.{name}"], reference[name], rtol=1e-12, atol=1e-15), name

@@ -15,7 +15,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import cosim
-from conftest import write_scenario
+from helpers import write_scenario
 
 J_B, J_W, MASS_MOMENT, K_B, K_W, G = 0.04, 0.0092, 2.1 * 0.109, 0.4, 2.1756e-5, 9.8067
 K_E = K_T = 0.4952

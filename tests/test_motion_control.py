@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import cosim
-from conftest import cosim_root
+from helpers import cosim_root
 
 SCENARIOS = cosim_root() / "scenarios"
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from conftest import run
+from helpers import run
 
 A = 0.25
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from conftest import run
+from helpers import run
 
 J_B, J_W, M_B, M_W, L1, L2 = 0.04, 0.0092, 1.0, 1.1, 0.109, 0.0
 K_B, K_W, G, A, B = 0.4, 2.1756e-5, 9.8067, 0.25, 0.12

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from conftest import run
+from helpers import run
 from fmus import FMU_NAMES
 
 CASES = {

@@ -4,7 +4,7 @@ import subprocess
 
 import pytest
 
-from conftest import console_script, write_scenario
+from helpers import console_script, write_scenario
 from cosim.scenario import ScenarioError, load_scenario
 from cosim.system import build_system
 

@@ -11,9 +11,11 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd, read_ssv
 
 import cosim
-from conftest import console_script, cosim_root
+from helpers import console_script, cosim_root
 from cosim.scenario import ScenarioError
 from cosim.ssp import export_ssp
+
+pytestmark = pytest.mark.crosstool
 
 SCENARIOS = cosim_root() / "scenarios"
 

@@ -6,10 +6,10 @@ import subprocess
 
 import pytest
 
-from conftest import console_script, write_scenario
+from helpers import console_script, write_scenario
 from cosim.errors import UserError
 from cosim.scenario import ScenarioError
-from cosim.sweep import grid_points, parse_figure, run_sweep, sample_points
+from singletrack.sweep import grid_points, parse_figure, run_sweep, sample_points
 
 MOTOR = """components:
   motor: {fmu: DCMotor, start: {U: 1.0, omega: 0.0}}

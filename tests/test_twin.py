@@ -10,7 +10,7 @@ import nxt.motor
 import nxt.sensor
 import pytest
 
-from conftest import console_script
+from helpers import console_script
 from hil.twin import Twin, TwinSettings
 
 

@@ -36,9 +36,12 @@ from pythonfmu import Boolean, Fmi2Variability, Integer
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from .plumbing import SingletrackSlave
+from .protocol import UNPLUGGED_FROM, power_for
 
-OPEN_INPUT_COUNTS = 1020  # an analog input with nothing plugged in reads 1023; the gyro at rest about 600
+try:  # inside the built FMU the plumbing is bundled beside this module (see fmus/build.py)
+    from .plumbing import SingletrackSlave
+except ImportError:  # imported from the source tree
+    from fmus.plumbing import SingletrackSlave
 
 
 class NXTRobot(SingletrackSlave):
@@ -111,7 +114,7 @@ class NXTRobot(SingletrackSlave):
             self._brick.set_input_mode(self._gyro, nxt.sensor.Type.ANGLE, nxt.sensor.Mode.RAW)
             self._brick.reset_motor_position(self._wheel_ports()[0], False)
             self._read_sensors()
-            if self.gyro_counts >= OPEN_INPUT_COUNTS:
+            if self.gyro_counts >= UNPLUGGED_FROM:
                 self._stop(f"no gyro on sensor port {self.gyro_port} (it reads {self.gyro_counts}, an open "
                            f"input); plug the HiTechnic gyro in there or set gyro_port")
         except (OSError, nxt.error.ProtocolError) as error:
@@ -163,7 +166,7 @@ class NXTRobot(SingletrackSlave):
         battery = max(self.battery, 1.0)
         for port, volts in ((nxt.motor.Port.A, wheel_volts), (nxt.motor.Port.B, wheel_volts),
                             (nxt.motor.Port.C, drive_volts)):
-            power = int(round(max(-100.0, min(100.0, 100.0 * volts / battery))))
+            power = power_for(volts, battery)
             self._brick.set_output_state(port, power, nxt.motor.Mode.ON | nxt.motor.Mode.BRAKE,
                                          nxt.motor.RegulationMode.IDLE, 0, nxt.motor.RunState.RUNNING, 0)
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from fmus.build import fmu_path
 
-from ..slave import FmuSlave
+from cosim.slave import FmuSlave
 from .models import parameters
 
 STEP = 1e-5  # s: the probing step

@@ -5,17 +5,13 @@ import signal
 import sys
 from pathlib import Path
 
+from cosim.errors import UserError
 from fmus import FMU_NAMES
 from fmus.build import BuildError, build_all, default_build_dir, fmu_path
 from fmus.catalog import describe, format_markdown, format_table
 
-from . import standalone
-from .errors import UserError
-from .execution import run
-from .scenario import load_scenario
-from .system import build_system
-
-SHIPPED_SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+from . import simulate
+from .shipped import scenario_argument, shipped_folder
 
 
 def main(argv=None) -> int:
@@ -60,7 +56,8 @@ def _parser():
     listing.set_defaults(command=_list_fmus)
 
     run_parser = commands.add_parser("run", help="run a scenario through the co-simulation master")
-    run_parser.add_argument("scenario", nargs="?", type=Path, help="a scenario file (none: list the shipped ones)")
+    run_parser.add_argument("scenario", nargs="?", type=scenario_argument,
+                            help="a scenario file or a shipped scenario's name (none: list the shipped ones)")
     run_parser.add_argument("-o", "--output", type=Path, default=None,
                             help="result folder (default: results/SCENARIO)")
     run_parser.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
@@ -70,7 +67,7 @@ def _parser():
     run_parser.set_defaults(command=_run)
 
     check = commands.add_parser("validate", help="check a scenario without running it")
-    check.add_argument("scenario", type=Path)
+    check.add_argument("scenario", type=scenario_argument)
     check.set_defaults(command=_validate)
 
     plan = commands.add_parser("design", help="state-feedback design (LQR, poles) for a linear model")
@@ -129,12 +126,12 @@ def _parser():
     ident.set_defaults(command=_identify)
 
     export = commands.add_parser("export-ssp", help="write a scenario as an SSP 1.0 package")
-    export.add_argument("scenario", type=Path)
+    export.add_argument("scenario", type=scenario_argument)
     export.add_argument("-o", "--output", type=Path, required=True, help="the .ssp file to write")
     export.set_defaults(command=_export_ssp)
 
     sweep = commands.add_parser("sweep", help="run a scenario over a grid or a Monte-Carlo sample, on Dask")
-    sweep.add_argument("scenario", type=Path)
+    sweep.add_argument("scenario", type=scenario_argument)
     sweep.add_argument("--grid", action="append", default=[], metavar="COMPONENT.VARIABLE=V1,V2,...")
     sweep.add_argument("--samples", type=int, help="Monte-Carlo: the number of runs")
     sweep.add_argument("--vary", action="append", default=[], metavar="COMPONENT.VARIABLE=normal:MEAN,STD",
@@ -219,7 +216,7 @@ def _identify(args) -> int:
 
 
 def _export_ssp(args) -> int:
-    from .ssp import export_ssp
+    from cosim.ssp import export_ssp
     print(export_ssp(args.scenario, args.output))
     return 0
 
@@ -266,14 +263,16 @@ def _twin(args) -> int:
 
 
 def _run(args) -> int:
+    from cosim import run
+    from cosim.scenario import load_scenario
     if args.scenario is None:
-        print(f"Shipped scenarios ({SHIPPED_SCENARIOS}):")
-        for path in sorted(SHIPPED_SCENARIOS.glob("*.yaml")):
+        print(f"Shipped scenarios ({shipped_folder()}):")
+        for path in sorted(shipped_folder().glob("*.yaml")):
             print(f"  {path.name:<32} {load_scenario(path).description}")
         return 0
     values = dict(_assignment(text) for text in args.set)
-    results = run(args.scenario, args.output, set_values=values, stop_time=args.stop_time,
-                  algorithm=args.algorithm)
+    out_dir = args.output or Path("results") / args.scenario.stem
+    results = run(args.scenario, out_dir, set_values=values, stop_time=args.stop_time, algorithm=args.algorithm)
     for warning in results.summary["warnings"]:
         print(f"warning: {warning}", file=sys.stderr)
     summary = results.summary
@@ -284,20 +283,17 @@ def _run(args) -> int:
 
 
 def _assignment(text):
+    """``COMPONENT.VARIABLE=VALUE``; the value stays text, typed by the FMU's modelDescription."""
     name, sep, value = text.partition("=")
     if not sep or "." not in name:
         raise UserError(f"--set {text}: write COMPONENT.VARIABLE=VALUE, e.g. --set body.phi_B=0.1")
-    lowered = value.strip().lower()
-    if lowered in ("true", "false"):
-        return name.strip(), lowered == "true"
-    try:
-        return name.strip(), int(value) if value.strip().lstrip("-").isdigit() else float(value)
-    except ValueError:
-        raise UserError(f"--set {text}: '{value}' is not a number or true/false") from None
+    return name.strip(), value.strip()
 
 
 def _validate(args) -> int:
-    from .ssp import scenario_file
+    from cosim.scenario import load_scenario
+    from cosim.ssp import scenario_file
+    from cosim.system import build_system
     system = build_system(load_scenario(scenario_file(args.scenario)))
     for warning in system.warnings:
         print(f"warning: {warning}", file=sys.stderr)
@@ -308,11 +304,11 @@ def _validate(args) -> int:
 
 
 def _simulate(args) -> int:
-    fmu = standalone.resolve_fmu(args.fmu)
-    start_values = standalone.parse_assignments(fmu, args.set)
+    fmu = simulate.resolve_fmu(args.fmu)
+    start_values = simulate.parse_assignments(fmu, args.set)
     out_dir = args.output or Path("results") / fmu.stem
-    run = standalone.simulate(fmu, out_dir, start_values, args.stop_time, args.output_interval)
-    print(f"{len(run.result)} rows written to {run.csv}; plot in {run.plot}")
+    done = simulate.simulate(fmu, out_dir, start_values, args.stop_time, args.output_interval)
+    print(f"{len(done.result)} rows written to {done.csv}; plot in {done.plot}")
     return 0
 
 

@@ -9,11 +9,11 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.util import write_csv
 
-from fmus import FMU_NAMES
-from fmus.build import fmu_path
+from cosim.fmi_types import typed
+from cosim.resolver import resolve
 
-from .errors import FmuLog, UserError
-from .plotting import plot_signals
+from cosim.errors import FmuLog, UserError
+from cosim.plotting import plot_signals
 
 
 @dataclass
@@ -27,13 +27,7 @@ class StandaloneRun:
 
 def resolve_fmu(name_or_path: str) -> Path:
     """An FMU by our name (built on demand) or by path."""
-    if name_or_path in FMU_NAMES:
-        return fmu_path(name_or_path)
-    path = Path(name_or_path)
-    if path.suffix == ".fmu" and path.is_file():
-        return path
-    raise UserError(f"no FMU '{name_or_path}': give one of {', '.join(FMU_NAMES)} or the path "
-                    f"of an existing .fmu file")
+    return resolve(name_or_path, Path.cwd())
 
 
 def parse_assignments(fmu: Path, assignments: list[str]) -> dict:
@@ -49,18 +43,10 @@ def parse_assignments(fmu: Path, assignments: list[str]) -> dict:
             close = difflib.get_close_matches(name, variables, n=3)
             hint = f"did you mean {', '.join(close)}?" if close else f"see `singletrack fmus {fmu.stem}`"
             raise UserError(f"--set {assignment}: {fmu.name} has no variable '{name}'; {hint}")
-        kind = variables[name].type
         try:
-            if kind == "Boolean":
-                if text.strip().lower() not in ("true", "false", "1", "0"):
-                    raise ValueError
-                values[name] = text.strip().lower() in ("true", "1")
-            elif kind == "Integer":
-                values[name] = int(text)
-            else:
-                values[name] = float(text)
-        except ValueError:
-            raise UserError(f"--set {assignment}: '{text}' is not a valid {kind} value for {name}") from None
+            values[name] = typed(variables[name], text)
+        except ValueError as error:
+            raise UserError(f"--set {assignment}: {error}") from None
     return values
 
 

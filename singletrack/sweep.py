@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import UserError
-from .observer import Progress
+from cosim.errors import UserError
+from cosim.observers import Progress
 
 FIGURES = {"peak": lambda x: float(np.max(np.abs(x))), "max": lambda x: float(np.max(x)),
            "min": lambda x: float(np.min(x)), "final": lambda x: float(x[-1]),
@@ -73,7 +73,7 @@ def parse_figure(text: str):
 
 def run_point(scenario: str, point: dict, figure: tuple, folder: str) -> dict:
     """One run (in a worker): the point, its figure, and whether it succeeded."""
-    from . import run
+    from cosim import run
     kind, variable = figure
     try:
         results = run(scenario, folder, set_values=point, progress=False, plots=False)
@@ -86,11 +86,11 @@ def run_point(scenario: str, point: dict, figure: tuple, folder: str) -> dict:
 def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, scheduler: str | None = None,
               serial: bool = False, progress: bool | None = None) -> list[dict]:
     """Run every point not yet in ``out_dir/sweep.csv``; returns all rows (earlier ones too)."""
-    from .scenario import load_scenario
-    from .ssp import scenario_file
-    from .system import build_system
+    from cosim import prepare
+    from cosim.system import start_values_with
     scenario = Path(scenario)
-    build_system(load_scenario(scenario_file(scenario)), {tuple(k.split(".", 1)): v for k, v in points[0].items()})
+    with prepare(scenario) as checked:  # a bad scenario or point fails here, in one line
+        start_values_with(checked.system, {tuple(k.split(".", 1)): v for k, v in points[0].items()})
     out_dir.mkdir(parents=True, exist_ok=True)
     table = out_dir / "sweep.csv"
     names = list(points[0])

@@ -13,7 +13,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from ..errors import UserError
+from cosim.errors import UserError
 
 
 @dataclass

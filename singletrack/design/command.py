@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..errors import UserError
-from ..scenario import load_scenario
+from cosim.errors import UserError
+from cosim.scenario import load_scenario
 from . import models
 from .lqr import design, design_planar
 

@@ -1,5 +1,11 @@
-"""Observers of a run: the CSV written as the run goes, a thinned copy for the plots,
-the progress bar and the JSON summary."""
+"""Observers of a run (libcosim's word): they see each recorded row or each macro step and
+change nothing. The CSV written as the run goes, the rows kept in memory, a thinned copy
+for the plots, the progress bar, the hardware components' step and link figures; and the
+JSON summary written at the end.
+
+An observer has ``record(t, row)`` (a recorded row: the values of the recorded variables),
+``stepped(k, t, active)`` (after macro step k) and ``close()``; each is optional.
+"""
 
 import array
 import json
@@ -9,6 +15,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROWS_PER_WRITE = 1000
 BACKGROUND_FROM_ROWS = 10_000  # from this many rows on, a second process formats the CSV
@@ -77,6 +85,79 @@ class CsvRecorder:
             raise OSError(f"the CSV writer process failed writing {self.path}")
 
 
+class MemoryRecorder:
+    """Every recorded row, kept for :attr:`data`: what a run without a result folder returns."""
+
+    def __init__(self, columns: list, types: list):
+        self.columns, self.types = columns, types
+        self.times, self.rows_kept = [], []
+
+    @property
+    def rows(self) -> int:
+        return len(self.times)
+
+    def record(self, time_point: float, values: list):
+        self.times.append(time_point)
+        self.rows_kept.append(values)
+
+    def close(self):
+        pass
+
+    def data(self) -> np.ndarray:
+        """The rows as a structured array, typed as ``fmpy.simulate_fmu`` types its results."""
+        dtype = [("time", np.float64)] + [(name, _NUMPY_TYPES[kind]) for name, kind in zip(self.columns, self.types)]
+        result = np.empty(len(self.times), dtype=dtype)
+        result["time"] = self.times
+        for index, name in enumerate(self.columns):
+            result[name] = [row[index] for row in self.rows_kept]
+        return result
+
+
+_NUMPY_TYPES = {"Real": np.float64, "Integer": np.int32, "Enumeration": np.int32, "Boolean": np.bool_}
+
+
+class HardwareFigures:
+    """For each hardware component: the wall time of its steps and the values of its link
+    outputs (``LINK_OUTPUTS``) after each step, summarised as median, 95th percentile and
+    maximum in ms."""
+
+    #: Outputs of a hardware component that describe its link (name in the summary): the step's
+    #: telegram time, and the time from a sensor reading to the command computed from it.
+    LINK_OUTPUTS = {"round_trip": "latency", "command_delay": "command_delay"}
+
+    def __init__(self, slaves: dict, hardware: dict):
+        """``slaves``: the execution's instances (filled when it initialises); ``hardware``:
+        the hardware components by name."""
+        self.slaves = slaves
+        self.steps = {name: [] for name in hardware}
+        self.links = {name: {output: [] for output in self.LINK_OUTPUTS if output in component.variables}
+                      for name, component in hardware.items()}
+
+    def stepped(self, k: int, t: float, active: set):
+        for name, durations in self.steps.items():
+            if name in active:
+                slave = self.slaves[name]
+                durations.append(slave.last_step_seconds)
+                for output, values in self.links[name].items():
+                    values.append(slave.get(output))
+
+    def summary(self) -> dict:
+        figures = {}
+        for name, durations in self.steps.items():
+            if durations:
+                figures[name] = {"steps": len(durations), **_stats("step_time", durations)}
+                for output, values in self.links[name].items():
+                    if values:
+                        figures[name].update(_stats(self.LINK_OUTPUTS[output], values))
+        return figures
+
+
+def _stats(prefix, seconds):
+    values = np.array(seconds) * 1000.0
+    return {f"{prefix}_median_ms": float(np.median(values)), f"{prefix}_p95_ms": float(np.percentile(values, 95)),
+            f"{prefix}_max_ms": float(values.max())}
+
+
 class ThinnedHistory:
     """At most ``limit`` rows for plotting: when full, every other row is dropped and only
     every second new row is kept, so memory stays bounded on runs of any length."""
@@ -104,6 +185,9 @@ class Progress:
         self._started = time.perf_counter()
         self._next_draw = self._started + 2.0
         self._drawn = False
+
+    def stepped(self, k: int, t: float, active: set):
+        self.update(k + 1, t)
 
     def update(self, step: int, time_point: float):
         if not self.enabled:

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 from fmpy.util import read_csv
 
-from ..errors import UserError
+from cosim.errors import UserError
 
 
 def load_columns(path: Path, columns: list, time_column: str | None = "time") -> dict:

@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..errors import UserError
-from ..plotting import plot_comparison
+from cosim.errors import UserError
+from cosim.plotting import plot_comparison
 from . import arx, physical
 from .data import load_columns, sample_period
 
@@ -91,14 +91,13 @@ def _arx(args, folder):
 def _greybox(args, folder):
     """Output-error fit of body and motor to the voltage, gyro and tacho columns of the hanging
     experiment; with --validation, the fitted model against a second recording (the step)."""
-    from .greybox import NAMES, Experiment, experiment_folder, fit
+    from .greybox import NAMES, Experiment, fit
     _need(args, "input")
     gyro, tacho = args.output or "gyro.counts", args.tacho
     every = max(1, args.every)
     data = {k: v[::every] for k, v in load_columns(args.data, [args.input, gyro, tacho]).items()}
     initial = {"J_B": 0.04, "J_W": 0.0092, "k_B": 0.4, "k_W": 2.1756e-5, "l": 0.109}
-    with experiment_folder() as scratch:
-        experiment = Experiment(Path(scratch), data["time"], data[args.input], data[gyro], data[tacho])
+    with Experiment(data["time"], data[args.input], data[gyro], data[tacho]) as experiment:
         result = fit(experiment, initial)
     parameters = {("l_1" if name == "l" else name): result.values[name] for name in NAMES}
     _write_parameters(folder, args.component, parameters)
@@ -118,13 +117,12 @@ def _greybox(args, folder):
 
 def _step_validation(args, folder, values, gyro, tacho):
     """The fitted model on the standing robot's step (Fig. 19): from rest upright, it falls."""
-    from .greybox import Experiment, experiment_folder
+    from .greybox import Experiment
     data = load_columns(args.validation, [args.input, gyro, tacho])
     at_rest = data[args.input] == data[args.input][0]
     offset = float(np.mean(data[gyro][: max(1, int(np.argmin(at_rest)) if not at_rest.all() else len(at_rest))]))
-    with experiment_folder() as scratch:
-        experiment = Experiment(Path(scratch), data["time"], data[args.input], data[gyro], data[tacho],
-                                phi0=0.0, ground_contact=True, offset=offset)
+    with Experiment(data["time"], data[args.input], data[gyro], data[tacho], phi0=0.0, ground_contact=True,
+                    offset=offset) as experiment:
         rate, angle = experiment.simulate(values)
         fits = experiment.fit_percent(values)
     plot_comparison(data["time"], {"lean rate": {"gyro": experiment.rate, "identified model": rate},

@@ -10,36 +10,18 @@ wheel's angle relative to the body.
 """
 
 import math
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..errors import UserError
-from ..execution import RunError, run
+import cosim
+from cosim.errors import UserError
+
 from .arx import fit_percent
 
 NAMES = ("J_B", "J_W", "k_B", "k_W", "l")
-SCENARIO = """
-components:
-  body:
-    fmu: ReactionWheelBody
-    parameters: {{J_B: {J_B}, J_W: {J_W}, k_B: {k_B}, k_W: {k_W}, l_1: {l}, ground_contact: {ground}}}
-    start: {{phi_B: {phi0}, tau_ext: 0, v: 0, alpha: 0, alpha_dot: 0}}
-  motor:
-    fmu: DCMotor
-    parameters: {{n_motors: 2}}
-connections:
-  - motor.tau -> body.tau
-  - body.omega_rel -> motor.omega
-inputs:
-  motor.U: {{signal: table, file: voltage.csv, interpolation: previous}}
-experiment: {{stop: {stop}, step: {step}}}
-algorithm: gauss-seidel
-record: {{variables: [body.omega_B, body.phi_rel]}}
-"""
+BODY_PARAMETER = {"J_B": "J_B", "J_W": "J_W", "k_B": "k_B", "k_W": "k_W", "l": "l_1"}
 
 
 @dataclass
@@ -53,23 +35,43 @@ class GreyBox:
 
 
 class Experiment:
-    """One recording and the co-simulation that reproduces it for given parameters."""
+    """One recording and the co-simulation that reproduces it for given parameters (the
+    system prepared once; :meth:`close` or ``with`` releases it)."""
 
-    def __init__(self, folder: Path, time, voltage, gyro_counts, tacho, *, phi0=math.pi, ground_contact=False,
+    def __init__(self, time, voltage, gyro_counts, tacho, *, phi0=math.pi, ground_contact=False,
                  offset=None, step=None, sensitivity=180 / math.pi, counts_per_revolution=360):
-        self.folder, self.time = folder, np.asarray(time, float) - float(time[0])
+        self.time = np.asarray(time, float) - float(time[0])
         counts = np.asarray(gyro_counts, float)
         self.rate = (counts - (np.mean(counts) if offset is None else offset)) / sensitivity
         self.angle = np.asarray(tacho, float) * 2 * math.pi / counts_per_revolution
-        self.settings = {"phi0": phi0, "ground": str(ground_contact).lower(), "stop": self.time[-1],
-                         "step": step or float(np.mean(np.diff(self.time)))}
-        (folder / "voltage.csv").write_text(
-            "time,U\n" + "\n".join(f"{float(t)!r},{float(u)!r}" for t, u in zip(self.time, voltage)))
+        step = step or float(np.mean(np.diff(self.time)))
+        stop = round(self.time[-1] / step) * step
+        self.model = cosim.prepare({
+            "name": "greybox",
+            "components": {
+                "body": {"fmu": "ReactionWheelBody", "parameters": {"ground_contact": bool(ground_contact)},
+                         "start": {"phi_B": float(phi0), "tau_ext": 0.0, "v": 0.0, "alpha": 0.0, "alpha_dot": 0.0}},
+                "motor": {"fmu": "DCMotor", "parameters": {"n_motors": 2}}},
+            "connections": ["motor.tau -> body.tau", "body.omega_rel -> motor.omega"],
+            "inputs": {"motor.U": {"signal": "table", "times": self.time.tolist(),
+                                   "values": np.asarray(voltage, float).tolist(), "interpolation": "previous"}},
+            "experiment": {"stop": stop, "step": step},
+            "algorithm": "gauss-seidel",
+            "record": {"variables": ["body.omega_B", "body.phi_rel"]}})
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        self.model.close()
 
     def simulate(self, values: dict):
         """(lean rate, wheel angle to body) of the co-simulated robot at the data's times."""
-        (self.folder / "model.yaml").write_text(SCENARIO.format(**self.settings, **values))
-        data = run(self.folder / "model.yaml", self.folder / "out", progress=False, plots=False).data
+        data = self.model.run(set_values={("body", BODY_PARAMETER[k]): float(v) for k, v in values.items()},
+                              progress=False).data
         return (np.interp(self.time, data["time"], data["body.omega_B"]),
                 np.interp(self.time, data["time"], data["body.phi_rel"]))
 
@@ -91,7 +93,7 @@ def fit(experiment: Experiment, initial: dict) -> GreyBox:
         evaluations += 1
         try:
             rate, angle = experiment.simulate(dict(zip(NAMES, np.exp(log_values))))
-        except RunError:  # parameters where the coupled model blows up: far from the data
+        except cosim.RunError:  # parameters where the coupled model blows up: far from the data
             return np.full(2 * len(experiment.time), 1e3)
         return np.concatenate([(rate - experiment.rate) / scale[0], (angle - experiment.angle) / scale[1]])
 
@@ -104,8 +106,3 @@ def fit(experiment: Experiment, initial: dict) -> GreyBox:
     rate, angle = experiment.simulate(values)
     return GreyBox(values, errors, float(np.sqrt(np.mean(solution.fun ** 2))), evaluations,
                    {"rate": experiment.rate, "angle": experiment.angle}, {"rate": rate, "angle": angle})
-
-
-def experiment_folder():
-    """A scratch folder for an experiment's co-simulations (a context manager)."""
-    return tempfile.TemporaryDirectory(prefix="singletrack_greybox_")

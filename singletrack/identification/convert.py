@@ -13,7 +13,7 @@ import control
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..errors import UserError
+from cosim.errors import UserError
 from .arx import Arx
 
 FITTED = ("J_B", "J_W", "k_B", "l")

@@ -2,7 +2,7 @@
 
 All take a parameter dict (the names of the FMUs' parameters, SI units) and default to
 the FMUs' defaults (Table 4). ``thesis=True`` reproduces the thesis's own numbers: g = 9.81
-and the mass moment (m_B + m_W) l (NOTES.md erratum 1).
+and the mass moment (m_B + m_W) l (docs/thesis-errata.md, erratum 1).
 """
 
 import control
@@ -61,7 +61,7 @@ def gyroscopic(p: dict) -> control.StateSpace:
 
 
 def planar(p: dict, v: float) -> control.StateSpace:
-    """Eq. 34 corrected (NOTES.md erratum 6): the reaction-wheel model in forward motion.
+    """Eq. 34 corrected (docs/thesis-errata.md, erratum 6): the reaction-wheel model in forward motion.
 
     States [omega_B, phi_B, omega_W, alpha], inputs [tau, alpha_dot], output phi_B. The
     steering forcing enters once: M (v^2/a) alpha and M (b v / a) alpha_dot.

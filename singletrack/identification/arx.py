@@ -11,7 +11,7 @@ from itertools import product
 
 import numpy as np
 
-from ..errors import UserError
+from cosim.errors import UserError
 
 
 @dataclass

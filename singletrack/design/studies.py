@@ -8,35 +8,33 @@ weights, and the closed loop is co-simulated without a torque limit; the peak is
 """
 
 import csv
-import tempfile
 from pathlib import Path
 
 import control
 import numpy as np
 
-from ..execution import run
-from ..plotting import plot_signals
+import cosim
+from cosim.plotting import plot_signals
+
 from . import models
-from .roa import scenario_text
+from .roa import closed_loop
 
 
 def wheel_position(l2_values, angle=0.1745, Q=(0.1, 10.0, 0.001), R=1.0, horizon=3.0) -> list[dict]:
     """One row per wheel position: l_2, J_B, the LQR gain and the peak torque (N m)."""
     rows = []
     base = models.parameters()
-    with tempfile.TemporaryDirectory(prefix="singletrack_study_") as folder:
-        for l_2 in l2_values:
-            p = dict(base, l_2=float(l_2))
-            p["J_B"] = base["J_B"] + p["m_W"] * ((p["l_1"] + l_2) ** 2 - p["l_1"] ** 2)
-            system = models.reaction_wheel(p)
-            K, _, _ = control.lqr(system.A, system.B, np.diag(Q), [[R]])
-            path = Path(folder) / "study.yaml"
-            path.write_text(scenario_text(angle, K.ravel(), "torque", tau_max=1e3, horizon=horizon,
-                                          body={"l_2": float(l_2), "J_B": p["J_B"]}))
-            data = run(path, Path(folder) / "out", progress=False).data
-            rows.append({"l_2": float(l_2), "J_B": p["J_B"], "K": K.ravel().tolist(),
-                         "peak_torque": float(np.abs(data["feedback.tau"]).max()),
-                         "recovered": bool(abs(data["body.phi_B"][-1]) < 0.01)})
+    for l_2 in l2_values:
+        p = dict(base, l_2=float(l_2))
+        p["J_B"] = base["J_B"] + p["m_W"] * ((p["l_1"] + l_2) ** 2 - p["l_1"] ** 2)
+        system = models.reaction_wheel(p)
+        K, _, _ = control.lqr(system.A, system.B, np.diag(Q), [[R]])
+        loop = closed_loop(K.ravel(), "torque", tau_max=1e3, horizon=horizon, angle=angle,
+                           body={"l_2": float(l_2), "J_B": p["J_B"]})
+        data = cosim.run(loop, progress=False).data
+        rows.append({"l_2": float(l_2), "J_B": p["J_B"], "K": K.ravel().tolist(),
+                     "peak_torque": float(np.abs(data["feedback.tau"]).max()),
+                     "recovered": bool(abs(data["body.phi_B"][-1]) < 0.01)})
     return rows
 
 

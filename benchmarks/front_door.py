@@ -1,0 +1,103 @@
+"""Many runs of one system through the front door: ``singletrack roa --thesis`` (a bisection,
+about 45 closed-loop runs) and a grey-box fit (``singletrack identify --model greybox``, a
+least-squares fit of about 40 co-simulations), each as a whole process, against the same
+commands of an earlier revision (files, YAML and a CSV per run), interleaved; and the step
+loop of one 20 s run (``singletrack run identification_hanging``: four FMUs at 1 ms), in
+microseconds per macro step from its summary.
+
+    python benchmarks/front_door.py                 # against the revision before the in-memory front door
+    python benchmarks/front_door.py --before REV --repeats 5
+
+The earlier revision is checked out into a temporary git worktree and run with this venv's
+packages. Prints each command's median wall time for both, the median of the per-pair
+ratios, and whether both printed the same answer.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+BEFORE = "403f0fe"  # the last revision with files as the only way in
+
+
+def timed(command, cwd, env):
+    started = time.perf_counter()
+    done = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(map(str, command))} failed: {done.stderr.strip()}")
+    return time.perf_counter() - started, done.stdout
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--before", default=BEFORE, help=f"the earlier revision (default {BEFORE})")
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix="front_door_") as scratch:
+        scratch = Path(scratch)
+        old = scratch / "before"
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(old), args.before],
+                       check=True, capture_output=True)
+        try:
+            compare(old, scratch, args.repeats)
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old)], capture_output=True)
+
+
+def compare(old: Path, scratch: Path, repeats: int):
+    env = {k: v for k, v in os.environ.items() if k != "SINGLETRACK_BUILD_DIR"}
+    old_env = {**env, "PYTHONPATH": str(old)}
+    data = scratch / "hanging.csv"
+    timed([sys.executable, "-m", "singletrack.cli", "run", str(ROOT / "scenarios" / "identification_hanging.yaml"),
+           "-o", str(scratch / "hanging")], ROOT, env)
+    (scratch / "hanging" / "result.csv").rename(data)
+    commands = {
+        "roa --thesis": (["roa", "--thesis", "--json"], ["roa", "--thesis", "--json"]),
+        "identify greybox": (["identify", str(data), "--model", "greybox", "--input", "motor.U", "--every", "5",
+                              "-o", str(scratch / "old_id")],
+                             ["identify", str(data), "--model", "greybox", "--input", "motor.U", "--every", "5",
+                              "-o", str(scratch / "new_id")]),
+    }
+    hanging = ROOT / "scenarios" / "identification_hanging.yaml"
+    commands["run (loop us/step)"] = (["run", str(hanging), "-o", str(scratch / "old_run")],
+                                      ["run", str(hanging), "-o", str(scratch / "new_run")])
+    runs = {name: {"before": [], "now": []} for name in commands}
+    answers = {name: {} for name in commands}
+    for round_number in range(repeats + 1):  # round 0 builds the FMUs of both and is not counted
+        for name, (before, now) in commands.items():
+            for label, module, cwd, environment, arguments in (
+                    ("before", "cosim.cli", old, old_env, before), ("now", "singletrack.cli", ROOT, env, now)):
+                seconds, output = timed([sys.executable, "-m", module, *arguments], cwd, environment)
+                if name.startswith("run"):  # the step loop alone, per macro step
+                    summary = json.loads((Path(arguments[-1]) / "summary.json").read_text())
+                    seconds = 1e6 * summary["step_loop_time_s"] / summary["macro_steps"]
+                    output = summary["rows"]
+                if round_number:
+                    runs[name][label].append(seconds)
+                answers[name][label] = output
+    print(f"{'command':<20} {'before':>8} {'now':>8} {'speed-up':>9}  same answer   (s, or us/step)")
+    for name, times in runs.items():
+        ratios = [b / n for b, n in zip(times["before"], times["now"])]
+        same = _same(name, answers[name]["before"], answers[name]["now"])
+        print(f"{name:<20} {statistics.median(times['before']):8.2f} {statistics.median(times['now']):8.2f} "
+              f"{statistics.median(ratios):8.2f}x  {same}")
+
+
+def _same(name, before, now):
+    if name.startswith("run"):
+        return before == now
+    if name.startswith("roa"):
+        return [r["max_angle_rad"] for r in json.loads(before)] == [r["max_angle_rad"] for r in json.loads(now)]
+    table = [line for line in before.splitlines() if line.startswith("| J_") or line.startswith("| k_")]
+    return table == [line for line in now.splitlines() if line.startswith("| J_") or line.startswith("| k_")]
+
+
+if __name__ == "__main__":
+    main()

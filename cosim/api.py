@@ -1,0 +1,205 @@
+"""The master's front door: :func:`run` a scenario, or :func:`prepare` it once and run it
+many times (a bisection, a fit, a sweep worker).
+
+A scenario is a YAML file, an SSP package (``.ssp``, ``.ssd``) or a mapping with the
+file's schema. Without ``out_dir`` nothing is written and the results stay in memory;
+with it, ``result.csv``, ``summary.json`` and the plots go there as the run goes.
+"""
+
+import gc
+import shutil
+import signal
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from . import report
+from .algorithm import AlgorithmError
+from .errors import UserError
+from .execution import Execution, Interrupted
+from .observers import CsvRecorder, HardwareFigures, MemoryRecorder, Progress, ThinnedHistory, write_summary
+from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario
+from .slave import FmuError
+from .system import System, build_system, start_values_with
+from .timer import DeadlineError
+
+
+class RunError(UserError):
+    """A run stopped; what it computed up to then is kept (``results``, and the result
+    folder if it had one)."""
+
+    def __init__(self, message: str, results=None):
+        super().__init__(message)
+        self.results = results
+
+
+@dataclass
+class Results:
+    """What a run produced. ``data`` holds the recorded rows as a structured array (the
+    columns ``time`` and ``component.variable``), computed once."""
+
+    summary: dict
+    folder: Path | None = None
+    plots: list = field(default_factory=list)
+    _memory: MemoryRecorder | None = None
+
+    @property
+    def csv(self) -> Path | None:
+        return self.folder / "result.csv" if self.folder else None
+
+    @cached_property
+    def data(self) -> np.ndarray:
+        if self._memory is not None:
+            return self._memory.data()
+        from fmpy.util import read_csv
+        return read_csv(str(self.csv))
+
+    def __getitem__(self, column):
+        return self.data[column]
+
+
+def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: float | None = None,
+        algorithm: str | None = None, progress: bool | None = None, plots: bool = True,
+        folder: Path | None = None) -> Results:
+    """Run ``scenario`` once and return its results.
+
+    ``set_values`` maps ``"component.variable"`` to a start value (text is parsed as the
+    variable's type); ``stop_time`` and ``algorithm`` ("jacobi" or "gauss-seidel") override
+    the scenario's; ``folder`` is what a mapping's relative paths are relative to;
+    ``plots=False`` draws nothing.
+    """
+    with prepare(scenario, stop_time=stop_time, algorithm=algorithm, folder=folder) as prepared:
+        return prepared.run(out_dir, set_values=set_values, progress=progress, plots=plots)
+
+
+def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None = None,
+            folder: Path | None = None) -> "Prepared":
+    """The scenario checked against its FMUs, each FMU read and extracted once."""
+    if isinstance(scenario, Scenario):
+        if stop_time is not None or algorithm is not None:
+            raise UserError("pass stop_time and algorithm with a scenario file or mapping, not a loaded Scenario")
+    else:
+        overrides = {}
+        if stop_time is not None:
+            overrides["stop"] = stop_time
+        if algorithm is not None:
+            if algorithm not in ALGORITHMS:
+                raise UserError(f"algorithm {algorithm}: use jacobi or gauss-seidel")
+            overrides["algorithm"] = algorithm
+        if not isinstance(scenario, dict):
+            from .ssp import scenario_file  # an .ssp or .ssd package runs as a scenario
+            scenario = scenario_file(scenario)
+        scenario = load_scenario(scenario, overrides, folder)
+    return Prepared(build_system(scenario))
+
+
+class Prepared:
+    """A checked system, ready to run many times; :meth:`close` (or ``with``) removes the
+    extracted FMUs."""
+
+    def __init__(self, system: System):
+        self.system = system
+        self._scratch = Path(tempfile.mkdtemp(prefix="cosim_"))
+        self.unzip_dirs = {}
+        from fmpy import extract
+        for name, component in system.components.items():
+            self.unzip_dirs[name] = extract(component.path, unzipdir=str(self._scratch / name))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        shutil.rmtree(self._scratch, ignore_errors=True)
+
+    def run(self, out_dir=None, *, set_values: dict | None = None, progress: bool | None = None,
+            plots: bool = True) -> Results:
+        """One run, with ``set_values`` (``"component.variable"`` or (component, variable) to
+        value) over the scenario's start values."""
+        system, scenario = self.system, self.system.scenario
+        values = {tuple(k.split(".", 1)) if isinstance(k, str) else tuple(k): v for k, v in (set_values or {}).items()}
+        start_values = start_values_with(system, values)
+        folder = _result_folder(out_dir)
+        columns = [f"{c}.{v}" for c, v in system.record]
+        types = [system.components[c].variables[v].type for c, v in system.record]
+        if folder:
+            recorder = CsvRecorder(folder / "result.csv", columns,
+                                   {n for n, t in zip(columns, types) if t != "Real"},
+                                   scenario.steps // scenario.decimation + 2)
+        else:
+            recorder = MemoryRecorder(columns, types)
+        history = ThinnedHistory() if folder and plots else None
+        bar = Progress(scenario.steps, progress)
+        execution = Execution(system, start_values, unzip_dirs=self.unzip_dirs)
+        hardware = HardwareFigures(execution.slaves, {n: c for n, c in system.components.items() if c.real_time})
+        execution.observers = [o for o in (recorder, history, bar, hardware) if o is not None]
+        error, loop_seconds = None, 0.0
+        started = time.perf_counter()
+        previous = _stop_on_signals(execution.interrupted)
+        try:
+            execution.initialize()
+            loop_started = time.perf_counter()
+            if system.real_time:  # what exists now is never collected again: short collector pauses
+                gc.collect()
+                gc.freeze()
+            try:
+                execution.run()
+            finally:
+                loop_seconds = time.perf_counter() - loop_started
+                gc.unfreeze()
+        except (FmuError, AlgorithmError, DeadlineError) as failure:
+            error = failure
+        except (Interrupted, KeyboardInterrupt):
+            error = RunError(f"interrupted at t={execution.time:g} s")
+        finally:
+            execution.close()  # first: hardware stops its motors here
+            _restore_signals(previous)
+            bar.close()
+            recorder.close()
+            wall = time.perf_counter() - started
+        drawn = report.plots(system, history, execution.record_keys, folder) if history else []
+        summary = report.summary(system, execution, wall=wall, loop_seconds=loop_seconds, rows=recorder.rows,
+                                 error=error, plots=drawn, hardware=hardware, set_values=values)
+        if folder:
+            write_summary(folder / "summary.json", summary)
+        results = Results(summary, folder, drawn, None if folder else recorder)
+        if error is not None:
+            kept = f"the {recorder.rows} rows up to t={execution.time:g} s are kept"
+            where = f" in {folder}" if folder else " in the error's results"
+            raise RunError(f"{error} ({kept}{where})", results) from None
+        return results
+
+
+def _result_folder(out_dir) -> Path | None:
+    if out_dir is None:
+        return None
+    folder = Path(out_dir)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UserError(f"cannot create the result folder {folder}: {error.strerror}; "
+                        f"pass -o with a folder you can write to") from None
+    return folder
+
+
+def _stop_on_signals(event: threading.Event):
+    """Ctrl-C and SIGTERM stop the run at the next macro step, never inside an FMU call
+    (an exception there would leave a pythonfmu FMU broken, and motors running)."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return {sig: signal.signal(sig, lambda signum, frame: event.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+
+def _restore_signals(previous):
+    for sig, handler in (previous or {}).items():
+        signal.signal(sig, handler)
+
+
+__all__ = ["run", "prepare", "Prepared", "Results", "RunError", "ScenarioError"]

@@ -1,0 +1,47 @@
+"""Manipulators (libcosim's word): what changes the components' variables from outside the
+connections, applied at the start of a macro step: scheduled events, and signals driving
+unconnected inputs."""
+
+
+class Events:
+    """The scenario's events: at their time, inputs and tunable parameters get new values."""
+
+    def __init__(self, events: list, slaves: dict, step_size: float):
+        self.pending = list(events)  # (time, {(component, variable): value}), by time
+        self.slaves, self.slack = slaves, 1e-9 * step_size
+
+    def __bool__(self):
+        return bool(self.pending)
+
+    def apply(self, t: float, active: set) -> set:
+        """Apply the events due at ``t``; returns the components they touched."""
+        touched = set()
+        while self.pending and self.pending[0][0] <= t + self.slack:
+            _, values = self.pending.pop(0)
+            for (component, variable), value in values.items():
+                self.slaves[component].set({variable: value})
+                touched.add(component)
+        return touched
+
+
+class Signals:
+    """Signals (functions of time) written into the inputs they drive, one FMI call a component."""
+
+    def __init__(self, signals: list, slaves: dict):
+        grouped = {}
+        for (component, variable), signal in signals:
+            grouped.setdefault(component, []).append((variable, signal))
+        self.writers = [(c, slaves[c].writer([v for v, _ in items]), [s for _, s in items])
+                        for c, items in grouped.items()]
+
+    def __bool__(self):
+        return bool(self.writers)
+
+    def apply(self, t: float, active: set) -> set:
+        for component, write, signals in self.writers:
+            if component in active:
+                write([signal(t) for signal in signals])
+        return _NOTHING  # inputs only: outputs without feedthrough stay as they were
+
+
+_NOTHING = frozenset()

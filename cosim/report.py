@@ -1,0 +1,77 @@
+"""What a run reports when it ends: the summary (JSON) and the plots."""
+
+import platform
+from pathlib import Path
+
+from .system import System
+
+
+def summary(system: System, execution, *, wall: float, loop_seconds: float, rows: int, error,
+            plots: list, hardware, set_values: dict) -> dict:
+    """The run's summary: status, timing, versions, and the scenario as it was run."""
+    import fmpy
+    import numpy as np
+    import pythonfmu
+    scenario = system.scenario
+    steps = min(execution.step_index, scenario.steps)  # macro steps made
+    simulated = steps * scenario.step
+    in_fmus = {name: slave.call_seconds for name, slave in execution.slaves.items()}
+    real_time = None
+    if execution.timer:
+        real_time = {**execution.timer.figures(), "components": hardware.summary()}
+    return {
+        "scenario": str(scenario.path) if scenario.path else scenario.name,
+        "description": scenario.description,
+        "status": "failed" if error else "completed",
+        "error": str(error) if error else None,
+        "algorithm": scenario.algorithm,
+        "start": scenario.start, "stop": scenario.stop, "step": scenario.step,
+        "simulated_time_s": simulated,
+        "macro_steps": steps,
+        "rows": rows,
+        "wall_time_s": wall,
+        "real_time_factor": simulated / wall if wall > 0 else None,
+        "step_loop_time_s": loop_seconds,
+        "fmu_call_time_s": in_fmus,
+        "master_time_s": loop_seconds - sum(in_fmus.values()),
+        "set_values": {f"{c}.{v}": value for (c, v), value in set_values.items()},
+        "warnings": system.warnings,
+        "real_time": real_time,
+        "files": {"csv": "result.csv", "plots": [p.name for p in plots]},
+        "versions": {"singletrack": _version(), "fmpy": fmpy.__version__,
+                     "pythonfmu": pythonfmu.__version__, "numpy": np.__version__,
+                     "python": platform.python_version()},
+        "document": scenario.document,
+    }
+
+
+def plots(system: System, history, record_keys: list, folder: Path) -> list:
+    """The scenario's plots (or one of everything recorded) from the thinned history."""
+    if not history.rows:
+        return []
+    from .plotting import plot_signals  # matplotlib loads only when something is drawn
+    scenario = system.scenario
+    columns = {key: [row[i] for row in history.rows] for i, key in enumerate(record_keys)}
+    units = {f"{c}.{v}": system.unit(c, v) for c, v in record_keys}
+    paths = []
+    for spec in scenario.plots or [None]:
+        if spec is None:
+            signals, title, file, x = record_keys, scenario.description or scenario.name, "plot.png", None
+        else:
+            signals, title, file, x = spec.signals, spec.title, spec.file, spec.x
+        path = folder / file
+        same_unit = bool(x) and len(signals) == 1 and system.unit(*x) == system.unit(*signals[0])
+        plot_signals(columns[x] if x else history.times,
+                     {f"{c}.{v}": columns[(c, v)] for c, v in signals}, units, path, title=title,
+                     x_label=f"{x[0]}.{x[1]} [{system.unit(*x)}]" if x else "time [s]",
+                     equal_aspect=same_unit)
+        paths.append(path)
+    return paths
+
+
+def _version():
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("singletrack")
+    except PackageNotFoundError:
+        return "unknown"

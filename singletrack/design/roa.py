@@ -1,0 +1,75 @@
+"""The largest initial lean a closed loop recovers from, by bisection over nonlinear
+co-simulations (body + state feedback, with or without a motor).
+
+Saturation models (docs/thesis-errata.md, erratum 9):
+
+- ``torque``: the torque is limited to +-tau_max (the thesis's 4.4: 0.342 N m);
+- ``speed``: the NXT motor's measured characteristic (eq. 43, stall torque 0.342 N m at
+  U_max) with its no-load speed limit (eq. 42, 14.38 rad/s at U_max);
+- ``back-emf``: the DC motor (eq. 1) at U_max, its current limited so that the stall
+  torque is tau_max: the torque falls as the wheel speeds up.
+"""
+
+import math
+
+import numpy as np
+
+import cosim
+
+SATURATIONS = ("torque", "speed", "back-emf")
+MOTOR_TORQUE_CONSTANT = 0.4952  # N m/A, two motors: the stall torque per ampere of the back-emf model
+
+
+def closed_loop(gain, saturation, tau_max=0.342, horizon=5.0, body=None, sample_period=0.0, angle=0.0) -> dict:
+    """The closed loop from ``angle`` as a scenario mapping (what ``singletrack roa`` runs)."""
+    k = [float(value) for value in gain]
+    components = {
+        "body": {"fmu": "ReactionWheelBody", "parameters": dict(body or {}),
+                 "start": {"phi_B": float(angle), "tau_ext": 0.0, "v": 0.0, "alpha": 0.0, "alpha_dot": 0.0}},
+        "feedback": {"fmu": "StateFeedback", "parameters": {
+            "K_omega_B": k[0], "K_phi_B": k[1], "K_omega_W": k[2], "tau_max": float(tau_max),
+            "voltage_law": 0, "sample_period": float(sample_period)}},
+    }
+    connections = ["body.omega_B -> feedback.omega_B", "body.phi_B -> feedback.phi_B",
+                   "body.omega_W -> feedback.omega_W"]
+    if saturation == "torque":
+        connections.append("feedback.tau -> body.tau")
+    else:
+        motor = {"torque_law": 2, "speed_limit": True} if saturation == "speed" else \
+            {"torque_law": 0, "current_limit": True, "I_max": tau_max / MOTOR_TORQUE_CONSTANT}
+        components["motor"] = {"fmu": "DCMotor", "parameters": motor}
+        components["feedback"]["parameters"]["voltage_law"] = 1 if saturation == "speed" else 2
+        connections += ["feedback.U -> motor.U", "motor.tau -> body.tau", "body.omega_rel -> motor.omega"]
+    return {"name": "roa", "components": components, "connections": connections,
+            "experiment": {"stop": horizon, "step": 0.001}, "algorithm": "jacobi",
+            "record": {"variables": ["body.phi_B", "body.omega_B", "body.on_ground", "feedback.tau"],
+                       "decimation": 10}}
+
+
+def recovered(data) -> bool:
+    """True if a run brought the body back within 0.01 rad, never touching ground."""
+    last_second = data["time"] >= data["time"][-1] - 1.0
+    return bool(not data["body.on_ground"].any() and np.abs(data["body.phi_B"][last_second]).max() < 0.01)
+
+
+def recovers(angle, gain, saturation, **options) -> bool:
+    """True if the loop brings the body from ``angle`` back (see :func:`recovered`)."""
+    return recovered(cosim.run(closed_loop(gain, saturation, angle=angle, **options), progress=False).data)
+
+
+def max_recoverable(gain, saturation, tolerance=1e-4, **options) -> float:
+    """The largest recoverable initial lean, rad, to ``tolerance``: a bisection over runs of
+    one prepared system."""
+    with cosim.prepare(closed_loop(gain, saturation, **options)) as loop:
+        def recovers_from(angle):
+            return recovered(loop.run(set_values={"body.phi_B": angle}, progress=False).data)
+        low, high = 0.0, math.pi / 2 - 0.01
+        if not recovers_from(tolerance):
+            return 0.0
+        while high - low > tolerance:
+            middle = 0.5 * (low + high)
+            if recovers_from(middle):
+                low = middle
+            else:
+                high = middle
+        return low
