@@ -17,6 +17,7 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
+from fmpy import extract
 
 from . import report
 from .algorithm import AlgorithmError
@@ -65,16 +66,19 @@ class Results:
 
 def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: float | None = None,
         algorithm: str | None = None, progress: bool | None = None, plots: bool = True,
-        folder: Path | None = None) -> Results:
+        step_finished=None, folder: Path | None = None) -> Results:
     """Run ``scenario`` once and return its results.
 
     ``set_values`` maps ``"component.variable"`` to a start value (text is parsed as the
     variable's type); ``stop_time`` and ``algorithm`` ("jacobi" or "gauss-seidel") override
-    the scenario's; ``folder`` is what a mapping's relative paths are relative to;
-    ``plots=False`` draws nothing.
+    the scenario's; ``step_finished(t, execution)``, called after each communication point,
+    ends the run there by returning False (as in fmpy; ``execution.latest(component,
+    variable)`` reads what the point resolved); ``folder`` is what a mapping's relative
+    paths are relative to; ``plots=False`` draws nothing.
     """
     with prepare(scenario, stop_time=stop_time, algorithm=algorithm, folder=folder) as prepared:
-        return prepared.run(out_dir, set_values=set_values, progress=progress, plots=plots)
+        return prepared.run(out_dir, set_values=set_values, progress=progress, plots=plots,
+                            step_finished=step_finished)
 
 
 def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None = None,
@@ -92,8 +96,8 @@ def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None =
                 raise UserError(f"algorithm {algorithm}: use jacobi or gauss-seidel")
             overrides["algorithm"] = algorithm
         if not isinstance(scenario, dict):
-            from .ssp import scenario_file  # an .ssp or .ssd package runs as a scenario
-            scenario = scenario_file(scenario)
+            from .ssp import scenario_source  # an .ssp or .ssd package runs as a scenario
+            scenario, folder = scenario_source(scenario)
         scenario = load_scenario(scenario, overrides, folder)
     return Prepared(build_system(scenario))
 
@@ -105,10 +109,8 @@ class Prepared:
     def __init__(self, system: System):
         self.system = system
         self._scratch = Path(tempfile.mkdtemp(prefix="cosim_"))
-        self.unzip_dirs = {}
-        from fmpy import extract
-        for name, component in system.components.items():
-            self.unzip_dirs[name] = extract(component.path, unzipdir=str(self._scratch / name))
+        self.unzip_dirs = {name: extract(component.path, unzipdir=str(self._scratch / name))
+                           for name, component in system.components.items()}
 
     def __enter__(self):
         return self
@@ -120,27 +122,21 @@ class Prepared:
         shutil.rmtree(self._scratch, ignore_errors=True)
 
     def run(self, out_dir=None, *, set_values: dict | None = None, progress: bool | None = None,
-            plots: bool = True) -> Results:
+            plots: bool = True, step_finished=None) -> Results:
         """One run, with ``set_values`` (``"component.variable"`` or (component, variable) to
-        value) over the scenario's start values."""
-        system, scenario = self.system, self.system.scenario
+        value) over the scenario's start values; the rest as :func:`run`."""
+        system = self.system
         values = {tuple(k.split(".", 1)) if isinstance(k, str) else tuple(k): v for k, v in (set_values or {}).items()}
         start_values = start_values_with(system, values)
         folder = _result_folder(out_dir)
-        columns = [f"{c}.{v}" for c, v in system.record]
-        types = [system.components[c].variables[v].type for c, v in system.record]
-        if folder:
-            recorder = CsvRecorder(folder / "result.csv", columns,
-                                   {n for n, t in zip(columns, types) if t != "Real"},
-                                   scenario.steps // scenario.decimation + 2)
-        else:
-            recorder = MemoryRecorder(columns, types)
+        recorder = _recorder(system, folder)
         history = ThinnedHistory() if folder and plots else None
-        bar = Progress(scenario.steps, progress)
+        bar = Progress(system.scenario.steps, progress)
         execution = Execution(system, start_values, unzip_dirs=self.unzip_dirs)
         hardware = HardwareFigures(execution.slaves, {n: c for n, c in system.components.items() if c.real_time})
-        execution.observers = [o for o in (recorder, history, bar, hardware) if o is not None]
-        error, loop_seconds = None, 0.0
+        execution.observers = [o for o in (recorder, history, bar if bar.enabled else None,
+                                           hardware if system.real_time else None) if o is not None]
+        error, loop_seconds, completed = None, 0.0, True
         started = time.perf_counter()
         previous = _stop_on_signals(execution.interrupted)
         try:
@@ -150,7 +146,7 @@ class Prepared:
                 gc.collect()
                 gc.freeze()
             try:
-                execution.run()
+                completed = execution.run(step_finished)
             finally:
                 loop_seconds = time.perf_counter() - loop_started
                 gc.unfreeze()
@@ -166,7 +162,8 @@ class Prepared:
             wall = time.perf_counter() - started
         drawn = report.plots(system, history, execution.record_keys, folder) if history else []
         summary = report.summary(system, execution, wall=wall, loop_seconds=loop_seconds, rows=recorder.rows,
-                                 error=error, plots=drawn, hardware=hardware, set_values=values)
+                                 error=error, completed=completed, plots=drawn, hardware=hardware,
+                                 set_values=values)
         if folder:
             write_summary(folder / "summary.json", summary)
         results = Results(summary, folder, drawn, None if folder else recorder)
@@ -177,6 +174,17 @@ class Prepared:
         return results
 
 
+def _recorder(system: System, folder: Path | None):
+    """The recorded rows' observer: ``result.csv`` in ``folder``, or memory without one."""
+    scenario = system.scenario
+    columns = [f"{c}.{v}" for c, v in system.record]
+    types = [system.components[c].variables[v].type for c, v in system.record]
+    if folder is None:
+        return MemoryRecorder(columns, types)
+    return CsvRecorder(folder / "result.csv", columns, {n for n, t in zip(columns, types) if t != "Real"},
+                       scenario.steps // scenario.decimation + 2)
+
+
 def _result_folder(out_dir) -> Path | None:
     if out_dir is None:
         return None
@@ -185,7 +193,7 @@ def _result_folder(out_dir) -> Path | None:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise UserError(f"cannot create the result folder {folder}: {error.strerror}; "
-                        f"pass -o with a folder you can write to") from None
+                        f"give a folder you can write to") from None
     return folder
 
 

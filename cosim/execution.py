@@ -59,14 +59,19 @@ class Execution:
         self._unchanged = set()  # components that stepped last and that nothing touched since
         return self
 
-    def run(self):
-        """Every macro step to the scenario's stop."""
+    def run(self, step_finished=None) -> bool:
+        """Every macro step to the scenario's stop; False if ``step_finished`` ended it (see
+        :meth:`step`)."""
         while self.step_index <= self.scenario.steps:
-            self.step()
+            if not self.step(step_finished):
+                return False
+        return True
 
-    def step(self):
-        """Macro step ``step_index``: the communication point at its time, then the step from it
-        (the last communication point has no step after it)."""
+    def step(self, step_finished=None) -> bool:
+        """Macro step ``step_index``: the communication point at its time t, then the step from
+        it (the last communication point has no step after it). ``step_finished(t, execution)``,
+        called once the point is resolved and recorded, ends the run there, before the step, by
+        returning False (as fmpy's; :meth:`latest` reads the point's values). Returns False then."""
         if self.interrupted.is_set():
             raise Interrupted
         k, t, total, algorithm = self.step_index, self.time, self.scenario.steps, self.algorithm
@@ -74,21 +79,31 @@ class Execution:
             self.timer.wait(k)
         active, unchanged = algorithm.active(k), self._unchanged
         for manipulator in self.manipulators:
-            unchanged = unchanged - manipulator.apply(t, active)
+            touched = manipulator.apply(t, active)
+            if touched:
+                unchanged = unchanged - touched
         algorithm.communicate(t, active, unchanged)
         if k % self.scenario.decimation == 0 or k == total:
             self._record(t)
+        if step_finished is not None and not step_finished(t, self):
+            return False
         if k < total:
             algorithm.step(k, t, active, total)
             for observer in self.stepping_observers:
                 observer.stepped(k, t + self.scenario.step, active)
         self._unchanged = active
         self.step_index += 1
+        return True
 
     def close(self):
         """Terminate and free every instance (motors stop: an FMU of hardware stops in terminate)."""
         for slave in self.slaves.values():
             slave.close()
+
+    def latest(self, component: str, variable: str):
+        """An output (or recorded variable) as read at the last communication point (after
+        a Gauss-Seidel step: an output without feedthrough as the step left it)."""
+        return self.algorithm.cache[(component, variable)]
 
     def value(self, component: str, variable: str):
         """The present value of a variable (between macro steps)."""

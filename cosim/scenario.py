@@ -7,6 +7,7 @@ What needs the FMUs themselves (variables, causality, types, units) is checked i
 :mod:`cosim.system`.
 """
 
+import copy
 import json
 from dataclasses import dataclass, field
 from importlib import resources
@@ -174,9 +175,31 @@ def where(node, key, path_text: str) -> Where:
     return Where(origin[0], origin[1], path_text)
 
 
+def _filling_defaults(validator_class):
+    """A validator that also writes the schema's defaults into the document it checks: the
+    schema is the one home of a scenario's defaults."""
+    check_properties = validator_class.VALIDATORS["properties"]
+
+    def properties(validator, declared, instance, schema):
+        if isinstance(instance, dict):
+            for name, subschema in declared.items():
+                if isinstance(subschema, dict) and "default" in subschema and name not in instance:
+                    instance[name] = copy.deepcopy(subschema["default"])
+        yield from check_properties(validator, declared, instance, schema)
+    return jsonschema.validators.extend(validator_class, {"properties": properties})
+
+
+_Validator = _filling_defaults(jsonschema.Draft202012Validator)
+
+
 def check_structure(document):
-    """Check ``document`` against the JSON Schema; raise the first problem as one line."""
-    validator = jsonschema.Draft202012Validator(SCHEMA)
+    """Check ``document`` against the JSON Schema, filling in its defaults; raise the first
+    problem as one line. An algorithm given by name becomes a mapping with that name."""
+    if isinstance(document.get("algorithm"), str):
+        named = Mapping({"name": document["algorithm"]}, file=document.file, line=document.line)
+        named.key_lines["name"] = document.key_lines.get("algorithm")
+        document["algorithm"] = named
+    validator = _Validator(SCHEMA)
     errors = sorted(validator.iter_errors(document), key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
     if not errors:
         return
@@ -301,7 +324,7 @@ class Scenario:
     decimation: int
     plots: list
     document: dict  # the merged document, for the run summary
-    overrun: str = "warn"  # real-time runs: what a missed deadline does
+    overrun: str  # real-time runs: what a missed deadline does
 
     @property
     def steps(self) -> int:
@@ -336,7 +359,7 @@ def load_scenario(source, overrides: dict | None = None, folder: Path | None = N
     name = document.get("name", path.stem if path else "scenario")
     overrides = overrides or {}
     experiment = document["experiment"]
-    start = float(experiment.get("start", 0.0))
+    start = float(experiment["start"])
     stop = float(overrides.get("stop", experiment["stop"]))
     step = float(experiment["step"])
     if not stop > start:
@@ -346,30 +369,23 @@ def load_scenario(source, overrides: dict | None = None, folder: Path | None = N
     if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
         raise ScenarioError(f"{where(experiment, 'step', 'experiment.step')}: {stop - start} s is not a "
                             f"whole number of {step} s steps; change stop or step")
-    algorithm_node = document.get("algorithm", "gauss-seidel")
-    if isinstance(algorithm_node, Mapping):
-        algorithm = algorithm_node.get("name", "gauss-seidel")
-        tolerance = float(algorithm_node.get("loop_tolerance", 1e-10))
-        iterations = int(algorithm_node.get("max_iterations", 100))
-    else:
-        algorithm, tolerance, iterations = algorithm_node, 1e-10, 100
-    algorithm = overrides.get("algorithm", algorithm)
-    record = document.get("record", {})
+    algorithm, record = document["algorithm"], document["record"]
     return Scenario(
         path=path, folder=folder, name=name,
-        description=document.get("description", ""),
+        description=document["description"],
         components=_components(document["components"]),
-        connections=_connections(document.get("connections", [])),
+        connections=_connections(document["connections"]),
         start=start, stop=stop, step=step,
-        algorithm=algorithm, loop_tolerance=tolerance, max_iterations=iterations,
+        algorithm=overrides.get("algorithm", algorithm["name"]),
+        loop_tolerance=float(algorithm["loop_tolerance"]), max_iterations=int(algorithm["max_iterations"]),
         inputs=[SignalSpec(split_path(key), dict(value), where(document["inputs"], key, f"inputs.{key}"))
-                for key, value in document.get("inputs", {}).items()],
-        events=_events(document.get("events", [])),
+                for key, value in document["inputs"].items()],
+        events=_events(document["events"]),
         record=[split_path(v) for v in record["variables"]] if "variables" in record else None,
-        decimation=int(record.get("decimation", 1)),
-        plots=_plots(document.get("plots", [])),
+        decimation=int(record["decimation"]),
+        plots=_plots(document["plots"]),
         document=json.loads(json.dumps(document)),
-        overrun=experiment.get("overrun", "warn"),
+        overrun=experiment["overrun"],
     )
 
 
@@ -379,11 +395,10 @@ def _components(node):
         place = where(node, name, f"components.{name}")
         lines = {}
         for section in ("parameters", "start"):
-            for variable in spec.get(section, {}):
+            for variable in spec[section]:
                 lines[variable] = where(spec[section], variable, f"components.{name}.{section}.{variable}")
-        components[name] = ComponentSpec(name, spec["fmu"], dict(spec.get("parameters", {})),
-                                         dict(spec.get("start", {})), int(spec.get("step_multiple", 1)),
-                                         place, lines)
+        components[name] = ComponentSpec(name, spec["fmu"], dict(spec["parameters"]), dict(spec["start"]),
+                                         int(spec["step_multiple"]), place, lines)
     return components
 
 
@@ -396,7 +411,7 @@ def _connections(node):
             gain, offset = 1.0, 0.0
         else:
             source, target = item["from"], item["to"]
-            gain, offset = float(item.get("gain", 1.0)), float(item.get("offset", 0.0))
+            gain, offset = float(item["gain"]), float(item["offset"])
         connections.append(ConnectionSpec(split_path(source), split_path(target), gain, offset, place))
     return connections
 
@@ -413,7 +428,7 @@ def _events(node):
 def _plots(node):
     plots = []
     for index, item in enumerate(node):
-        plots.append(PlotSpec(item.get("title", ""), item.get("file", f"plot_{index + 1}.png"),
+        plots.append(PlotSpec(item["title"], item.get("file", f"plot_{index + 1}.png"),
                               [split_path(s) for s in item["signals"]],
                               split_path(item["x"]) if "x" in item else None,
                               where(node, index, f"plots[{index}]")))

@@ -26,22 +26,22 @@ def make_signal(spec: SignalSpec, base_dir: Path):
         value = float(options["value"])
         return lambda t: value
     if kind == "step":
-        switch, before, after = float(options["time"]), float(options.get("before", 0.0)), float(options["after"])
+        switch, before, after = float(options["time"]), float(options["before"]), float(options["after"])
         return lambda t: after if t >= switch - 1e-12 else before
     if kind == "ramp":
-        slope, begin = float(options["slope"]), float(options.get("start_time", 0.0))
+        slope, begin = float(options["slope"]), float(options["start_time"])
         end = float(options.get("end_time", math.inf))
         return lambda t: offset + slope * (min(max(t, begin), end) - begin)
     if kind == "sine":
         amplitude, frequency = float(options["amplitude"]), float(options["frequency"])
-        phase = float(options.get("phase", 0.0))
+        phase = float(options["phase"])
         return lambda t: offset + amplitude * math.sin(2 * math.pi * frequency * t + phase)
     if kind == "chirp":
         return _chirp(float(options["amplitude"]), float(options["f0"]), float(options["f1"]),
                       float(options["duration"]), offset)
     if kind == "prbs":
-        return _prbs(float(options["amplitude"]), float(options["bit_time"]), int(options.get("order", 10)),
-                     int(options.get("seed", 1)), offset, spec)
+        return _prbs(float(options["amplitude"]), float(options["bit_time"]), int(options["order"]),
+                     int(options["seed"]), offset, spec)
     return _table(spec, base_dir)
 
 
@@ -90,7 +90,7 @@ def _table(spec: SignalSpec, base_dir: Path):
                                 f"value per time")
         if any(b <= a for a, b in zip(times, times[1:])):
             raise ScenarioError(f"{spec.where}: the times must increase strictly")
-    previous_only = options.get("interpolation", "linear") == "previous"
+    previous_only = options["interpolation"] == "previous"
 
     def table(t):
         if t <= times[0]:
@@ -108,7 +108,7 @@ def _table(spec: SignalSpec, base_dir: Path):
 def _read_table(spec: SignalSpec, path: Path):
     """The time and value columns of a CSV table."""
     options = spec.options
-    time_column = options.get("time_column", "time")
+    time_column = options["time_column"]
     try:
         with path.open(newline="") as handle:
             rows = list(csv.reader(handle))

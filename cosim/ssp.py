@@ -133,22 +133,31 @@ def _rest_of(scenario) -> dict:
     return rest
 
 
-def import_ssp(path: Path, folder: Path | None = None) -> Path:
-    """Unpack an .ssp into ``folder`` and write it as ``scenario.yaml`` there; returns that file."""
+def import_ssp(path: Path, folder: Path | None = None) -> dict:
+    """Unpack an .ssp into ``folder`` (default: a hidden folder beside it, named by its
+    content's hash) and return it as a scenario mapping (its FMUs in that folder)."""
     path = Path(path)
     try:
         archive = zipfile.ZipFile(path)
     except (OSError, zipfile.BadZipFile) as error:
         raise ScenarioError(f"{path}: not an SSP package (a zip with SystemStructure.ssd): {error}") from None
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-    folder = Path(folder) if folder else path.parent / f".{path.stem}.ssp-{digest}"
+    folder = Path(folder) if folder else unpacked_folder(path)
     with archive:
         if "SystemStructure.ssd" not in archive.namelist():
             raise ScenarioError(f"{path}: no SystemStructure.ssd in the package")
         shutil.rmtree(folder, ignore_errors=True)
         archive.extractall(folder)
     _check_schema(folder / "SystemStructure.ssd", path)
-    return _scenario_from_ssd(folder / "SystemStructure.ssd", folder)
+    return _scenario_from_ssd(folder / "SystemStructure.ssd", folder, path.stem)
+
+
+def unpacked_folder(path: Path) -> Path:
+    """Where a package is unpacked by default: a hidden folder beside it, named by its content."""
+    try:
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    except OSError as error:
+        raise ScenarioError(f"{path}: cannot read the package: {error.strerror}") from None
+    return path.parent / f".{path.stem}.ssp-{digest}"
 
 
 def _check_schema(ssd: Path, package: Path):
@@ -160,7 +169,8 @@ def _check_schema(ssd: Path, package: Path):
                             f"{str(error).splitlines()[0]}") from None
 
 
-def _scenario_from_ssd(ssd: Path, folder: Path) -> Path:
+def _scenario_from_ssd(ssd: Path, folder: Path, name: str) -> dict:
+    """The system of ``ssd`` as a scenario mapping named ``name``; paths are relative to ``folder``."""
     ns = {"ssd": SSD, "ssc": SSC, "ssv": SSV, "st": ST}
     root = ET.parse(ssd).getroot()
     system = root.find("ssd:System", ns)
@@ -192,13 +202,10 @@ def _scenario_from_ssd(ssd: Path, folder: Path) -> Path:
             rest = yaml.safe_load(annotation.find("st:Scenario", ns).text or "{}") or {}
     for name, multiple in rest.pop("step_multiples", {}).items():
         components[name]["step_multiple"] = multiple
-    document = {"description": rest.pop("description", f"SSP package {folder.name}"), "components": components,
-                "connections": connections,
-                "experiment": {"start": start, "stop": stop, "step": rest.pop("step", (stop - start) / 1000)},
-                "algorithm": rest.pop("algorithm", "jacobi"), **rest}
-    scenario = folder / "scenario.yaml"
-    scenario.write_text(yaml.safe_dump(document, sort_keys=False))
-    return scenario
+    return {"name": name, "description": rest.pop("description", f"SSP package {folder.name}"), "components": components,
+            "connections": connections,
+            "experiment": {"start": start, "stop": stop, "step": rest.pop("step", (stop - start) / 1000)},
+            "algorithm": rest.pop("algorithm", "jacobi"), **rest}
 
 
 def _apply_parameters(ssv: Path, components: dict, owner: str | None = None):
@@ -224,13 +231,15 @@ def _apply_parameters(ssv: Path, components: dict, owner: str | None = None):
         components[component].setdefault(section, {})[variable] = value
 
 
-def scenario_file(path) -> Path:
-    """The scenario to run for ``path``: the path itself, or an SSP package imported as one."""
+def scenario_source(path) -> tuple:
+    """What to load for ``path`` and the folder its relative paths start from: the path itself
+    (None: its own folder), or an SSP package's system as a mapping and the package's folder."""
     path = Path(path)
     if path.suffix == ".ssp":
-        return import_ssp(path)
+        folder = unpacked_folder(path)
+        return import_ssp(path, folder), folder
     if path.suffix == ".ssd":
         if not path.is_file():
             raise ScenarioError(f"{path}: no such file")
-        return _scenario_from_ssd(path, path.parent)
-    return path
+        return _scenario_from_ssd(path, path.parent, path.stem), path.parent
+    return path, None

@@ -40,6 +40,7 @@ from pythonfmu.enums import Fmi2Status
 
 from .motor_inversion import declare_motor_inversion, motor_voltage
 from .plumbing import SingletrackSlave
+from .robot import BODY, G, STALL_TORQUE, WHEEL_MOTORS
 
 HIGH_PASS, KALMAN = 0, 1
 DC_MODEL, MEASURED_CURVE, MOTOR_IN_MODEL = 0, 1, 2
@@ -84,13 +85,14 @@ class BalanceController(SingletrackSlave):
                        "square root of a second (Kalman)", above=0.0)
         self.parameter("torque_noise", 0.02, "N.m", "unmodelled lean torque (Kalman process "
                        "noise)", above=0.0)
-        self.parameter("J_B", 0.0400, "kg.m2", "body inertia of the model (Table 4)", above=0.0)
-        self.parameter("J_W", 0.0092, "kg.m2", "wheel inertia of the model (Table 4)", above=0.0)
-        self.parameter("mass_moment", 2.1 * 0.109, "kg.m", "m_B l_1 + m_W l of the model", above=0.0)
-        self.parameter("g", 9.8067, "m/s2", "gravitational acceleration", above=0.0)
-        self.parameter("k_B", 0.4, "N.m.s/rad", "body friction of the model", minimum=0.0)
-        self.parameter("k_W", 2.1756e-5, "N.m.s/rad", "wheel friction of the model", minimum=0.0)
-        self.parameter("tau_max", 0.684, "N.m", "torque limit (two NXT motors, 0.342 N m each)", above=0.0)
+        self.parameter("J_B", BODY["J_B"], "kg.m2", "body inertia of the model (Table 4)", above=0.0)
+        self.parameter("J_W", BODY["J_W"], "kg.m2", "wheel inertia of the model (Table 4)", above=0.0)
+        self.parameter("mass_moment", (BODY["m_B"] + BODY["m_W"]) * BODY["l_1"], "kg.m", "m_B l_1 + m_W l of the model", above=0.0)
+        self.parameter("g", G, "m/s2", "gravitational acceleration", above=0.0)
+        self.parameter("k_B", BODY["k_B"], "N.m.s/rad", "body friction of the model", minimum=0.0)
+        self.parameter("k_W", BODY["k_W"], "N.m.s/rad", "wheel friction of the model", minimum=0.0)
+        self.parameter("tau_max", WHEEL_MOTORS * STALL_TORQUE, "N.m",
+                       f"torque limit ({WHEEL_MOTORS} NXT motors, {STALL_TORQUE} N m each)", above=0.0)
         self.integer_parameter("voltage_law", DC_MODEL, "0: DC motor with back-EMF compensation, "
                                "1: measured characteristic (eq. 43), 2: the motor in the design (the gain "
                                "gives the stall torque n k_t U / R)", minimum=0, maximum=2)

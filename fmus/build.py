@@ -22,7 +22,7 @@ from pythonfmu.builder import FmuBuilder
 from . import FMU_EXTRA_MODULES, FMU_MODULES
 
 SOURCE_DIR = Path(__file__).resolve().parent
-SHARED_MODULES = ("plumbing.py", "motor_inversion.py")  # bundled into every FMU
+SHARED_MODULES = ("plumbing.py", "motor_inversion.py", "robot.py")  # bundled into every FMU
 HASH_FILE = "singletrack_source.sha256"
 
 # pythonfmu 0.7's loader (findClass) runs the entry script again at every

@@ -24,6 +24,7 @@ import math
 from pythonfmu.default_experiment import DefaultExperiment
 
 from .plumbing import SingletrackSlave
+from .robot import MOTOR
 
 DC_NO_INDUCTANCE, DC_WITH_INDUCTANCE, MEASURED_CHARACTERISTIC = 0, 1, 2
 
@@ -37,24 +38,24 @@ class DCMotor(SingletrackSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.parameter("k_e", 0.4952, "V.s/rad", "back-EMF constant (Table 5)", above=0.0)
-        self.parameter("k_t", 0.4952, "N.m/A", "torque constant, equal to k_e in SI units (Table 5)",
+        self.parameter("k_e", MOTOR["k_e"], "V.s/rad", "back-EMF constant (Table 5)", above=0.0)
+        self.parameter("k_t", MOTOR["k_t"], "N.m/A", "torque constant, equal to k_e in SI units (Table 5)",
                        above=0.0)
-        self.parameter("R", 5.2628, "Ohm", "winding resistance (Table 5)", above=0.0)
-        self.parameter("L", 0.0047, "H", "winding inductance (Table 5)", above=0.0)
+        self.parameter("R", MOTOR["R"], "Ohm", "winding resistance (Table 5)", above=0.0)
+        self.parameter("L", MOTOR["L"], "H", "winding inductance (Table 5)", above=0.0)
         self.parameter("b", 0.0, "N.m.s/rad", "viscous friction at the motor shaft (the robot's is "
                        "lumped into k_W of the body)", minimum=0.0)
-        self.parameter("U_max", 8.17, "V", "supply voltage limit: the input saturates at +-U_max "
+        self.parameter("U_max", MOTOR["U_max"], "V", "supply voltage limit: the input saturates at +-U_max "
                        "(Table 5)", above=0.0)
-        self.parameter("I_max", 0.6, "A", "current limit, used when current_limit is on (Table 5)",
+        self.parameter("I_max", MOTOR["I_max"], "A", "current limit, used when current_limit is on (Table 5)",
                        above=0.0)
-        self.parameter("c3", 48.6606, "V/(N.m)3", "cubic coefficient of the measured torque "
+        self.parameter("c3", MOTOR["c3"], "V/(N.m)3", "cubic coefficient of the measured torque "
                        "characteristic U = c3 tau^3 + c1 tau (eq. 43)", minimum=0.0)
-        self.parameter("c1", 18.6752, "V/(N.m)", "linear coefficient of the measured torque "
+        self.parameter("c1", MOTOR["c1"], "V/(N.m)", "linear coefficient of the measured torque "
                        "characteristic (eq. 43)", above=0.0)
-        self.parameter("s1", 1.7793, "rad/(s.V)", "slope of the no-load speed w = s1 U - s0 (eq. 42)",
+        self.parameter("s1", MOTOR["s1"], "rad/(s.V)", "slope of the no-load speed w = s1 U - s0 (eq. 42)",
                        above=0.0)
-        self.parameter("s0", 0.1545, "rad/s", "offset of the no-load speed (eq. 42)", minimum=0.0)
+        self.parameter("s0", MOTOR["s0"], "rad/s", "offset of the no-load speed (eq. 42)", minimum=0.0)
         self.parameter("gear_ratio", 1.0, "1", "motor speed per driven-shaft speed", above=0.0)
         self.integer_parameter("n_motors", 1, "number of identical motors driving the shaft together "
                                "(the robot's reaction wheel has 2)", minimum=1)

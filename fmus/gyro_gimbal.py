@@ -24,6 +24,7 @@ import math
 from pythonfmu.default_experiment import DefaultExperiment
 
 from .plumbing import SingletrackSlave, rk4
+from .robot import GYROSCOPE
 
 KINEMATIC, TORQUE_DRIVEN = 0, 1
 
@@ -36,9 +37,9 @@ class GyroGimbal(SingletrackSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.parameter("J_S", 9.0e-4, "kg.m2", "moment of inertia of the spin wheel about its spin "
+        self.parameter("J_S", GYROSCOPE["J_S"], "kg.m2", "moment of inertia of the spin wheel about its spin "
                        "axis (chosen: solid disc, 0.5 kg, 0.06 m radius)", above=0.0)
-        self.parameter("omega_S", 800.0, "rad/s", "constant spin speed of the wheel (chosen)")
+        self.parameter("omega_S", GYROSCOPE["omega_S"], "rad/s", "constant spin speed of the wheel (chosen)")
         self.parameter("J_G", 2e-3, "kg.m2", "moment of inertia of gimbal and wheel about the gimbal "
                        "axis (mode 1)", above=0.0)
         self.parameter("k_G", 1e-3, "N.m.s/rad", "viscous friction of the gimbal axis (mode 1)",

@@ -3,15 +3,17 @@ the measured characteristic (eq. 43), U = c3 tau^3 + c1 tau, or the DC motor wit
 compensation, U = R tau / k_t + k_e omega_rel (tau per motor, omega_rel the wheel's speed
 relative to the body)."""
 
+from .robot import MOTOR
+
 
 def declare_motor_inversion(slave):
     """The motor parameters (NXT motor, Table 5 and eq. 43) and the voltage limit."""
-    slave.parameter("k_e", 0.4952, "V.s/rad", "motor back-EMF constant", above=0.0)
-    slave.parameter("k_t", 0.4952, "N.m/A", "motor torque constant", above=0.0)
-    slave.parameter("R", 5.2628, "Ohm", "motor resistance", above=0.0)
-    slave.parameter("c3", 48.6606, "V/(N.m)3", "eq. 43 cubic coefficient", minimum=0.0)
-    slave.parameter("c1", 18.6752, "V/(N.m)", "eq. 43 linear coefficient", above=0.0)
-    slave.parameter("U_max", 8.17, "V", "voltage limit", above=0.0)
+    slave.parameter("k_e", MOTOR["k_e"], "V.s/rad", "motor back-EMF constant", above=0.0)
+    slave.parameter("k_t", MOTOR["k_t"], "N.m/A", "motor torque constant", above=0.0)
+    slave.parameter("R", MOTOR["R"], "Ohm", "motor resistance", above=0.0)
+    slave.parameter("c3", MOTOR["c3"], "V/(N.m)3", "eq. 43 cubic coefficient", minimum=0.0)
+    slave.parameter("c1", MOTOR["c1"], "V/(N.m)", "eq. 43 linear coefficient", above=0.0)
+    slave.parameter("U_max", MOTOR["U_max"], "V", "voltage limit", above=0.0)
 
 
 def motor_voltage(slave, per_motor_torque, omega_rel, measured_curve):

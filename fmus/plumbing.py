@@ -401,10 +401,11 @@ def rk4(derivative, state, step, max_step):
 
 
 def rk4_step(derivative, state, h):
-    """One classical Runge-Kutta step of length ``h``."""
+    """One classical Runge-Kutta step of length ``h`` (list comprehensions: they run in the
+    FMU's every step, and cost half of generators)."""
+    half, sixth = 0.5 * h, h / 6.0
     k1 = derivative(state)
-    k2 = derivative(tuple(x + 0.5 * h * k for x, k in zip(state, k1)))
-    k3 = derivative(tuple(x + 0.5 * h * k for x, k in zip(state, k2)))
-    k4 = derivative(tuple(x + h * k for x, k in zip(state, k3)))
-    return tuple(x + h / 6.0 * (a + 2.0 * b + 2.0 * c + d)
-                 for x, a, b, c, d in zip(state, k1, k2, k3, k4))
+    k2 = derivative([x + half * k for x, k in zip(state, k1)])
+    k3 = derivative([x + half * k for x, k in zip(state, k2)])
+    k4 = derivative([x + h * k for x, k in zip(state, k3)])
+    return tuple([x + sixth * (a + 2.0 * b + 2.0 * c + d) for x, a, b, c, d in zip(state, k1, k2, k3, k4)])

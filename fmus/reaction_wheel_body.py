@@ -27,6 +27,7 @@ from pythonfmu import Boolean, Fmi2Variability
 from pythonfmu.default_experiment import DefaultExperiment
 
 from .plumbing import SingletrackSlave, rk4_step
+from .robot import BODY, G, GEOMETRY
 
 
 class ReactionWheelBody(SingletrackSlave):
@@ -38,24 +39,24 @@ class ReactionWheelBody(SingletrackSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.parameter("J_B", 0.0400, "kg.m2", "moment of inertia of the body about the ground "
+        self.parameter("J_B", BODY["J_B"], "kg.m2", "moment of inertia of the body about the ground "
                        "contact line, wheel mass included (Table 4, eq. 4)", above=0.0)
-        self.parameter("J_W", 0.0092, "kg.m2", "moment of inertia of the reaction wheel and motor "
+        self.parameter("J_W", BODY["J_W"], "kg.m2", "moment of inertia of the reaction wheel and motor "
                        "rotors about the wheel axis (Table 4; see docs/thesis-errata.md, erratum 5)", above=0.0)
-        self.parameter("m_B", 1.0, "kg", "mass of the body (Table 4)", above=0.0)
-        self.parameter("m_W", 1.1, "kg", "mass of the reaction wheel (Table 4)", minimum=0.0)
-        self.parameter("l_1", 0.1090, "m", "height of the body's centre of mass above the ground "
+        self.parameter("m_B", BODY["m_B"], "kg", "mass of the body (Table 4)", above=0.0)
+        self.parameter("m_W", BODY["m_W"], "kg", "mass of the reaction wheel (Table 4)", minimum=0.0)
+        self.parameter("l_1", BODY["l_1"], "m", "height of the body's centre of mass above the ground "
                        "contact line (Table 4: l, with the wheel at the centre of mass)", above=0.0)
-        self.parameter("l_2", 0.0, "m", "height of the wheel axis above the body's centre of mass "
+        self.parameter("l_2", BODY["l_2"], "m", "height of the wheel axis above the body's centre of mass "
                        "(negative: below)")
-        self.parameter("k_B", 0.4000, "N.m.s/rad", "viscous friction of the body at the ground "
+        self.parameter("k_B", BODY["k_B"], "N.m.s/rad", "viscous friction of the body at the ground "
                        "(Table 4; docs/thesis-errata.md, erratum 4)", minimum=0.0)
-        self.parameter("k_W", 2.1756e-5, "N.m.s/rad", "viscous friction of the wheel bearing "
+        self.parameter("k_W", BODY["k_W"], "N.m.s/rad", "viscous friction of the wheel bearing "
                        "(Table 4; docs/thesis-errata.md, erratum 4)", minimum=0.0)
-        self.parameter("g", 9.8067, "m/s2", "gravitational acceleration (Table 4)", minimum=0.0)
-        self.parameter("a", 0.25, "m", "wheelbase (not given in the thesis; chosen for the NXT "
+        self.parameter("g", G, "m/s2", "gravitational acceleration (Table 4)", minimum=0.0)
+        self.parameter("a", GEOMETRY["a"], "m", "wheelbase (not given in the thesis; chosen for the NXT "
                        "robot)", above=0.0)
-        self.parameter("b", 0.12, "m", "horizontal distance from the rear wheel contact to the centre "
+        self.parameter("b", GEOMETRY["b"], "m", "horizontal distance from the rear wheel contact to the centre "
                        "of mass (not given in the thesis; chosen)", minimum=0.0)
         self.parameter("phi_ground", math.pi / 2, "rad", "lean at which the body lies on the ground",
                        above=0.0, maximum=math.pi)
@@ -86,6 +87,7 @@ class ReactionWheelBody(SingletrackSlave):
             self._lie_down(self.phi_B)
 
     def advance(self, time, step):
+        self._forcing = self._lean_forcing()  # inputs and parameters hold over the step
         count = max(1, math.ceil(step / self.max_step - 1e-9))
         for _ in range(count):
             self._substep(step / count)
@@ -114,12 +116,18 @@ class ReactionWheelBody(SingletrackSlave):
                        + self.k_W * omega_W - (self.k_W + self.k_B) * omega_B)
         return omega_B, body_torque / self.J_B, wheel_torque / self.J_W, omega_W
 
+    def _lean_forcing(self):
+        """What the lean torque's terms multiply, computed once a step: the mass moment
+        m_B l_1 + m_W l, its weight, and the turning and steering-rate factors."""
+        mass_moment = self.m_B * self.l_1 + self.m_W * (self.l_1 + self.l_2)
+        return (mass_moment, mass_moment * self.g, self.v * self.v / self.a * self.alpha,
+                self.b * self.v / self.a * self.alpha_dot)
+
     def _lean_torque(self, phi_B):
         """Gravity, steering forcing and external torque on the body at lean ``phi_B``."""
-        mass_moment = self.m_B * self.l_1 + self.m_W * (self.l_1 + self.l_2)
-        steering = mass_moment * (self.v * self.v / self.a * self.alpha * math.cos(phi_B)
-                                  + self.b * self.v / self.a * self.alpha_dot)
-        return mass_moment * self.g * math.sin(phi_B) - steering + self.tau_ext
+        mass_moment, weight, turning, steering_rate = self._forcing
+        steering = mass_moment * (turning * math.cos(phi_B) + steering_rate)
+        return weight * math.sin(phi_B) - steering + self.tau_ext
 
     def _contact_fraction(self, start, h):
         """Fraction of the step ``h`` after which ``|phi_B|`` reaches the ground (Illinois method)."""

@@ -18,6 +18,7 @@ from pythonfmu.default_experiment import DefaultExperiment
 
 from .motor_inversion import declare_motor_inversion, motor_voltage
 from .plumbing import SingletrackSlave
+from .robot import STALL_TORQUE
 
 TORQUE, MEASURED_CURVE, DC_MODEL = 0, 1, 2
 
@@ -35,7 +36,7 @@ class StateFeedback(SingletrackSlave):
         self.parameter("K_phi_B", -4.32037, "N.m/rad", "gain on the lean")
         self.parameter("K_omega_W", -4.2e-5, "N.m.s/rad", "gain on the wheel speed")
         self.parameter("K_alpha", 0.0, "N.m/rad", "gain on the steering angle (planar model)")
-        self.parameter("tau_max", 0.342, "N.m", "torque limit (thesis 4.4: +-0.342 N m)", above=0.0)
+        self.parameter("tau_max", STALL_TORQUE, "N.m", f"torque limit (thesis 4.4: +-{STALL_TORQUE} N m)", above=0.0)
         self.parameter("sample_period", 0.0, "s", "0: continuous; else the sampling period", minimum=0.0)
         self.integer_parameter("voltage_law", TORQUE, "0: torque out only, 1: voltage by eq. 43, "
                                "2: voltage by the DC motor model", minimum=0, maximum=2)

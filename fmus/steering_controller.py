@@ -20,6 +20,7 @@ import math
 from pythonfmu.default_experiment import DefaultExperiment
 
 from .plumbing import SingletrackSlave
+from .robot import G, GEOMETRY
 
 HEADING, CIRCLE = 0, 1
 
@@ -41,8 +42,8 @@ class SteeringController(SingletrackSlave):
         self.parameter("bandwidth", 1.5, "1/s", "heading loop bandwidth", above=0.0)
         self.parameter("radial_gain", 1.0, "1/s", "radial error to heading correction (mode 1)", minimum=0.0)
         self.parameter("alpha_max", 0.5, "rad", "steering command limit", above=0.0)
-        self.parameter("a", 0.25, "m", "wheelbase", above=0.0)
-        self.parameter("g", 9.8067, "m/s2", "gravitational acceleration", above=0.0)
+        self.parameter("a", GEOMETRY["a"], "m", "wheelbase", above=0.0)
+        self.parameter("g", G, "m/s2", "gravitational acceleration", above=0.0)
         self.parameter("v_min", 0.05, "m/s", "below this speed the wheel is not steered", above=0.0)
         self.input("x", 0.0, "m", "position, x")
         self.input("y", 0.0, "m", "position, y")

@@ -9,6 +9,7 @@ from cosim.errors import UserError
 from fmus import FMU_NAMES
 from fmus.build import BuildError, build_all, default_build_dir, fmu_path
 from fmus.catalog import describe, format_markdown, format_table
+from fmus.robot import G, STALL_TORQUE
 
 from . import simulate
 from .shipped import scenario_argument, shipped_folder
@@ -93,7 +94,7 @@ def _parser():
     roa.add_argument("model", nargs="?", help="reaction-wheel (default) or a scenario whose body parameters to use")
     roa.add_argument("--gain", help="K for u = -K x, e.g. --gain=-0.308,-4.320,-4.2e-5 (default: the thesis's)")
     roa.add_argument("--saturation", help="torque, speed or back-emf (default: all three)")
-    roa.add_argument("--tau-max", type=float, default=0.342, help="torque limit, N m (default 0.342)")
+    roa.add_argument("--tau-max", type=float, default=STALL_TORQUE, help=f"torque limit, N m (default {STALL_TORQUE})")
     roa.add_argument("--tolerance", type=float, default=1e-4, help="bisection tolerance, rad")
     roa.add_argument("--thesis", action="store_true", help="the thesis's gain (eq. 52)")
     roa.add_argument("--json", action="store_true", help="print JSON")
@@ -118,7 +119,7 @@ def _parser():
                                           "wheel-speed or gyro-counts")
     ident.add_argument("--split", type=float, default=0.7, help="share of the data for identification")
     ident.add_argument("--every", type=int, default=1, help="use every n-th sample")
-    ident.add_argument("--g", type=float, default=9.8067, help="gravitational acceleration (pendulum)")
+    ident.add_argument("--g", type=float, default=G, help="gravitational acceleration (pendulum)")
     ident.add_argument("--inertia", type=float, help="J_B about the pivot, for the physical pendulum")
     ident.add_argument("--mass", type=float, help="total mass, for the physical pendulum")
     ident.add_argument("--component", default="body", help="component name in the parameter file")
@@ -291,10 +292,9 @@ def _assignment(text):
 
 
 def _validate(args) -> int:
-    from cosim.scenario import load_scenario
-    from cosim.ssp import scenario_file
-    from cosim.system import build_system
-    system = build_system(load_scenario(scenario_file(args.scenario)))
+    from cosim import prepare
+    with prepare(args.scenario) as prepared:
+        system = prepared.system
     for warning in system.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     print(f"{args.scenario}: valid; {len(system.components)} components, {len(system.connections)} "

@@ -9,11 +9,9 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.util import write_csv
 
+from cosim.errors import FmuLog, UserError
 from cosim.fmi_types import typed
 from cosim.resolver import resolve
-
-from cosim.errors import FmuLog, UserError
-from cosim.plotting import plot_signals
 
 
 @dataclass
@@ -72,6 +70,7 @@ def simulate(fmu: Path, out_dir: Path, start_values: dict, stop_time: float | No
     units = {v.name: v.unit or (v.declaredType.unit if v.declaredType else None)
              for v in read_model_description(fmu).modelVariables}
     signals = [name for name in result.dtype.names if name != "time"]
+    from cosim.plotting import plot_signals  # matplotlib loads only when something is drawn
     plot_signals(result["time"], {name: result[name] for name in signals}, units, png,
                  title=f"{fmu.stem} alone")
     return StandaloneRun(csv, png, result)

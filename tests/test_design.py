@@ -89,7 +89,7 @@ def test_pole_placement():
     (["--Q", "one,two,three"], "write numbers"),
     (["bogus-model"], "give a model"),
     (["--sample-period", "0.1", "--input-delay", "0.15"], "between 0 and the sample period 0.1 s"),
-    (["--input-delay", "0.005", "--thesis"], "a given --gain is not redesigned"),
+    (["--input-delay", "0.005", "--thesis"], "a given gain is not redesigned"),
     (["--input-delay-from", "no-such-run"], "no real-time figures"),
 ])
 def test_bad_design_input(options, message):

@@ -319,3 +319,27 @@ def test_a_mapping_in_memory_is_fmpy_s_simulation(tmp_path, monkeypatch, lowpass
     assert np.array_equal(results["time"], reference["time"])
     for name in outputs:
         assert np.allclose(results[f"f.{name}"], reference[name], rtol=1e-12, atol=1e-15), name
+
+
+def test_a_prepared_system_runs_again_as_a_fresh_run_does(tmp_path, fmu_dir):
+    """prepare() reads and extracts once; each run starts from the scenario's start values
+    with its own set_values, and equals a run of its own bit for bit."""
+    loop = {"components": {"body": {"fmu": str(fmu_dir / "ReactionWheelBody.fmu")}},
+            "experiment": {"stop": 0.3, "step": 0.001}, "record": {"variables": ["body.phi_B"]}}
+    with cosim.prepare(loop) as prepared:
+        runs = [prepared.run(set_values={"body.phi_B": lean}).data for lean in (0.05, 0.1, 0.05)]
+    alone = cosim.run(loop, set_values={"body.phi_B": 0.1}).data
+    assert np.array_equal(runs[1], alone)
+    assert np.array_equal(runs[0], runs[2]), "a run leaves nothing behind for the next"
+    assert runs[1]["body.phi_B"][-1] > runs[0]["body.phi_B"][-1] > 0.05, "each run falls from its own lean"
+
+
+def test_step_finished_ends_a_run_and_says_so(fmu_dir):
+    """As fmpy's step_finished: False ends the run after that communication point."""
+    loop = {"components": {"body": {"fmu": str(fmu_dir / "ReactionWheelBody.fmu"), "start": {"phi_B": 0.2}}},
+            "experiment": {"stop": 3.0, "step": 0.001}}
+    results = cosim.run(loop, step_finished=lambda t, execution: not execution.latest("body", "on_ground"))
+    data = results.data
+    assert results.summary["status"] == "stopped"
+    assert data["body.on_ground"][-1] and not data["body.on_ground"][:-1].any(), "the last row is the first on the ground"
+    assert 0.5 < data["time"][-1] < 3.0

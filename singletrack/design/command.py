@@ -1,6 +1,10 @@
 """``singletrack design``: print a state-feedback design and write its gains for a scenario."""
 
 import json
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +13,7 @@ import yaml
 from cosim.errors import UserError
 from cosim.scenario import load_scenario
 from . import models
-from .lqr import design, design_planar
+from .lqr import DesignError, design, design_planar
 
 #: State names of each model, in the order of K (the controller FMU's parameter names follow).
 STATE_NAMES = {"reaction-wheel": ["omega_B", "phi_B", "omega_W"],
@@ -70,6 +74,16 @@ def measured_input_delay(path: Path) -> float:
 
 
 def run_design(args) -> int:
+    try:
+        return _design(args)
+    except DesignError as error:  # the option's name in place of the argument's
+        if error.argument is None:
+            raise
+        value = f" {error.value:g}" if error.value is not None else ""
+        raise UserError(f"--{error.argument.replace('_', '-')}{value}: {error.reason}") from None
+
+
+def _design(args) -> int:
     delay = measured_input_delay(args.input_delay_from) if args.input_delay_from else args.input_delay
     if args.thesis:
         name, system = "reaction-wheel", models.thesis_reaction_wheel()
@@ -153,11 +167,12 @@ def run_roa(args) -> int:
         if gain.size != 3:
             raise UserError(f"--gain {args.gain}: give 3 gains (omega_B, phi_B, omega_W), not {gain.size}")
     _, body = body_parameters(args.model)
-    results = []
-    for saturation in [args.saturation] if args.saturation else SATURATIONS:
-        angle = max_recoverable(gain, saturation, tolerance=args.tolerance, tau_max=args.tau_max, body=body)
-        results.append({"max_angle_rad": angle, "max_angle_deg": float(np.degrees(angle)),
-                        "saturation": saturation, "gain": [float(k) for k in gain], "tau_max": args.tau_max})
+    saturations = [args.saturation] if args.saturation else list(SATURATIONS)
+    search = partial(max_recoverable, gain, tolerance=args.tolerance, tau_max=args.tau_max, body=body)
+    angles = _on_every_core(search, saturations)
+    results = [{"max_angle_rad": angle, "max_angle_deg": float(np.degrees(angle)), "saturation": saturation,
+                "gain": [float(k) for k in gain], "tau_max": args.tau_max}
+               for saturation, angle in zip(saturations, angles)]
     if args.json:
         print(json.dumps(results[0] if len(results) == 1 else results))
     else:
@@ -165,6 +180,15 @@ def run_roa(args) -> int:
             print(f"{result['saturation']:<9} max recoverable lean {result['max_angle_rad']:.4f} rad "
                   f"({result['max_angle_deg']:.2f} deg), K = {result['gain']}")
     return 0
+
+
+def _on_every_core(function, items: list) -> list:
+    """``function`` of each item, in worker processes (one a core) when there are several."""
+    workers = min(len(items), os.cpu_count() or 1)
+    if workers < 2:
+        return [function(item) for item in items]
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return list(pool.map(function, items))
 
 
 def run_study(args) -> int:

@@ -16,6 +16,16 @@ import scipy.linalg
 from cosim.errors import UserError
 
 
+class DesignError(UserError):
+    """A design is refused; ``argument`` names the argument of :func:`design` at fault
+    (the command line puts its option's name there)."""
+
+    def __init__(self, argument: str | None, reason: str, value=None):
+        place = f"{argument} {value:g}" if value is not None else argument
+        super().__init__(f"{place}: {reason}" if argument else reason)
+        self.argument, self.reason, self.value = argument, reason, value
+
+
 @dataclass
 class Design:
     """The result of a design, as ``singletrack design --json`` prints it."""
@@ -92,27 +102,27 @@ def design(system: control.StateSpace, *, Q=None, R=None, poles=None, gain=None,
     B = np.asarray(system.B, dtype=float)[:, [control_input]]
     n = A.shape[0]
     if not sample_period > 0:
-        raise UserError(f"--sample-period {sample_period}: the sample period must be positive")
+        raise DesignError("sample_period", "the sample period must be positive", sample_period)
     rank = int(np.linalg.matrix_rank(control.ctrb(A, B)))
     if rank < n:
-        raise UserError(f"the model is not controllable from its input (controllability rank {rank} "
+        raise DesignError(None, f"the model is not controllable from its input (controllability rank {rank} "
                         f"of {n}): no state feedback can place all its poles")
     discrete = control.c2d(control.ss(A, B, np.eye(n), np.zeros((n, 1))), sample_period, "zoh")
     Ad, Bd = np.asarray(discrete.A), np.asarray(discrete.B)
     if gain is not None:
-        K = _vector(gain, n, "--gain")
+        K = _vector(gain, n, "gain")
         method = "given gain"
-        Kd = _place(Ad, Bd, np.exp(np.linalg.eigvals(A - B @ K) * sample_period), "the given gain")
+        Kd = _place(Ad, Bd, np.exp(np.linalg.eigvals(A - B @ K) * sample_period), "gain")
     elif poles is not None:
         wanted = np.asarray(poles, dtype=complex)
         if wanted.size != n:
-            raise UserError(f"--poles: give {n} poles for this {n}-state model, not {wanted.size}")
-        K = _place(A, B, wanted, "--poles")
-        Kd = _place(Ad, Bd, np.exp(wanted * sample_period), "--poles")
+            raise DesignError("poles", f"give {n} poles for this {n}-state model, not {wanted.size}")
+        K = _place(A, B, wanted, "poles")
+        Kd = _place(Ad, Bd, np.exp(wanted * sample_period), "poles")
         method = "pole placement"
     else:
-        Q = _weight(Q if Q is not None else np.eye(n), n, "--Q", definite=False)
-        R = _weight(R if R is not None else np.eye(1), 1, "--R", definite=True)
+        Q = _weight(Q if Q is not None else np.eye(n), n, "Q", definite=False)
+        R = _weight(R if R is not None else np.eye(1), 1, "R", definite=True)
         K, _, _ = control.lqr(A, B, Q, R)
         Kd, _, _ = control.dlqr(Ad, Bd, Q, R)
         method = "LQR"
@@ -126,14 +136,14 @@ def _with_delay(result: Design, Q, R, poles, gain, input_delay: float) -> Design
     """The design redone on the model with the input delay."""
     T, n = result.sample_period, result.A.shape[0]
     if not 0.0 <= input_delay <= T:
-        raise UserError(f"--input-delay {input_delay:g}: the delay must be between 0 and the sample period "
-                        f"{T:g} s; use a longer --sample-period")
+        raise DesignError("input_delay", f"the delay must be between 0 and the sample period {T:g} s; use a "
+                                         f"longer sample period", input_delay)
     if gain is not None:
-        raise UserError("--input-delay: give LQR weights or --poles; a given --gain is not redesigned")
+        raise DesignError("input_delay", "give LQR weights or poles; a given gain is not redesigned", input_delay)
     Az, Bz = delayed_model(result.A, result.B, T, input_delay)
     if poles is not None:
         wanted = np.append(np.exp(np.asarray(poles, dtype=complex) * T), 0.0)
-        Kz = _place(Az, Bz, wanted, "--poles")
+        Kz = _place(Az, Bz, wanted, "poles")
     else:
         Kz, _, _ = control.dlqr(Az, Bz, scipy.linalg.block_diag(Q, 0.0), R)
     Kz = np.atleast_2d(Kz)
@@ -147,7 +157,7 @@ def _with_delay(result: Design, Q, R, poles, gain, input_delay: float) -> Design
 def _vector(values, n, option):
     vector = np.atleast_2d(np.asarray(values, dtype=float))
     if vector.size != n:
-        raise UserError(f"{option}: give {n} gains for this {n}-state model, not {vector.size}")
+        raise DesignError(option, f"give {n} gains for this {n}-state model, not {vector.size}")
     return vector.reshape(1, n)
 
 
@@ -156,24 +166,24 @@ def _weight(matrix, n, option, definite):
     if matrix.ndim <= 1:  # diagonal values
         matrix = np.diag(np.atleast_1d(matrix))
     if matrix.shape != (n, n):
-        raise UserError(f"{option}: the weight must be {n}x{n} (or {n} diagonal values), not "
-                        f"{matrix.shape[0]}x{matrix.shape[1]}")
+        raise DesignError(option, f"the weight must be {n}x{n} (or {n} diagonal values), not "
+                                  f"{matrix.shape[0]}x{matrix.shape[1]}")
     if not np.allclose(matrix, matrix.T):
-        raise UserError(f"{option}: the weight must be symmetric")
+        raise DesignError(option, "the weight must be symmetric")
     smallest = float(np.min(np.linalg.eigvalsh(matrix)))
     if definite and smallest <= 0:
-        raise UserError(f"{option}: the weight must be positive definite (smallest eigenvalue {smallest:g})")
+        raise DesignError(option, f"the weight must be positive definite (smallest eigenvalue {smallest:g})")
     if not definite and smallest < -1e-12:
-        raise UserError(f"{option}: the weight must be positive semidefinite (smallest eigenvalue "
-                        f"{smallest:g})")
+        raise DesignError(option, f"the weight must be positive semidefinite (smallest eigenvalue "
+                                  f"{smallest:g})")
     return matrix
 
 
-def _place(A, B, poles, what):
+def _place(A, B, poles, argument):
     try:
         return np.atleast_2d(control.place(A, B, poles))
     except (ValueError, np.linalg.LinAlgError) as error:
-        raise UserError(f"{what}: the poles cannot be placed: {error}") from None
+        raise DesignError(argument, f"the poles cannot be placed: {error}") from None
 
 
 def design_planar(system: control.StateSpace, lean_per_alpha: float, **options) -> Design:

@@ -8,10 +8,12 @@ and the mass moment (m_B + m_W) l (docs/thesis-errata.md, erratum 1).
 import control
 import numpy as np
 
-BODY = {"J_B": 0.0400, "J_W": 0.0092, "m_B": 1.0, "m_W": 1.1, "l_1": 0.1090, "l_2": 0.0,
-        "k_B": 0.4000, "k_W": 2.1756e-5, "g": 9.8067, "a": 0.25, "b": 0.12}
-GYROSCOPE = {"J_S": 9.0e-4, "omega_S": 800.0}
-MOTORS = {"k_t": 0.4952, "k_e": 0.4952, "R": 5.2628, "n_motors": 2}  # the DCMotor FMU's (Table 5), two geared
+from fmus import robot
+
+BODY = {**robot.BODY, "g": robot.G, **robot.GEOMETRY}
+GYROSCOPE = robot.GYROSCOPE
+#: The wheel's motors as the DCMotor FMU has them: Table 5's constants, the two geared together.
+MOTORS = {**{k: robot.MOTOR[k] for k in ("k_t", "k_e", "R")}, "n_motors": robot.WHEEL_MOTORS}
 MODELS = ("reaction-wheel", "reaction-wheel-motor", "gyroscopic", "planar")
 
 

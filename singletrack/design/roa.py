@@ -15,12 +15,13 @@ import math
 import numpy as np
 
 import cosim
+from fmus.robot import MOTOR, STALL_TORQUE
 
 SATURATIONS = ("torque", "speed", "back-emf")
-MOTOR_TORQUE_CONSTANT = 0.4952  # N m/A, two motors: the stall torque per ampere of the back-emf model
 
 
-def closed_loop(gain, saturation, tau_max=0.342, horizon=5.0, body=None, sample_period=0.0, angle=0.0) -> dict:
+def closed_loop(gain, saturation, tau_max=STALL_TORQUE, horizon=5.0, body=None, sample_period=0.0,
+                angle=0.0) -> dict:
     """The closed loop from ``angle`` as a scenario mapping (what ``singletrack roa`` runs)."""
     k = [float(value) for value in gain]
     components = {
@@ -36,7 +37,7 @@ def closed_loop(gain, saturation, tau_max=0.342, horizon=5.0, body=None, sample_
         connections.append("feedback.tau -> body.tau")
     else:
         motor = {"torque_law": 2, "speed_limit": True} if saturation == "speed" else \
-            {"torque_law": 0, "current_limit": True, "I_max": tau_max / MOTOR_TORQUE_CONSTANT}
+            {"torque_law": 0, "current_limit": True, "I_max": tau_max / MOTOR["k_t"]}
         components["motor"] = {"fmu": "DCMotor", "parameters": motor}
         components["feedback"]["parameters"]["voltage_law"] = 1 if saturation == "speed" else 2
         connections += ["feedback.U -> motor.U", "motor.tau -> body.tau", "body.omega_rel -> motor.omega"]
@@ -46,15 +47,25 @@ def closed_loop(gain, saturation, tau_max=0.342, horizon=5.0, body=None, sample_
                        "decimation": 10}}
 
 
-def recovered(data) -> bool:
-    """True if a run brought the body back within 0.01 rad, never touching ground."""
+def recovered(results) -> bool:
+    """True if a run brought the body back within 0.01 rad over its last second, never
+    touching ground (a run ends when the body does)."""
+    data = results.data
+    if results.summary["status"] == "stopped" or data["body.on_ground"].any():
+        return False
     last_second = data["time"] >= data["time"][-1] - 1.0
-    return bool(not data["body.on_ground"].any() and np.abs(data["body.phi_B"][last_second]).max() < 0.01)
+    return bool(np.abs(data["body.phi_B"][last_second]).max() < 0.01)
+
+
+def _standing(t, execution) -> bool:
+    """Go on while the body is off the ground: a body on the ground has not recovered."""
+    return not execution.latest("body", "on_ground")
 
 
 def recovers(angle, gain, saturation, **options) -> bool:
     """True if the loop brings the body from ``angle`` back (see :func:`recovered`)."""
-    return recovered(cosim.run(closed_loop(gain, saturation, angle=angle, **options), progress=False).data)
+    return recovered(cosim.run(closed_loop(gain, saturation, angle=angle, **options), progress=False,
+                               step_finished=_standing))
 
 
 def max_recoverable(gain, saturation, tolerance=1e-4, **options) -> float:
@@ -62,7 +73,7 @@ def max_recoverable(gain, saturation, tolerance=1e-4, **options) -> float:
     one prepared system."""
     with cosim.prepare(closed_loop(gain, saturation, **options)) as loop:
         def recovers_from(angle):
-            return recovered(loop.run(set_values={"body.phi_B": angle}, progress=False).data)
+            return recovered(loop.run(set_values={"body.phi_B": angle}, progress=False, step_finished=_standing))
         low, high = 0.0, math.pi / 2 - 0.01
         if not recovers_from(tolerance):
             return 0.0

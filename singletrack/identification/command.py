@@ -8,10 +8,15 @@ import yaml
 
 from cosim.errors import UserError
 from cosim.plotting import plot_comparison
+from fmus.robot import BODY
+
 from . import arx, physical
 from .data import load_columns, sample_period
 
 MODELS = ("arx", "greybox", "pendulum", "motor-stall", "motor-no-load")
+
+#: Where fits start: the robot's parameters (l is l_1, the wheel at the centre of mass).
+INITIAL = {**{k: BODY[k] for k in ("J_B", "J_W", "k_B", "k_W")}, "l": BODY["l_1"]}
 
 
 def run_identify(args) -> int:
@@ -76,8 +81,7 @@ def _arx(args, folder):
             f"  written {folder / 'arx.json'} and {folder / 'arx_validation.png'}")
     if args.physical:
         from .convert import arx_to_physical
-        physical_values = arx_to_physical(model, args.physical,
-                                          {"J_B": 0.04, "J_W": 0.0092, "k_B": 0.4, "l": 0.109})
+        physical_values = arx_to_physical(model, args.physical, {k: INITIAL[k] for k in ("J_B", "J_W", "k_B", "l")})
         result["physical"] = physical_values
         _write_parameters(folder, args.component, {("l_1" if k == "l" else k): v for k, v in physical_values.items()
                                                    if k != "relative_misfit"})
@@ -96,7 +100,7 @@ def _greybox(args, folder):
     gyro, tacho = args.output or "gyro.counts", args.tacho
     every = max(1, args.every)
     data = {k: v[::every] for k, v in load_columns(args.data, [args.input, gyro, tacho]).items()}
-    initial = {"J_B": 0.04, "J_W": 0.0092, "k_B": 0.4, "k_W": 2.1756e-5, "l": 0.109}
+    initial = {name: INITIAL[name] for name in NAMES}
     with Experiment(data["time"], data[args.input], data[gyro], data[tacho]) as experiment:
         result = fit(experiment, initial)
     parameters = {("l_1" if name == "l" else name): result.values[name] for name in NAMES}

@@ -14,11 +14,13 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from cosim.errors import UserError
+from fmus import robot
+
 from .arx import Arx
 
 FITTED = ("J_B", "J_W", "k_B", "l")
-KNOWN = {"m_B": 1.0, "m_W": 1.1, "k_W": 2.1756e-5, "g": 9.8067, "n_motors": 2, "k_t": 0.4952,
-         "k_e": 0.4952, "R": 5.2628}
+KNOWN = {"m_B": robot.BODY["m_B"], "m_W": robot.BODY["m_W"], "k_W": robot.BODY["k_W"], "g": robot.G,
+         "n_motors": robot.WHEEL_MOTORS, **{k: robot.MOTOR[k] for k in ("k_t", "k_e", "R")}}
 #: What the ARX output measures: (row of the output matrix over [omega_B, delta, omega_W], scale).
 MEASUREMENTS = {"wheel-speed": ([0.0, 0.0, 1.0], 1.0),
                 "gyro-counts": ([1.0, 0.0, 0.0], 180.0 / math.pi)}

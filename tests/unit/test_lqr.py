@@ -114,13 +114,13 @@ def test_delayed_discretisation_scalar_closed_form():
 
 def test_bad_design_input_is_refused():
     system = models.reaction_wheel(models.parameters())
-    with pytest.raises(UserError, match=r"--Q: the weight must be 3x3 \(or 3 diagonal values\), not 2x2"):
+    with pytest.raises(UserError, match=r"Q: the weight must be 3x3 \(or 3 diagonal values\), not 2x2"):
         design(system, Q=[1.0, 2.0])
-    with pytest.raises(UserError, match="--R: the weight must be positive definite"):
+    with pytest.raises(UserError, match="R: the weight must be positive definite"):
         design(system, R=[0.0])
-    with pytest.raises(UserError, match="--Q: the weight must be symmetric"):
+    with pytest.raises(UserError, match="Q: the weight must be symmetric"):
         design(system, Q=[[1, 1, 0], [0, 1, 0], [0, 0, 1]])
-    with pytest.raises(UserError, match="--poles: give 3 poles for this 3-state model, not 2"):
+    with pytest.raises(UserError, match="poles: give 3 poles for this 3-state model, not 2"):
         design(system, poles=[-1.0, -2.0])
     with pytest.raises(UserError, match="the sample period must be positive"):
         design(system, sample_period=0.0)

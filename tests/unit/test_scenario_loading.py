@@ -216,7 +216,7 @@ def test_errors_in_a_file_name_the_file_and_line(tmp_path):
      "experiment.stop: stop 1.0 must be after start 1.0"),
     ({"components": {"m": {"fmu": "X"}}, "experiment": {"stop": 1.0, "step": 0}},
      "experiment.step: 0 must be > 0"),
-    ({**SMALL, "algorithm": "euler"}, "algorithm: 'euler' must be one of gauss-seidel, jacobi"),
+    ({**SMALL, "algorithm": "euler"}, "algorithm.name: 'euler' must be one of gauss-seidel, jacobi"),
     ({**SMALL, "inputs": {"m.U": {"signal": "constant", "value": 1, "offset": 2}}},
      "inputs.m.U: unknown key 'offset'; allowed: signal, value"),
     ({**SMALL, "components": {}}, "components: must not be empty"),

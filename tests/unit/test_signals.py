@@ -5,14 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from cosim.scenario import ScenarioError, SignalSpec, Where
+from cosim.scenario import ScenarioError, load_scenario
 from cosim.signals import make_signal
-
-WHERE = Where(None, None, "inputs.m.u")
 
 
 def signal(base_dir=None, **options):
-    return make_signal(SignalSpec(("m", "u"), options, WHERE), base_dir)
+    """The signal ``options`` give, read as a scenario's input is (the schema's defaults filled in)."""
+    scenario = load_scenario({"components": {"m": {"fmu": "X.fmu"}}, "inputs": {"m.u": options},
+                              "experiment": {"stop": 1.0, "step": 0.1}}, folder=base_dir)
+    return make_signal(scenario.inputs[0], base_dir)
 
 
 def test_constant():
