@@ -30,7 +30,9 @@ def typed(variable, value):
     kind = variable.type
     if hasattr(value, "item") and not isinstance(value, (str, bytes)):  # a numpy scalar
         value = value.item()
-    if isinstance(value, str) and kind != "String":
+    if isinstance(value, str) and kind == "Enumeration":
+        value = _enumeration_item(variable, value.strip())
+    elif isinstance(value, str) and kind != "String":
         value = _parse(kind, value.strip())
     if kind == "Real" and isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
@@ -41,6 +43,19 @@ def typed(variable, value):
     if kind == "String" and isinstance(value, str):
         return value
     raise ValueError(f"{value!r} is not {'an' if kind[0] in 'EI' else 'a'} {kind} value for {variable.name}")
+
+
+def _enumeration_item(variable, text):
+    """An Enumeration's value by its item's name (or its number as text)."""
+    declared = getattr(variable, "declaredType", None)
+    items = {item.name: int(item.value) for item in getattr(declared, "items", None) or []}
+    if text in items:
+        return items[text]
+    value = _parse("Enumeration", text)
+    if isinstance(value, str) and items:
+        raise ValueError(f"'{text}' is not an item of {declared.name} for {variable.name}: use one of "
+                         f"{', '.join(items)}")
+    return value
 
 
 def _parse(kind, text):

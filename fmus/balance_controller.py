@@ -7,19 +7,19 @@ tacho count. Every ``sample_period`` it
    gyro counts into the offset and commands 0 V (the thesis's 5 s calibration); if their
    spread (standard deviation) exceeds ``calibration_max_spread`` the robot moved, and the
    controller refuses to go on (an error, 0 V);
-2. estimates x = [omega_B, phi_B, omega_W], with ``estimator`` = 0, the thesis's: the rate
-   is counts minus a slowly tracked offset (a high-pass filter, time constant
+2. estimates x = [omega_B, phi_B, omega_W], with ``estimator`` high_pass, the thesis's: the
+   rate is counts minus a slowly tracked offset (a high-pass filter, time constant
    ``hp_time_constant``), the lean its integral, the wheel speed from tacho differences;
-   or 1, a Kalman filter on eq. 19 with the encoder angle and a gyro-bias state, whose
+   or kalman, a Kalman filter on eq. 19 with the encoder angle and a gyro-bias state, whose
    bias the dynamics make observable (docs/thesis-errata.md, "The robot fell over from gyro drift");
 3. applies u = -K x - K_u_previous u_previous (the second term from a design with the
    ``input_delay`` a link adds between the sample and the motors: ``singletrack design
    --input-delay``; the Kalman filter predicts with the same delay, or with each cycle's own
    timing when a hardware adapter's measured ``sample_interval`` and ``command_delay`` are
    connected), limits the torque to
-   +-tau_max and turns it into a voltage through the motor model: ``voltage_law`` 0, the DC
-   motor with back-EMF compensation, U = R tau / (n k_t) + k_e omega_rel; 1, the measured
-   characteristic (eq. 43); 2, the motor in the design (``singletrack design
+   +-tau_max and turns it into a voltage through the motor model: ``voltage_law`` back_emf,
+   the DC motor with back-EMF compensation, U = R tau / (n k_t) + k_e omega_rel; measured,
+   the measured characteristic (eq. 43); motor_in_design, the motors in the design (``singletrack design
    reaction-wheel-motor``): u is the stall torque v = n k_t U / R, the torque v - n k_t k_e
    omega_rel / R its model's, so U = R v / (n k_t), for loops too slow to compensate the
    back-EMF once a period (the wheel's speed changes within it); +-U_max;
@@ -38,12 +38,15 @@ from pythonfmu import Boolean, Fmi2Variability
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from .motor_inversion import declare_motor_inversion, motor_voltage
-from .plumbing import SingletrackSlave
+from .motor_inversion import BACK_EMF, MEASURED, MOTOR_IN_DESIGN, VOLTAGE_LAW, declare_motor_inversion, motor_voltage
+from .plumbing import Selector, SingletrackSlave
 from .robot import BODY, G, STALL_TORQUE, WHEEL_MOTORS
 
-HIGH_PASS, KALMAN = 0, 1
-DC_MODEL, MEASURED_CURVE, MOTOR_IN_MODEL = 0, 1, 2
+ESTIMATOR = Selector("Estimator", "how the controller estimates the lean states from the gyro and the tacho", (
+    ("high_pass", "the thesis's: a slowly tracked gyro offset (high-pass), the lean its integral"),
+    ("kalman", "a Kalman filter on eq. 19 with a gyro-bias state"),
+))
+HIGH_PASS, KALMAN = range(len(ESTIMATOR.items))
 
 
 class BalanceController(SingletrackSlave):
@@ -66,8 +69,7 @@ class BalanceController(SingletrackSlave):
                        "(a delay-aware design)")
         self.parameter("input_delay", 0.0, "s", "time from a sample to its command acting on the motors "
                        "(at most sample_period; the Kalman filter's prediction)", minimum=0.0)
-        self.integer_parameter("estimator", HIGH_PASS, "0: high-pass drift filter (thesis), "
-                               "1: Kalman filter with a gyro-bias state", minimum=0, maximum=1)
+        self.selector_parameter("estimator", ESTIMATOR, HIGH_PASS, "how the lean states are estimated")
         self.parameter("calibration_time", 5.0, "s", "gyro calibration at rest after the start",
                        minimum=0.0)
         self.parameter("gyro_offset", 595.0, "1", "gyro offset in counts, used when "
@@ -79,7 +81,7 @@ class BalanceController(SingletrackSlave):
         self.integer_parameter("counts_per_revolution", 360, "encoder counts per wheel revolution",
                                minimum=1)
         self.parameter("hp_time_constant", 20.0, "s", "time constant of the offset tracking "
-                       "(estimator 0)", above=0.0)
+                       "(estimator high_pass)", above=0.0)
         self.parameter("gyro_noise", 0.6, "1", "gyro noise, counts (Kalman measurement noise)", above=0.0)
         self.parameter("bias_random_walk", 1.0, "1", "gyro offset random walk, counts per "
                        "square root of a second (Kalman)", above=0.0)
@@ -93,9 +95,8 @@ class BalanceController(SingletrackSlave):
         self.parameter("k_W", BODY["k_W"], "N.m.s/rad", "wheel friction of the model", minimum=0.0)
         self.parameter("tau_max", WHEEL_MOTORS * STALL_TORQUE, "N.m",
                        f"torque limit ({WHEEL_MOTORS} NXT motors, {STALL_TORQUE} N m each)", above=0.0)
-        self.integer_parameter("voltage_law", DC_MODEL, "0: DC motor with back-EMF compensation, "
-                               "1: measured characteristic (eq. 43), 2: the motor in the design (the gain "
-                               "gives the stall torque n k_t U / R)", minimum=0, maximum=2)
+        self.selector_parameter("voltage_law", VOLTAGE_LAW, BACK_EMF, "how the torque command becomes the "
+                                "motor voltage", offered=(MEASURED, BACK_EMF, MOTOR_IN_DESIGN))
         self.integer_parameter("n_motors", 2, "motors driving the wheel", minimum=1)
         declare_motor_inversion(self)
         self.parameter("fall_limit", 0.6, "rad", "estimated lean beyond which the motors stop", above=0.0)
@@ -110,8 +111,8 @@ class BalanceController(SingletrackSlave):
         estimate = dict(depends_on=("gyro_counts", "encoder_count", "sample_interval", "command_delay"),
                         variability=Fmi2Variability.discrete)
         self.output("U", "V", "motor voltage command", getter=lambda: self._output(0), **estimate)
-        self.output("tau_cmd", "N.m", "wheel torque command after the limits (voltage_law 2: the stall "
-                    "torque n k_t U / R)",
+        self.output("tau_cmd", "N.m", "wheel torque command after the limits (voltage_law "
+                    "motor_in_design: the stall torque n k_t U / R)",
                     getter=lambda: self._output(1), **estimate)
         self.output("omega_B_hat", "rad/s", "estimated lean rate", getter=lambda: self._output(2), **estimate)
         self.output("phi_B_hat", "rad", "estimated lean", getter=lambda: self._output(3), **estimate)
@@ -231,20 +232,20 @@ class BalanceController(SingletrackSlave):
 
     def _voltage(self, demand, omega_rel):
         """(voltage, input it gives) for the law's demand: the torque within +-tau_max through
-        the motor model, or (voltage_law 2) the stall torque within the current and voltage
+        the motor model, or (voltage_law motor_in_design) the stall torque within the current and voltage
         limits; the voltage within +-U_max."""
-        if self.voltage_law == MOTOR_IN_MODEL:
+        if self.voltage_law == MOTOR_IN_DESIGN:
             back_emf = motor_damping(self) * omega_rel  # the torque the back-EMF takes, N m
             stall_limit = self.n_motors * self.k_t * self.U_max / self.R
             stall = min(max(demand, back_emf - self.tau_max), back_emf + self.tau_max)
             stall = min(max(stall, -stall_limit), stall_limit)
             return self.R * stall / (self.n_motors * self.k_t), stall
         torque = min(max(demand, -self.tau_max), self.tau_max)
-        voltage = motor_voltage(self, torque / self.n_motors, omega_rel, self.voltage_law == MEASURED_CURVE)
+        voltage = motor_voltage(self, torque / self.n_motors, omega_rel, self.voltage_law == MEASURED)
         limited = min(max(voltage, -self.U_max), self.U_max)
         if limited == voltage:
             return voltage, torque
-        if self.voltage_law == MEASURED_CURVE:
+        if self.voltage_law == MEASURED:
             return limited, math.copysign(self.tau_max, torque)
         return limited, self.n_motors * self.k_t * (limited - self.k_e * omega_rel) / self.R
 
@@ -255,12 +256,12 @@ def motor_damping(p):
 
 
 def kalman_model(p):
-    """(A, B, (Ad, B_now, B_before), L): eq. 19 (with the motors' back-EMF for voltage_law 2)
+    """(A, B, (Ad, B_now, B_before), L): eq. 19 (with the motors' back-EMF for motor_in_design)
     with the encoder angle and a bias state, its hold over the sample period with the input
     delay, and the steady-state Kalman gain for measurements [gyro rate, encoder angle]."""
     T = p.sample_period
     M = p.mass_moment
-    c = motor_damping(p) if p.voltage_law == MOTOR_IN_MODEL else 0.0  # the input is then the stall torque
+    c = motor_damping(p) if p.voltage_law == MOTOR_IN_DESIGN else 0.0  # the input is then the stall torque
     A = [[-(p.k_B + p.k_W + c) / p.J_B, p.g * M / p.J_B, (p.k_W + c) / p.J_B, 0.0, 0.0],
          [1.0, 0.0, 0.0, 0.0, 0.0],
          [(p.k_W + c) / p.J_W, 0.0, -(p.k_W + c) / p.J_W, 0.0, 0.0],

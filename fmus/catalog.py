@@ -18,12 +18,23 @@ class VariableRow:
 
 
 def describe(fmu: Path) -> tuple[str, list[VariableRow]]:
-    """The FMU's description and one row per variable, in declaration order."""
+    """The FMU's description and one row per variable, in declaration order; an Enumeration
+    shows its type, its start item's name and the items this FMU offers."""
     model = read_model_description(fmu)
-    rows = [VariableRow(v.name, v.causality, v.variability, v.type, v.unit or "",
-                        "" if v.start is None else str(v.start), v.description or "")
-            for v in model.modelVariables]
-    return model.description or "", rows
+    return model.description or "", [_row(v) for v in model.modelVariables]
+
+
+def _row(v) -> VariableRow:
+    start = "" if v.start is None else str(v.start)
+    if v.type != "Enumeration" or v.declaredType is None:
+        return VariableRow(v.name, v.causality, v.variability, v.type, v.unit or "", start, v.description or "")
+    low = int(v.min) if v.min is not None else -2 ** 31
+    high = int(v.max) if v.max is not None else 2 ** 31
+    items = {int(item.value): item.name for item in v.declaredType.items if low <= int(item.value) <= high}
+    listing = ", ".join(f"{value} {name}" for value, name in items.items())
+    return VariableRow(v.name, v.causality, v.variability, v.declaredType.name, "",
+                       items.get(int(v.start), start) if v.start is not None else "",
+                       f"{v.description or ''} ({listing})")
 
 
 def format_table(name: str, description: str, rows: list[VariableRow]) -> str:

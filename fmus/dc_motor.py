@@ -5,12 +5,12 @@ lumped into the load it drives (the reaction wheel, J_W and k_W in Table 4). Per
 motor, with the voltage saturated to ``U_s = clip(U, -U_max, U_max)`` and the
 motor speed ``w_m = gear_ratio * omega``:
 
-- ``torque_law = 0``, DC motor without inductance (eq. 1 with di/dt = 0):
+- ``torque_law`` ``dc``, DC motor without inductance (eq. 1 with di/dt = 0):
   ``i = (U_s - k_e w_m) / R``, ``tau_m = k_t i - b w_m``;
-- ``torque_law = 1``, DC motor with inductance (eq. 1): ``L di/dt = U_s - k_e w_m - R i``,
+- ``dc_inductance``, DC motor with inductance (eq. 1): ``L di/dt = U_s - k_e w_m - R i``,
   integrated exactly for inputs held over the step, so it is stable at any step
   (L/R is about 0.9 ms);
-- ``torque_law = 2``, the measured stall characteristic (eq. 43):
+- ``measured``, the measured stall characteristic (eq. 43):
   ``U = c3 tau_m^3 + c1 tau_m`` solved for ``tau_m``; ``i = tau_m / k_t``.
 
 With ``speed_limit`` the measured no-load speed (eq. 42, ``w_nl = s1 |U_s| - s0``) bounds
@@ -23,10 +23,15 @@ import math
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from .plumbing import SingletrackSlave
+from .plumbing import Selector, SingletrackSlave
 from .robot import MOTOR
 
-DC_NO_INDUCTANCE, DC_WITH_INDUCTANCE, MEASURED_CHARACTERISTIC = 0, 1, 2
+TORQUE_LAW = Selector("TorqueLaw", "how a motor's torque follows from its voltage", (
+    ("dc", "DC motor without inductance (eq. 1, di/dt = 0)"),
+    ("dc_inductance", "DC motor with inductance (eq. 1)"),
+    ("measured", "the measured stall characteristic (eq. 43)"),
+))
+DC_NO_INDUCTANCE, DC_WITH_INDUCTANCE, MEASURED_CHARACTERISTIC = range(len(TORQUE_LAW.items))
 
 
 class DCMotor(SingletrackSlave):
@@ -59,9 +64,8 @@ class DCMotor(SingletrackSlave):
         self.parameter("gear_ratio", 1.0, "1", "motor speed per driven-shaft speed", above=0.0)
         self.integer_parameter("n_motors", 1, "number of identical motors driving the shaft together "
                                "(the robot's reaction wheel has 2)", minimum=1)
-        self.integer_parameter("torque_law", DC_NO_INDUCTANCE, "0: DC motor without inductance, "
-                               "1: DC motor with inductance, 2: measured characteristic (eq. 43)",
-                               minimum=0, maximum=2)
+        self.selector_parameter("torque_law", TORQUE_LAW, DC_NO_INDUCTANCE, "how the torque follows from "
+                                "the voltage")
         self.boolean_parameter("speed_limit", False, "limit the speed to the measured no-load "
                                "speed (eq. 42)")
         self.boolean_parameter("current_limit", False, "clamp the current to +-I_max")

@@ -23,10 +23,14 @@ import math
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from .plumbing import SingletrackSlave, rk4
+from .plumbing import Selector, SingletrackSlave, rk4
 from .robot import GYROSCOPE
 
-KINEMATIC, TORQUE_DRIVEN = 0, 1
+GIMBAL_INPUT = Selector("GimbalInput", "what drives the gimbal", (
+    ("rate", "the gimbal rate omega_G_cmd (the thesis's)"),
+    ("torque", "the gimbal motor's torque tau_G"),
+))
+KINEMATIC, TORQUE_DRIVEN = range(len(GIMBAL_INPUT.items))
 
 
 class GyroGimbal(SingletrackSlave):
@@ -41,19 +45,17 @@ class GyroGimbal(SingletrackSlave):
                        "axis (chosen: solid disc, 0.5 kg, 0.06 m radius)", above=0.0)
         self.parameter("omega_S", GYROSCOPE["omega_S"], "rad/s", "constant spin speed of the wheel (chosen)")
         self.parameter("J_G", 2e-3, "kg.m2", "moment of inertia of gimbal and wheel about the gimbal "
-                       "axis (mode 1)", above=0.0)
-        self.parameter("k_G", 1e-3, "N.m.s/rad", "viscous friction of the gimbal axis (mode 1)",
+                       "axis (mode torque)", above=0.0)
+        self.parameter("k_G", 1e-3, "N.m.s/rad", "viscous friction of the gimbal axis (mode torque)",
                        minimum=0.0)
-        self.parameter("max_step", 1e-3, "s", "longest internal integration step (RK4, mode 1)",
+        self.parameter("max_step", 1e-3, "s", "longest internal integration step (RK4, mode torque)",
                        above=0.0)
-        self.integer_parameter("mode", KINEMATIC, "0: the gimbal rate omega_G_cmd is the input "
-                               "(thesis), 1: the gimbal motor torque tau_G is the input",
-                               minimum=0, maximum=1)
-        self.input("omega_G_cmd", 0.0, "rad/s", "commanded gimbal rate (mode 0)")
-        self.input("tau_G", 0.0, "N.m", "gimbal motor torque (mode 1)")
-        self.input("omega_B", 0.0, "rad/s", "lean rate of the body (mode 1: gyroscopic reaction)")
+        self.selector_parameter("mode", GIMBAL_INPUT, KINEMATIC, "the gimbal's input")
+        self.input("omega_G_cmd", 0.0, "rad/s", "commanded gimbal rate (mode rate)")
+        self.input("tau_G", 0.0, "N.m", "gimbal motor torque (mode torque)")
+        self.input("omega_B", 0.0, "rad/s", "lean rate of the body (mode torque: gyroscopic reaction)")
         self.output("phi_G", "rad", "gimbal angle", start=0.0)
-        self.output("omega_G", "rad/s", "gimbal rate (mode 0: the command; mode 1: a state)",
+        self.output("omega_G", "rad/s", "gimbal rate (mode rate: the command; mode torque: a state)",
                     start=0.0, getter=self._gimbal_rate, depends_on=("omega_G_cmd",))
         self.output("tau_lean", "N.m", "lean torque of the gyroscope on the body",
                     depends_on=("omega_G_cmd",), getter=self._lean_torque)

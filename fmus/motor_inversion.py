@@ -3,7 +3,16 @@ the measured characteristic (eq. 43), U = c3 tau^3 + c1 tau, or the DC motor wit
 compensation, U = R tau / k_t + k_e omega_rel (tau per motor, omega_rel the wheel's speed
 relative to the body)."""
 
+from .plumbing import Selector
 from .robot import MOTOR
+
+VOLTAGE_LAW = Selector("VoltageLaw", "how a controller turns its torque command into a motor voltage", (
+    ("torque", "none: the torque command only"),
+    ("measured", "the measured characteristic U = c3 tau^3 + c1 tau (eq. 43)"),
+    ("back_emf", "the DC motor with back-EMF compensation, U = R tau / k_t + k_e omega_rel"),
+    ("motor_in_design", "the motors are in the design: the gain gives their stall torque n k_t U / R"),
+))
+TORQUE, MEASURED, BACK_EMF, MOTOR_IN_DESIGN = range(len(VOLTAGE_LAW.items))
 
 
 def declare_motor_inversion(slave):

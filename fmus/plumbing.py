@@ -59,6 +59,17 @@ DISPLAY_UNITS = {
 }
 
 
+@dataclass(frozen=True)
+class Selector:
+    """A choice an FMU offers, as an FMI Enumeration type: named items valued 0, 1, ... in
+    their order. FMUs that offer the same choice share one type, so that a value means the
+    same in each."""
+
+    name: str
+    description: str
+    items: tuple  # (item name, description) pairs
+
+
 @dataclass
 class VariableInfo:
     """What pythonfmu's variable classes do not carry."""
@@ -68,6 +79,7 @@ class VariableInfo:
     maximum: float | None = None
     above: float | None = None  # strict lower bound (exclusive)
     depends_on: tuple = field(default_factory=tuple)
+    selector: Selector | None = None  # an Enumeration's type
 
 
 class SingletrackSlave(Fmi2Slave):
@@ -110,6 +122,16 @@ class SingletrackSlave(Fmi2Slave):
                                variability=Fmi2Variability.fixed, description=description,
                                setter=lambda value: self._set_parameter(name, int(value))),
                        VariableInfo(None, minimum, maximum))
+
+    def selector_parameter(self, name, selector: Selector, start: int, description, *, offered=None):
+        """An Enumeration parameter: one of ``selector``'s items (``offered``: the values this
+        FMU implements, default all), fixed after initialisation."""
+        offered = tuple(offered if offered is not None else range(len(selector.items)))
+        setattr(self, name, int(start))
+        self._register(Integer(name, causality=Fmi2Causality.parameter,
+                               variability=Fmi2Variability.fixed, description=description,
+                               setter=lambda value: self._set_parameter(name, int(value))),
+                       VariableInfo(None, min(offered), max(offered), selector=selector))
 
     def boolean_parameter(self, name, start, description):
         """A Boolean parameter (a switch), fixed after initialisation."""
@@ -293,6 +315,10 @@ class SingletrackSlave(Fmi2Slave):
                 continue
             if isinstance(value, float) and not math.isfinite(value):
                 return f"{where} is not finite; it is the {variable.description}"
+            if info.selector is not None and not info.minimum <= value <= info.maximum:
+                offered = ", ".join(f"{v} ({info.selector.items[v][0]})"
+                                    for v in range(int(info.minimum), int(info.maximum) + 1))
+                return f"{where} is not a {info.selector.name} this FMU offers: {offered}"
             for violated, rule in ((info.above is not None and not value > info.above, f"> {info.above}"),
                                    (info.minimum is not None and value < info.minimum, f">= {info.minimum}"),
                                    (info.maximum is not None and value > info.maximum, f"<= {info.maximum}")):
@@ -319,10 +345,14 @@ class SingletrackSlave(Fmi2Slave):
 
     def to_xml(self, model_options=dict()):
         root = super().to_xml(model_options)
-        used_units = set()
+        used_units, selectors = set(), {}
         for element in root.find("ModelVariables"):
             info = self._info[element.get("name")]
             typed = element[0]
+            if info.selector is not None:
+                typed.tag = "Enumeration"
+                typed.set("declaredType", info.selector.name)
+                selectors[info.selector.name] = info.selector
             if info.unit is not None:
                 typed.set("unit", info.unit)
                 used_units.add(info.unit)
@@ -334,6 +364,8 @@ class SingletrackSlave(Fmi2Slave):
             if info.maximum is not None:
                 typed.set("max", _number(info.maximum))
         root.insert(1, _unit_definitions(sorted(used_units)))
+        if selectors:
+            root.insert(2, _type_definitions(selectors.values()))
         if self.real_time:
             annotations = Element("VendorAnnotations")
             SubElement(SubElement(annotations, "Tool", {"name": "org.singletrack"}), "RealTime")
@@ -384,6 +416,16 @@ def _unit_definitions(names):
         if name in DISPLAY_UNITS:
             display, factor = DISPLAY_UNITS[name]
             SubElement(unit, "DisplayUnit", {"name": display, "factor": _number(factor)})
+    return definitions
+
+
+def _type_definitions(selectors):
+    definitions = Element("TypeDefinitions")
+    for selector in selectors:
+        simple = SubElement(definitions, "SimpleType", {"name": selector.name, "description": selector.description})
+        enumeration = SubElement(simple, "Enumeration")
+        for value, (name, description) in enumerate(selector.items):
+            SubElement(enumeration, "Item", {"name": name, "value": str(value), "description": description})
     return definitions
 
 

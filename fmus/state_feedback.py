@@ -16,11 +16,9 @@ characteristic eq. 43; 2: DC motor with back-EMF compensation), within +-U_max.
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from .motor_inversion import declare_motor_inversion, motor_voltage
+from .motor_inversion import BACK_EMF, MEASURED, TORQUE, VOLTAGE_LAW, declare_motor_inversion, motor_voltage
 from .plumbing import SingletrackSlave
 from .robot import STALL_TORQUE
-
-TORQUE, MEASURED_CURVE, DC_MODEL = 0, 1, 2
 
 
 class StateFeedback(SingletrackSlave):
@@ -38,8 +36,8 @@ class StateFeedback(SingletrackSlave):
         self.parameter("K_alpha", 0.0, "N.m/rad", "gain on the steering angle (planar model)")
         self.parameter("tau_max", STALL_TORQUE, "N.m", f"torque limit (thesis 4.4: +-{STALL_TORQUE} N m)", above=0.0)
         self.parameter("sample_period", 0.0, "s", "0: continuous; else the sampling period", minimum=0.0)
-        self.integer_parameter("voltage_law", TORQUE, "0: torque out only, 1: voltage by eq. 43, "
-                               "2: voltage by the DC motor model", minimum=0, maximum=2)
+        self.selector_parameter("voltage_law", VOLTAGE_LAW, TORQUE, "how the torque becomes a motor voltage",
+                                offered=(TORQUE, MEASURED, BACK_EMF))
         self.integer_parameter("n_motors", 1, "motors sharing the torque", minimum=1)
         declare_motor_inversion(self)
         self.input("omega_B", 0.0, "rad/s", "lean rate")
@@ -50,7 +48,7 @@ class StateFeedback(SingletrackSlave):
         feedthrough = ("omega_B", "phi_B", "omega_W", "alpha", "phi_B_ref")
         self.output("tau", "N.m", "wheel torque command", depends_on=feedthrough,
                     getter=lambda: self._law()[0])
-        self.output("U", "V", "motor voltage for the torque (voltage_law 1 or 2)", depends_on=feedthrough,
+        self.output("U", "V", "motor voltage for the torque (voltage_law measured or back_emf)", depends_on=feedthrough,
                     getter=lambda: self._law()[1])
         self._held = None  # the sampled (tau, U) of sampled mode
         self._samples, self._time = 0, 0.0
@@ -72,5 +70,5 @@ class StateFeedback(SingletrackSlave):
                    + self.K_omega_W * self.omega_W + self.K_alpha * self.alpha)
         torque = min(max(torque, -self.tau_max), self.tau_max)
         voltage = 0.0 if self.voltage_law == TORQUE else motor_voltage(
-            self, torque / self.n_motors, self.omega_W - self.omega_B, self.voltage_law == MEASURED_CURVE)
+            self, torque / self.n_motors, self.omega_W - self.omega_B, self.voltage_law == MEASURED)
         return torque, min(max(voltage, -self.U_max), self.U_max)

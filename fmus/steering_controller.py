@@ -19,10 +19,14 @@ import math
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from .plumbing import SingletrackSlave
+from .plumbing import Selector, SingletrackSlave
 from .robot import G, GEOMETRY
 
-HEADING, CIRCLE = 0, 1
+STEERING = Selector("Steering", "what the steering follows", (
+    ("heading", "the heading heading_ref"),
+    ("circle", "the circle of centre (center_x, center_y) and radius"),
+))
+HEADING, CIRCLE = range(len(STEERING.items))
 
 
 class SteeringController(SingletrackSlave):
@@ -33,14 +37,14 @@ class SteeringController(SingletrackSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.integer_parameter("mode", HEADING, "0: follow heading_ref, 1: follow the circle", minimum=0, maximum=1)
-        self.parameter("heading_ref", 0.0, "rad", "heading to follow (mode 0)")
-        self.parameter("center_x", 0.0, "m", "circle centre, x (mode 1)")
-        self.parameter("center_y", 2.0, "m", "circle centre, y (mode 1)")
-        self.parameter("radius", 2.0, "m", "circle radius (mode 1)", above=0.0)
-        self.integer_parameter("turn", 1, "+1: counter-clockwise, -1: clockwise (mode 1)", minimum=-1, maximum=1)
+        self.selector_parameter("mode", STEERING, HEADING, "what to follow")
+        self.parameter("heading_ref", 0.0, "rad", "heading to follow (mode heading)")
+        self.parameter("center_x", 0.0, "m", "circle centre, x (mode circle)")
+        self.parameter("center_y", 2.0, "m", "circle centre, y (mode circle)")
+        self.parameter("radius", 2.0, "m", "circle radius (mode circle)", above=0.0)
+        self.integer_parameter("turn", 1, "+1: counter-clockwise, -1: clockwise (mode circle)", minimum=-1, maximum=1)
         self.parameter("bandwidth", 1.5, "1/s", "heading loop bandwidth", above=0.0)
-        self.parameter("radial_gain", 1.0, "1/s", "radial error to heading correction (mode 1)", minimum=0.0)
+        self.parameter("radial_gain", 1.0, "1/s", "radial error to heading correction (mode circle)", minimum=0.0)
         self.parameter("alpha_max", 0.5, "rad", "steering command limit", above=0.0)
         self.parameter("a", GEOMETRY["a"], "m", "wheelbase", above=0.0)
         self.parameter("g", G, "m/s2", "gravitational acceleration", above=0.0)
@@ -55,7 +59,7 @@ class SteeringController(SingletrackSlave):
                     getter=lambda: self._steering()[0])
         self.output("heading_error", "rad", "heading to follow minus heading", depends_on=everything,
                     getter=lambda: self._steering()[1])
-        self.output("radius_error", "m", "distance from the circle's centre minus its radius (mode 1)",
+        self.output("radius_error", "m", "distance from the circle's centre minus its radius (mode circle)",
                     depends_on=("x", "y"), getter=self._radius_error)
         self.output("phi_B_ref", "rad", "lean that balances the present turn", depends_on=("v", "alpha"),
                     getter=lambda: math.atan(self.v * self.v * math.tan(self.alpha) / (self.g * self.a)))

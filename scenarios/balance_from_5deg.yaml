@@ -6,15 +6,15 @@ components:
     start: {phi_B: 0.0873, held: true, tau_ext: 0, v: 0, alpha: 0, alpha_dot: 0}
   motor:
     # the DC motor with back-EMF, its current limited so that each motor stalls at 0.342 N m
-    parameters: {torque_law: 0, current_limit: true, I_max: 0.6906}
+    parameters: {torque_law: dc, current_limit: true, I_max: 0.6906}
   gyro: {fmu: GyroSensor, parameters: {seed: 3}}
   encoder: {fmu: Encoder}
   controller:
     fmu: BalanceController
     step_multiple: 10                      # 10 ms, next to the 1 ms plant
     # singletrack design --Q 0.1,10,0.001 (discrete gain at 10 ms)
-    parameters: {sample_period: 0.01, estimator: 1, phi_B_initial: 0.0873, K_omega_B: -0.6633,
-                 K_phi_B: -8.9905, K_omega_W: -0.0295, voltage_law: 0, tau_max: 0.684}
+    parameters: {sample_period: 0.01, estimator: kalman, phi_B_initial: 0.0873, K_omega_B: -0.6633,
+                 K_phi_B: -8.9905, K_omega_W: -0.0295, voltage_law: back_emf, tau_max: 0.684}
 connections:
   - body.omega_B -> gyro.omega
   - {from: motor.i, to: gyro.load, gain: 2.0}

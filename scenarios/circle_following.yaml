@@ -4,7 +4,7 @@ components:
   kinematics:
     start: {y: -0.5}
   steering:
-    parameters: {mode: 1, center_x: 0.0, center_y: 2.0, radius: 2.0, turn: 1, bandwidth: 1.5, radial_gain: 1.0}
+    parameters: {mode: circle, center_x: 0.0, center_y: 2.0, radius: 2.0, turn: 1, bandwidth: 1.5, radial_gain: 1.0}
 inputs:
   kinematics.v_cmd: {signal: constant, value: 1.5}
 experiment: {stop: 20.0, step: 0.001}

@@ -2,7 +2,7 @@ description: Motion control at 1 m/s, the commanded heading steps by 90 degrees 
 include: params/motion_loop.yaml
 components:
   steering:
-    parameters: {mode: 0, heading_ref: 0.0, bandwidth: 1.5}
+    parameters: {mode: heading, heading_ref: 0.0, bandwidth: 1.5}
 inputs:
   kinematics.v_cmd: {signal: constant, value: 1.0}
 events:

@@ -4,7 +4,7 @@ components:
   body:
     start: {held: true, tau_ext: 0.0, v: 0.0, alpha: 0.0, alpha_dot: 0.0}   # clamped upright
   motor:
-    parameters: {torque_law: 1}
+    parameters: {torque_law: dc_inductance}
 inputs:
   motor.U: {signal: step, time: 0.1, before: 0.0, after: 8.0}
 experiment: {start: 0.0, stop: 1.5, step: 0.001}

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from helpers import run
+from fmus.motor_inversion import BACK_EMF, MEASURED, MOTOR_IN_DESIGN
 from singletrack.design import models
 from singletrack.design.lqr import design
 from singletrack.design.roa import max_recoverable, recovers
@@ -39,8 +40,8 @@ def test_high_pass_estimator_integrates_the_rate(load):
 
 
 @pytest.mark.parametrize("law, expected", [
-    (0, 5.2628 * 0.05 / 0.4952),
-    (1, 48.6606 * 0.05 ** 3 + 18.6752 * 0.05),
+    (BACK_EMF, 5.2628 * 0.05 / 0.4952),
+    (MEASURED, 48.6606 * 0.05 ** 3 + 18.6752 * 0.05),
 ])
 def test_torque_becomes_voltage_through_the_motor_model(load, law, expected):
     c = controller(load, voltage_law=law, K_omega_B=0.0, K_phi_B=-1.0, K_omega_W=0.0, phi_B_initial=0.1)
@@ -107,19 +108,19 @@ def test_the_delay_aware_gain_balances_through_the_delay(load, aware):
 
 def test_at_100_ms_the_motors_belong_in_the_design(load):
     """Body and two current-limited DC motors, a 100 ms loop without delay: the torque design
-    with back-EMF compensation once a period (voltage_law 0) loses the robot, as the wheel's
-    speed changes within the period; the design with the motors in the model (voltage_law 2,
+    with back-EMF compensation once a period (voltage_law back_emf) loses the robot, as the wheel's
+    speed changes within the period; the design with the motors in the model (voltage_law motor_in_design,
     reaction-wheel-motor) balances."""
     p = models.parameters()
     torque = design(models.reaction_wheel(p), Q=[1, 100, 0.01], R=[1], sample_period=0.1)
-    _, fallen = _delayed_loop(load, torque, 0.0, law=0, motors=True)
+    _, fallen = _delayed_loop(load, torque, 0.0, law=BACK_EMF, motors=True)
     assert fallen
     motors = design(models.reaction_wheel_motor(p), Q=[1, 100, 0.01], R=[1], sample_period=0.1)
-    lean, fallen = _delayed_loop(load, motors, 0.0, law=2, motors=True)
+    lean, fallen = _delayed_loop(load, motors, 0.0, law=MOTOR_IN_DESIGN, motors=True)
     assert not fallen and np.abs(lean[-100:]).max() < 0.005
 
 
-def _delayed_loop(load, result, delay, period=0.1, lean=0.0524, duration=8.0, law=0, motors=False):
+def _delayed_loop(load, result, delay, period=0.1, lean=0.0524, duration=8.0, law=BACK_EMF, motors=False):
     """The body's lean every 1 ms, and whether the controller stopped for a fall. The command
     (the torque, or with ``motors`` the voltage of two current-limited DC motors) reaches the
     plant ``delay`` after each sample."""
@@ -147,12 +148,12 @@ def _delayed_loop(load, result, delay, period=0.1, lean=0.0524, duration=8.0, la
 
 
 def test_the_motor_law_gives_the_stall_torque_s_voltage_within_the_current_limit(load):
-    """voltage_law 2: U = R v / (n k_t); the current limit keeps v - n k_t k_e omega_rel / R
+    """voltage_law motor_in_design: U = R v / (n k_t); the current limit keeps v - n k_t k_e omega_rel / R
     within +-tau_max, the voltage within +-U_max."""
-    c = controller(load, voltage_law=2, K_omega_B=0.0, K_phi_B=-2.0, K_omega_W=0.0, phi_B_initial=0.1)
+    c = controller(load, voltage_law=MOTOR_IN_DESIGN, K_omega_B=0.0, K_phi_B=-2.0, K_omega_W=0.0, phi_B_initial=0.1)
     c.set({"gyro_counts": 595, "encoder_count": 0})
     assert c.get("tau_cmd") == pytest.approx(0.2) and c.get("U") == pytest.approx(5.2628 * 0.2 / (2 * 0.4952))
-    spinning = controller(load, voltage_law=2, K_omega_B=0.0, K_phi_B=-20.0, K_omega_W=0.0, phi_B_initial=0.1,
+    spinning = controller(load, voltage_law=MOTOR_IN_DESIGN, K_omega_B=0.0, K_phi_B=-20.0, K_omega_W=0.0, phi_B_initial=0.1,
                           hp_time_constant=1e9, sample_period=0.1)
     spinning.set({"gyro_counts": 595, "encoder_count": 0})
     spinning.step(0.1)
@@ -185,7 +186,7 @@ def test_measured_timing_replaces_the_nominal_one(load):
     """The adapter's measured sample interval and command delay drive the prediction: given the
     nominal values as inputs, a controller without an input_delay estimates what one with it
     does; the high-pass estimator integrates over the measured interval."""
-    gains = dict(K_omega_B=-1.5, K_phi_B=-21.0, K_omega_W=-0.24, K_u_previous=0.9, voltage_law=2,
+    gains = dict(K_omega_B=-1.5, K_phi_B=-21.0, K_omega_W=-0.24, K_u_previous=0.9, voltage_law=MOTOR_IN_DESIGN,
                  sample_period=0.1, estimator=1, phi_B_initial=0.05)
     nominal = controller(load, input_delay=0.084, **gains)
     measured = controller(load, input_delay=0.0, **gains)

@@ -1,5 +1,5 @@
 # The robot through nxt-python (NXTRobot: the real brick, or singletrack twin) with the Kalman
-# balance controller, its gain designed on the model with the motors (voltage_law 2). The
+# balance controller, its gain designed on the model with the motors (voltage_law motor_in_design). The
 # scenarios including this file give the gain for their link and connect the adapter's measured
 # timing to the estimator. Hold the robot still and upright for the 5 s calibration.
 components:
@@ -9,7 +9,7 @@ components:
     start: {U_drive: 0.0}
   controller:
     fmu: BalanceController
-    parameters: {estimator: 1, calibration_time: 5.0, voltage_law: 2, tau_max: 0.684, fall_limit: 0.6}
+    parameters: {estimator: kalman, calibration_time: 5.0, voltage_law: motor_in_design, tau_max: 0.684, fall_limit: 0.6}
 connections:
   - robot.gyro_counts -> controller.gyro_counts
   - robot.encoder_count -> controller.encoder_count

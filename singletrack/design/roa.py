@@ -29,17 +29,17 @@ def closed_loop(gain, saturation, tau_max=STALL_TORQUE, horizon=5.0, body=None, 
                  "start": {"phi_B": float(angle), "tau_ext": 0.0, "v": 0.0, "alpha": 0.0, "alpha_dot": 0.0}},
         "feedback": {"fmu": "StateFeedback", "parameters": {
             "K_omega_B": k[0], "K_phi_B": k[1], "K_omega_W": k[2], "tau_max": float(tau_max),
-            "voltage_law": 0, "sample_period": float(sample_period)}},
+            "voltage_law": "torque", "sample_period": float(sample_period)}},
     }
     connections = ["body.omega_B -> feedback.omega_B", "body.phi_B -> feedback.phi_B",
                    "body.omega_W -> feedback.omega_W"]
     if saturation == "torque":
         connections.append("feedback.tau -> body.tau")
     else:
-        motor = {"torque_law": 2, "speed_limit": True} if saturation == "speed" else \
-            {"torque_law": 0, "current_limit": True, "I_max": tau_max / MOTOR["k_t"]}
+        motor = {"torque_law": "measured", "speed_limit": True} if saturation == "speed" else \
+            {"torque_law": "dc", "current_limit": True, "I_max": tau_max / MOTOR["k_t"]}
         components["motor"] = {"fmu": "DCMotor", "parameters": motor}
-        components["feedback"]["parameters"]["voltage_law"] = 1 if saturation == "speed" else 2
+        components["feedback"]["parameters"]["voltage_law"] = "measured" if saturation == "speed" else "back_emf"
         connections += ["feedback.U -> motor.U", "motor.tau -> body.tau", "body.omega_rel -> motor.omega"]
     return {"name": "roa", "components": components, "connections": connections,
             "experiment": {"stop": horizon, "step": 0.001}, "algorithm": "jacobi",
