@@ -35,3 +35,19 @@ def write_scenario(folder, text, name="scenario.yaml"):
 def cosim_root():
     """The checkout's root (scenarios/ lives there)."""
     return Path(__file__).resolve().parent.parent
+
+
+def cli(*args):
+    """The ``singletrack`` command run in this process: (exit code, standard output, standard
+    error); the process's signal handlers as they were."""
+    import contextlib
+    import io
+    import signal
+    from singletrack.cli import main
+    out, err, handler = io.StringIO(), io.StringIO(), signal.getsignal(signal.SIGTERM)
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main([str(a) for a in args])
+    finally:
+        signal.signal(signal.SIGTERM, handler)
+    return code, out.getvalue(), err.getvalue()

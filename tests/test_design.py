@@ -10,7 +10,7 @@ import pytest
 import yaml
 from scipy.integrate import solve_ivp
 
-from helpers import console_script
+from helpers import cli, console_script
 from singletrack.design import linearize, models
 from singletrack.design.lqr import delayed_discretisation, design
 from cosim.errors import UserError
@@ -93,9 +93,9 @@ def test_pole_placement():
     (["--input-delay-from", "no-such-run"], "no real-time figures"),
 ])
 def test_bad_design_input(options, message):
-    result = singletrack("design", *options)
-    assert result.returncode == 1
-    assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr, result.stderr
+    code, _, error = cli("design", *options)
+    assert code == 1
+    assert len(error.strip().splitlines()) == 1 and message in error, error
 
 
 @pytest.mark.parametrize("delay", [0.0, 0.03, 0.08, 0.1])
@@ -198,6 +198,6 @@ def test_wheel_position_study_fig5(tmp_path):
     (["--gain=1,2"], "give 3 gains"),
 ])
 def test_bad_roa_input(options, message):
-    result = singletrack("roa", *options)
-    assert result.returncode == 1
-    assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr, result.stderr
+    code, _, error = cli("roa", *options)
+    assert code == 1
+    assert len(error.strip().splitlines()) == 1 and message in error, error
