@@ -83,33 +83,37 @@ def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: fl
 
 def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None = None,
             folder: Path | None = None) -> "Prepared":
-    """The scenario checked against its FMUs, each FMU read and extracted once."""
-    if isinstance(scenario, Scenario):
-        if stop_time is not None or algorithm is not None:
-            raise UserError("pass stop_time and algorithm with a scenario file or mapping, not a loaded Scenario")
-    else:
-        overrides = {}
-        if stop_time is not None:
-            overrides["stop"] = stop_time
-        if algorithm is not None:
-            if algorithm not in ALGORITHMS:
-                raise UserError(f"algorithm {algorithm}: use jacobi or gauss-seidel")
-            overrides["algorithm"] = algorithm
-        if not isinstance(scenario, dict):
+    """The scenario checked against its FMUs, each FMU read and extracted once (an ``.ssp``
+    unpacked too), into a scratch folder that :meth:`Prepared.close` removes."""
+    overrides = {}
+    if stop_time is not None:
+        overrides["stop"] = stop_time
+    if algorithm is not None:
+        if algorithm not in ALGORITHMS:
+            raise UserError(f"algorithm {algorithm}: use jacobi or gauss-seidel")
+        overrides["algorithm"] = algorithm
+    if isinstance(scenario, Scenario) and overrides:
+        raise UserError("pass stop_time and algorithm with a scenario file or mapping, not a loaded Scenario")
+    scratch = Path(tempfile.mkdtemp(prefix="cosim_"))
+    try:
+        if not isinstance(scenario, (Scenario, dict)):
             from .ssp import scenario_source  # an .ssp or .ssd package runs as a scenario
-            scenario, folder = scenario_source(scenario)
-        scenario = load_scenario(scenario, overrides, folder)
-    return Prepared(build_system(scenario))
+            scenario, folder = scenario_source(scenario, scratch / "package")
+        if not isinstance(scenario, Scenario):
+            scenario = load_scenario(scenario, overrides, folder)
+        return Prepared(build_system(scenario), scratch)
+    except BaseException:
+        shutil.rmtree(scratch, ignore_errors=True)
+        raise
 
 
 class Prepared:
     """A checked system, ready to run many times; :meth:`close` (or ``with``) removes the
     extracted FMUs."""
 
-    def __init__(self, system: System):
-        self.system = system
-        self._scratch = Path(tempfile.mkdtemp(prefix="cosim_"))
-        self.unzip_dirs = {name: extract(component.path, unzipdir=str(self._scratch / name))
+    def __init__(self, system: System, scratch: Path):
+        self.system, self._scratch = system, scratch
+        self.unzip_dirs = {name: extract(component.path, unzipdir=str(scratch / "fmus" / name))
                            for name, component in system.components.items()}
 
     def __enter__(self):
@@ -126,7 +130,7 @@ class Prepared:
         """One run, with ``set_values`` (``"component.variable"`` or (component, variable) to
         value) over the scenario's start values; the rest as :func:`run`."""
         system = self.system
-        values = {tuple(k.split(".", 1)) if isinstance(k, str) else tuple(k): v for k, v in (set_values or {}).items()}
+        values = {_variable_key(key): value for key, value in (set_values or {}).items()}
         start_values = start_values_with(system, values)
         folder = _result_folder(out_dir)
         recorder = _recorder(system, folder)
@@ -162,7 +166,7 @@ class Prepared:
             wall = time.perf_counter() - started
         drawn = report.plots(system, history, execution.record_keys, folder) if history else []
         summary = report.summary(system, execution, wall=wall, loop_seconds=loop_seconds, rows=recorder.rows,
-                                 error=error, completed=completed, plots=drawn, hardware=hardware,
+                                 rows_written=folder is not None, error=error, completed=completed, plots=drawn, hardware=hardware,
                                  set_values=values)
         if folder:
             write_summary(folder / "summary.json", summary)
@@ -172,6 +176,14 @@ class Prepared:
             where = f" in {folder}" if folder else " in the error's results"
             raise RunError(f"{error} ({kept}{where})", results) from None
         return results
+
+
+def _variable_key(key) -> tuple:
+    """``"component.variable"`` or (component, variable) as the tuple."""
+    parts = key.split(".", 1) if isinstance(key, str) else list(key)
+    if len(parts) != 2 or not all(parts):
+        raise UserError(f"set_values: {key!r} must name a variable as 'component.variable'")
+    return tuple(parts)
 
 
 def _recorder(system: System, folder: Path | None):
@@ -209,5 +221,3 @@ def _restore_signals(previous):
     for sig, handler in (previous or {}).items():
         signal.signal(sig, handler)
 
-
-__all__ = ["run", "prepare", "Prepared", "Results", "RunError", "ScenarioError"]

@@ -70,11 +70,15 @@ class Execution:
     def step(self, step_finished=None) -> bool:
         """Macro step ``step_index``: the communication point at its time t, then the step from
         it (the last communication point has no step after it). ``step_finished(t, execution)``,
-        called once the point is resolved and recorded, ends the run there, before the step, by
-        returning False (as fmpy's; :meth:`latest` reads the point's values). Returns False then."""
+        called once a point before the last is resolved and recorded, ends the run there,
+        before the step, by returning False (fmpy's callback, called at the point a step
+        starts from rather than after the step; :meth:`latest` reads the point's values).
+        Returns False then."""
         if self.interrupted.is_set():
             raise Interrupted
         k, t, total, algorithm = self.step_index, self.time, self.scenario.steps, self.algorithm
+        if k > total:
+            raise RuntimeError(f"the run is at its stop time {self.scenario.stop:g} s already")
         if self.timer:
             self.timer.wait(k)
         active, unchanged = algorithm.active(k), self._unchanged
@@ -85,7 +89,7 @@ class Execution:
         algorithm.communicate(t, active, unchanged)
         if k % self.scenario.decimation == 0 or k == total:
             self._record(t)
-        if step_finished is not None and not step_finished(t, self):
+        if step_finished is not None and k < total and not step_finished(t, self):
             return False
         if k < total:
             algorithm.step(k, t, active, total)
@@ -101,8 +105,8 @@ class Execution:
             slave.close()
 
     def latest(self, component: str, variable: str):
-        """An output (or recorded variable) as read at the last communication point (after
-        a Gauss-Seidel step: an output without feedthrough as the step left it)."""
+        """A connected or recorded output as read at the last communication point (after a
+        Gauss-Seidel step: an output without feedthrough as the step left it)."""
         return self.algorithm.cache[(component, variable)]
 
     def value(self, component: str, variable: str):

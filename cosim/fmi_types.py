@@ -24,20 +24,23 @@ TYPES = {
 NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")  # what can be connected and recorded
 
 
-def typed(variable, value):
-    """``value`` as ``variable``'s type; text (a command line's) is parsed. Raises
+def typed(variable, value, text: bool = False):
+    """``value`` as ``variable``'s type: an Enumeration also by its item's name, a whole float
+    as an Integer; with ``text`` (a command line's values) text is parsed as the type. Raises
     ValueError with a message that names the variable and the expected kind of value."""
     kind = variable.type
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):  # a numpy scalar
+    if getattr(value, "ndim", None) == 0:  # a numpy scalar
         value = value.item()
     if isinstance(value, str) and kind == "Enumeration":
-        value = _enumeration_item(variable, value.strip())
-    elif isinstance(value, str) and kind != "String":
+        value = _enumeration_item(variable, value.strip(), text)
+    elif isinstance(value, str) and kind != "String" and text:
         value = _parse(kind, value.strip())
     if kind == "Real" and isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
+    if kind == "Integer" and isinstance(value, float) and value.is_integer():
+        return int(value)
     if kind in ("Integer", "Enumeration") and isinstance(value, int) and not isinstance(value, bool):
-        return value
+        return _checked_item(variable, value) if kind == "Enumeration" else value
     if kind == "Boolean" and isinstance(value, bool):
         return value
     if kind == "String" and isinstance(value, str):
@@ -45,16 +48,32 @@ def typed(variable, value):
     raise ValueError(f"{value!r} is not {'an' if kind[0] in 'EI' else 'a'} {kind} value for {variable.name}")
 
 
-def _enumeration_item(variable, text):
-    """An Enumeration's value by its item's name (or its number as text)."""
+def _items(variable) -> dict:
+    """An Enumeration's items that the variable admits (its min and max), name -> value."""
     declared = getattr(variable, "declaredType", None)
-    items = {item.name: int(item.value) for item in getattr(declared, "items", None) or []}
-    if text in items:
-        return items[text]
-    value = _parse("Enumeration", text)
+    low = int(float(variable.min)) if getattr(variable, "min", None) is not None else -2 ** 31
+    high = int(float(variable.max)) if getattr(variable, "max", None) is not None else 2 ** 31
+    return {item.name: int(item.value) for item in getattr(declared, "items", None) or []
+            if low <= int(item.value) <= high}
+
+
+def _enumeration_item(variable, name, text):
+    """An Enumeration's value by its item's name (or, with ``text``, its number as text)."""
+    items = _items(variable)
+    if name in items:
+        return items[name]
+    value = _parse("Enumeration", name) if text else name
     if isinstance(value, str) and items:
-        raise ValueError(f"'{text}' is not an item of {declared.name} for {variable.name}: use one of "
-                         f"{', '.join(items)}")
+        raise ValueError(f"'{name}' is not an item of {variable.declaredType.name} for {variable.name}: "
+                         f"use one of {', '.join(items)}")
+    return value
+
+
+def _checked_item(variable, value: int) -> int:
+    items = _items(variable)
+    if items and value not in items.values():
+        raise ValueError(f"{value} is not an item of {variable.declaredType.name} for {variable.name}: use one "
+                         f"of {', '.join(f'{v} ({n})' for n, v in items.items())}")
     return value
 
 

@@ -6,8 +6,8 @@ from pathlib import Path
 from .system import System
 
 
-def summary(system: System, execution, *, wall: float, loop_seconds: float, rows: int, error, completed: bool,
-            plots: list, hardware, set_values: dict) -> dict:
+def summary(system: System, execution, *, wall: float, loop_seconds: float, rows: int, rows_written: bool,
+            error, completed: bool, plots: list, hardware, set_values: dict) -> dict:
     """The run's summary: status (completed, stopped by its step_finished, or failed), timing,
     versions, and the scenario as it was run."""
     import fmpy
@@ -38,7 +38,7 @@ def summary(system: System, execution, *, wall: float, loop_seconds: float, rows
         "set_values": {f"{c}.{v}": value for (c, v), value in set_values.items()},
         "warnings": system.warnings,
         "real_time": real_time,
-        "files": {"csv": "result.csv", "plots": [p.name for p in plots]},
+        "files": {"csv": "result.csv" if rows_written else None, "plots": [p.name for p in plots]},
         "versions": {"singletrack": _version(), "fmpy": fmpy.__version__,
                      "pythonfmu": pythonfmu.__version__, "numpy": np.__version__,
                      "python": platform.python_version()},

@@ -5,6 +5,7 @@ The master has no FMUs of its own. An application offers named FMUs through a
 ``cosim.fmu_resolvers`` (singletrack's FMUs come that way, built on first use).
 """
 
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from importlib.metadata import entry_points
@@ -37,7 +38,12 @@ def resolvers() -> list:
     """The registered resolvers, then those of the installed entry points."""
     global _discovered
     if _discovered is None:
-        _discovered = [point.load() for point in entry_points(group=ENTRY_POINT_GROUP)]
+        _discovered = []
+        for point in entry_points(group=ENTRY_POINT_GROUP):
+            try:
+                _discovered.append(point.load())
+            except Exception as error:  # noqa: BLE001 (a broken plug-in must not break the master)
+                warnings.warn(f"FMU resolver {point.name} ({point.value}) cannot be loaded: {error}")
     return _registered + _discovered
 
 
@@ -46,7 +52,9 @@ def known_names() -> list:
 
 
 def resolve(fmu: str, folder: Path) -> Path:
-    """The .fmu file ``fmu`` names: a resolver's FMU, or a path relative to ``folder``."""
+    """The .fmu file ``fmu`` names: a path relative to ``folder``, or a resolver's FMU."""
+    if fmu.endswith(".fmu") and (folder / fmu).is_file():
+        return (folder / fmu).resolve()
     for resolver in resolvers():
         if fmu in resolver.names:
             return resolver.path(fmu)

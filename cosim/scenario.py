@@ -131,20 +131,20 @@ def _with_includes(document, folder: Path, path: Path | None, seen=()):
     return merge(merged, document)
 
 
-def as_document(value, key: str = ""):
+def as_document(value):
     """A mapping given in Python as the trees a file is read into (no file, no lines);
-    numpy scalars become Python numbers, tuples lists."""
+    numpy arrays and scalars become lists and Python numbers, tuples lists."""
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):  # numpy
+        value = value.tolist()
     if isinstance(value, dict):
         tree = Mapping(file=None, line=None)
         for name, item in value.items():
-            tree[name] = as_document(item, f"{key}.{name}" if key else str(name))
+            tree[name] = as_document(item)
         return tree
     if isinstance(value, (list, tuple)):
-        return Sequence([as_document(item, f"{key}[{i}]") for i, item in enumerate(value)], file=None, line=None)
+        return Sequence([as_document(item) for item in value], file=None, line=None)
     if isinstance(value, Path):
         return str(value)
-    if hasattr(value, "item") and not isinstance(value, (str, bytes)):  # a numpy scalar
-        return value.item()
     return value
 
 

@@ -12,6 +12,7 @@ annotation of type ``org.singletrack.scenario`` that other tools ignore.
 """
 
 import hashlib
+import re
 import shutil
 import zipfile
 from pathlib import Path
@@ -148,7 +149,12 @@ def import_ssp(path: Path, folder: Path | None = None) -> dict:
         shutil.rmtree(folder, ignore_errors=True)
         archive.extractall(folder)
     _check_schema(folder / "SystemStructure.ssd", path)
-    return _scenario_from_ssd(folder / "SystemStructure.ssd", folder, path.stem)
+    return _scenario_from_ssd(folder / "SystemStructure.ssd", folder, _name(path))
+
+
+def _name(path: Path) -> str:
+    """A scenario name from a package's file name (the schema's characters only)."""
+    return re.sub(r"[^A-Za-z0-9_.-]", "_", path.stem) or "package"
 
 
 def unpacked_folder(path: Path) -> Path:
@@ -231,15 +237,15 @@ def _apply_parameters(ssv: Path, components: dict, owner: str | None = None):
         components[component].setdefault(section, {})[variable] = value
 
 
-def scenario_source(path) -> tuple:
+def scenario_source(path, unpack_to: Path) -> tuple:
     """What to load for ``path`` and the folder its relative paths start from: the path itself
-    (None: its own folder), or an SSP package's system as a mapping and the package's folder."""
+    (None: its own folder), or an SSP package's system as a mapping and the folder it is
+    unpacked to (an ``.ssp`` into ``unpack_to``, an ``.ssd`` where it lies)."""
     path = Path(path)
     if path.suffix == ".ssp":
-        folder = unpacked_folder(path)
-        return import_ssp(path, folder), folder
+        return import_ssp(path, unpack_to), unpack_to
     if path.suffix == ".ssd":
         if not path.is_file():
             raise ScenarioError(f"{path}: no such file")
-        return _scenario_from_ssd(path, path.parent, path.stem), path.parent
+        return _scenario_from_ssd(path, path.parent, _name(path)), path.parent
     return path, None

@@ -110,7 +110,7 @@ def start_values_with(system: System, values: dict) -> dict:
         if variable.causality not in ("parameter", "input") and variable.initial not in ("exact", "approx"):
             raise ScenarioError(f"{where}: {variable_name} has no settable start value "
                                 f"(causality {variable.causality}, initial {variable.initial})")
-        start_values[name][variable_name] = _typed(variable, value, where)
+        start_values[name][variable_name] = _typed(variable, value, where, text=True)
     return start_values
 
 
@@ -173,9 +173,9 @@ def _variable(component, name, where):
     return component.variables[name]
 
 
-def _typed(variable, value, where):
+def _typed(variable, value, where, text=False):
     try:
-        return typed(variable, value)
+        return typed(variable, value, text)
     except ValueError as error:
         raise ScenarioError(f"{where}: {error}") from None
 

@@ -98,7 +98,8 @@ def build_fmu(name: str, out_dir: Path, force: bool = False) -> Path:
         staging = Path(staging)
         entry = _stage_sources(name, staging, wanted)
         built = _run_pythonfmu(entry, staging, _can_roll_back(name))
-        partial = out_dir / f".{name}.fmu.partial"
+        handle, partial = tempfile.mkstemp(prefix=f".{name}.", suffix=".fmu.partial", dir=out_dir)
+        os.close(handle)  # a name of its own: processes building the same FMU never share the file
         shutil.copyfile(built, partial)
         os.replace(partial, target)
     return target

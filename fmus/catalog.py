@@ -28,8 +28,8 @@ def _row(v) -> VariableRow:
     start = "" if v.start is None else str(v.start)
     if v.type != "Enumeration" or v.declaredType is None:
         return VariableRow(v.name, v.causality, v.variability, v.type, v.unit or "", start, v.description or "")
-    low = int(v.min) if v.min is not None else -2 ** 31
-    high = int(v.max) if v.max is not None else 2 ** 31
+    low = int(float(v.min)) if v.min is not None else -2 ** 31
+    high = int(float(v.max)) if v.max is not None else 2 ** 31
     items = {int(item.value): item.name for item in v.declaredType.items if low <= int(item.value) <= high}
     listing = ", ".join(f"{value} {name}" for value, name in items.items())
     return VariableRow(v.name, v.causality, v.variability, v.declaredType.name, "",

@@ -77,7 +77,7 @@ class DCMotor(SingletrackSlave):
                     getter=lambda: self._torque()[1])
         self.output("U_applied", "V", "voltage at the motor terminals after saturation",
                     depends_on=("U",), getter=self._applied_voltage)
-        self._current = 0.0  # winding current with inductance (torque_law 1); zero: switched off
+        self._current = 0.0  # winding current with inductance (torque_law dc_inductance); zero: switched off
 
     def advance(self, time, step):
         if self.torque_law != DC_WITH_INDUCTANCE:

@@ -1,4 +1,4 @@
-"""Planar kinematics of the single-track robot: thesis 2.4, eq. 35 with erratum 7.
+"""Planar kinematics of the single-track robot: thesis 2.4, eq. 35 with erratum 7 (docs/thesis-errata.md).
 
     x' = v cos(theta),  y' = v sin(theta),  theta' = (v / a) tan(alpha)
 

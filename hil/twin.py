@@ -23,6 +23,7 @@ import random
 from pathlib import Path
 import socket
 import struct
+import sys
 import threading
 import time
 from dataclasses import dataclass
@@ -30,12 +31,15 @@ from dataclasses import dataclass
 from cosim.execution import Execution
 from cosim.scenario import load_scenario
 from cosim.system import build_system
+from fmus.build import fmu_path
+from fmus.robot import MOTOR, STALL_TORQUE, WHEEL_MOTORS
 
 from .protocol import (BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, DEVICE_INFO, GET_INPUT_VALUES, GET_OUTPUT_STATE,
                        INSANE_PACKET, KEEP_ALIVE, LINK_TYPE, MAX_POWER, PLAY_TONE, RESET_POSITION, SET_INPUT_MODE,
                        SET_OUTPUT_STATE, UNKNOWN_OPCODE, UNPLUGGED_COUNTS, VERSIONS, split_telegrams, volts_for)
 
 STEP = 1e-3  # s, the plant's step
+I_MAX = STALL_TORQUE / MOTOR["k_t"]  # A, the current of one motor's stall torque
 HISTORY_EVERY = 10  # plant steps between two entries of the true lean's history
 
 
@@ -75,6 +79,7 @@ class Plant:
         self.tacho_zero = {0: 0, 1: 0, 2: 0}
         self.release_time = None  # plant time of the release: set at the client's first request
         self.current = 0.0
+        self.failure = None  # why the plant stopped, if it did: the link then goes dead
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="twin-plant", daemon=True)
 
@@ -102,13 +107,17 @@ class Plant:
 
     def _run(self):
         started = time.perf_counter()
-        while not self._stop.is_set():
-            behind = (time.perf_counter() - started) - self.time
-            if behind < STEP:
-                time.sleep(STEP - behind)
-                continue
-            with self.lock:
-                self._step()
+        try:
+            while not self._stop.is_set():
+                behind = (time.perf_counter() - started) - self.time
+                if behind < STEP:
+                    time.sleep(STEP - behind)
+                    continue
+                with self.lock:
+                    self._step()
+        except Exception as error:  # noqa: BLE001 (the brick goes silent, as a crashed one does)
+            self.failure = str(error)
+            print(f"singletrack twin: the plant stopped at t={self.time:g} s: {error}", file=sys.stderr)
 
     def _step(self):
         """The brick's part of a plant step (watchdog, stand, motor voltage, current drawn),
@@ -134,16 +143,17 @@ def _plant_scenario(settings: TwinSettings) -> dict:
     return {
         "name": "twin",
         "components": {
-            "motor": {"fmu": "DCMotor", "parameters": {"n_motors": 2, "current_limit": True, "I_max": 0.6906}},
-            "body": {"fmu": "ReactionWheelBody", "start": {
+            "motor": {"fmu": str(fmu_path("DCMotor")), "parameters": {
+                "n_motors": WHEEL_MOTORS, "current_limit": True, "I_max": I_MAX}},
+            "body": {"fmu": str(fmu_path("ReactionWheelBody")), "start": {
                 "phi_B": settings.phi0, "held": settings.release_at is None or settings.release_at > 0}},
-            "gyro": {"fmu": "GyroSensor", "parameters": {
+            "gyro": {"fmu": str(fmu_path("GyroSensor")), "parameters": {
                 "offset": settings.gyro_offset, "noise_std": settings.gyro_noise,
                 "bias_random_walk": settings.gyro_drift, "seed": settings.seed}},
-            "encoder": {"fmu": "Encoder"}},
+            "encoder": {"fmu": str(fmu_path("Encoder"))}},
         "connections": ["body.omega_rel -> motor.omega", "motor.tau -> body.tau", "body.omega_B -> gyro.omega",
                         "body.phi_rel -> encoder.phi"],
-        "experiment": {"stop": 1e7 * STEP, "step": STEP},
+        "experiment": {"stop": 1e9 * STEP, "step": STEP},  # 11 days of plant time
         "algorithm": "jacobi",
         "record": {"variables": ["body.phi_B", "body.on_ground"], "decimation": HISTORY_EVERY},
     }
@@ -209,7 +219,7 @@ class Twin:
                     if self.settings.release_at is not None:
                         with self.plant.lock:
                             self.plant.release_time = self.plant.time + self.settings.release_at
-                if self.settings.drop_at is not None and \
+                if self.plant.failure or self.settings.drop_at is not None and \
                         time.perf_counter() - self._connected_at >= self.settings.drop_at:
                     return  # the link is gone: no answer, the connection closes
                 if request == bytes((LINK_TYPE,)):

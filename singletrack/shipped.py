@@ -12,10 +12,14 @@ def shipped_folder() -> Path:
 
 
 def scenario_argument(text) -> Path:
-    """A scenario named on the command line: a path, or a shipped scenario's name
-    (``open_loop_fall`` or ``open_loop_fall.yaml``) when no such file is here."""
+    """A scenario named on the command line: a path; else a shipped scenario, by its name
+    (``open_loop_fall`` or ``open_loop_fall.yaml``) or its path in the source tree
+    (``scenarios/open_loop_fall.yaml``, as the README writes them)."""
     path = Path(text)
-    if path.exists() or path.parent != Path("."):
+    if path.exists():
         return path
-    shipped = shipped_folder() / (path.name if path.suffix else f"{path.name}.yaml")
+    inside = path.relative_to("scenarios") if path.parts[:1] == ("scenarios",) else path
+    if inside.parent == Path(".") and not inside.suffix:
+        inside = inside.with_suffix(".yaml")
+    shipped = shipped_folder() / inside
     return shipped if shipped.is_file() else path

@@ -42,7 +42,7 @@ def parse_assignments(fmu: Path, assignments: list[str]) -> dict:
             hint = f"did you mean {', '.join(close)}?" if close else f"see `singletrack fmus {fmu.stem}`"
             raise UserError(f"--set {assignment}: {fmu.name} has no variable '{name}'; {hint}")
         try:
-            values[name] = typed(variables[name], text)
+            values[name] = typed(variables[name], text, text=True)
         except ValueError as error:
             raise UserError(f"--set {assignment}: {error}") from None
     return values

@@ -168,7 +168,7 @@ def test_the_motor_law_gives_the_stall_torque_s_voltage_within_the_current_limit
 
 @pytest.mark.parametrize("period, delay", [(0.1, 0.0), (0.1, 0.084), (0.1, 0.1), (0.05, 0.037)])
 def test_the_filter_s_hold_is_scipy_s(period, delay):
-    """The FMU's own (pure Python) delayed hold against cosim.design's, which uses scipy's expm."""
+    """The FMU's own (pure Python) delayed hold against singletrack.design's, which uses scipy's expm."""
     from singletrack.design.lqr import delayed_discretisation
     from fmus.balance_controller import delayed_hold
     system = models.reaction_wheel_motor(models.parameters())

@@ -1,4 +1,4 @@
-"""The simulated brick against the real nxt-python client over its socket backend."""
+"""The simulated brick against the real nxt-python client over its socket backend, on the wall clock."""
 
 import struct
 import subprocess
@@ -12,6 +12,8 @@ import pytest
 
 from helpers import console_script
 from hil.twin import Twin, TwinSettings
+
+pytestmark = pytest.mark.realtime
 
 
 @pytest.fixture

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+import cosim
 from cosim.errors import UserError
 from cosim.scenario import load_scenario
 from . import models
@@ -157,7 +158,7 @@ def _poles(values):
 
 def run_roa(args) -> int:
     """``singletrack roa``: the maximal recoverable lean per saturation model."""
-    from .roa import SATURATIONS, max_recoverable
+    from .roa import SATURATIONS, closed_loop, max_recoverable
     if args.saturation and args.saturation not in SATURATIONS:
         raise UserError(f"--saturation {args.saturation}: use one of {', '.join(SATURATIONS)}")
     if args.thesis or not args.gain:
@@ -169,6 +170,8 @@ def run_roa(args) -> int:
     _, body = body_parameters(args.model)
     saturations = [args.saturation] if args.saturation else list(SATURATIONS)
     search = partial(max_recoverable, gain, tolerance=args.tolerance, tau_max=args.tau_max, body=body)
+    for saturation in saturations:  # the FMUs built here, once, before the workers need them
+        cosim.prepare(closed_loop(gain, saturation, tau_max=args.tau_max, body=body)).close()
     angles = _on_every_core(search, saturations)
     results = [{"max_angle_rad": angle, "max_angle_deg": float(np.degrees(angle)), "saturation": saturation,
                 "gain": [float(k) for k in gain], "tau_max": args.tau_max}

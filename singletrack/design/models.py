@@ -45,7 +45,7 @@ def reaction_wheel_motor(p: dict) -> control.StateSpace:
     """Eq. 19 driven through the DC motors (eq. 1 without inductance): the torque is
     v - c omega_rel with c = n k_t k_e / R, the input v = n k_t U / R the stall torque of the
     voltage U. For loops too slow to compensate the back-EMF once a period (BalanceController
-    voltage_law 2)."""
+    voltage_law motor_in_design)."""
     system = reaction_wheel(p)
     damping = p["n_motors"] * p["k_t"] * p["k_e"] / p["R"]
     A = system.A - system.B @ (damping * np.array([[-1.0, 0.0, 1.0]]))

@@ -16,28 +16,54 @@ def variable(kind, name="c.v"):
 
 @pytest.mark.parametrize("kind, value, expected", [
     ("Real", "1.5", 1.5), ("Real", " -2e-3 ", -0.002), ("Real", "3", 3.0), ("Real", 3, 3.0), ("Real", 0.25, 0.25),
-    ("Integer", "42", 42), ("Integer", " -7 ", -7), ("Integer", 5, 5),
+    ("Integer", "42", 42), ("Integer", " -7 ", -7), ("Integer", 5, 5), ("Integer", 2.0, 2),
     ("Enumeration", "2", 2), ("Enumeration", 3, 3),
     ("Boolean", "true", True), ("Boolean", "FALSE", False), ("Boolean", "1", True), ("Boolean", "0", False),
     ("Boolean", True, True),
     ("String", " text ", " text "),
 ])
-def test_values_and_text_become_the_variables_type(kind, value, expected):
-    result = typed(variable(kind), value)
+def test_values_and_command_line_text_become_the_variables_type(kind, value, expected):
+    result = typed(variable(kind), value, text=True)
     assert result == expected and type(result) is type(expected)
+
+
+@pytest.mark.parametrize("kind, value", [("Real", "1.5"), ("Integer", "42"), ("Boolean", "true")])
+def test_a_scenario_s_text_is_not_a_number(kind, value):
+    """A quoted number in a scenario file is a mistake the file should show, not a value."""
+    with pytest.raises(ValueError, match=f"is not an? {kind} value"):
+        typed(variable(kind), value)
 
 
 @pytest.mark.parametrize("kind, value, article", [
     ("Real", True, "a"), ("Real", "abc", "a"), ("Real", None, "a"), ("Real", [1.0], "a"),
-    ("Integer", 2.0, "an"), ("Integer", "2.5", "an"), ("Integer", "1e3", "an"), ("Integer", False, "an"),
+    ("Integer", 2.5, "an"), ("Integer", "2.5", "an"), ("Integer", "1e3", "an"), ("Integer", False, "an"),
     ("Enumeration", 1.0, "an"),
     ("Boolean", 1, "a"), ("Boolean", "yes", "a"), ("Boolean", 0.0, "a"),
     ("String", 5, "a"),
 ])
 def test_wrong_kinds_are_refused_naming_the_variable(kind, value, article):
     with pytest.raises(ValueError) as caught:
-        typed(variable(kind, "body.phi_B"), value)
+        typed(variable(kind, "body.phi_B"), value, text=True)
     assert str(caught.value).endswith(f"is not {article} {kind} value for body.phi_B")
+
+
+def enumeration(minimum=None, maximum=None):
+    items = [SimpleNamespace(name=n, value=str(v)) for v, n in enumerate(("torque", "measured", "back_emf"))]
+    return SimpleNamespace(type="Enumeration", name="c.law", min=minimum, max=maximum,
+                           declaredType=SimpleNamespace(name="VoltageLaw", items=items))
+
+
+def test_an_enumeration_by_item_name_within_what_the_variable_admits():
+    assert typed(enumeration(), "back_emf") == 2 and typed(enumeration(), 1) == 1
+    assert typed(enumeration(), "2", text=True) == 2
+    with pytest.raises(ValueError, match="'kalman' is not an item of VoltageLaw for c.law: use one of "
+                                         "torque, measured, back_emf"):
+        typed(enumeration(), "kalman")
+    with pytest.raises(ValueError, match=r"0 is not an item of VoltageLaw for c.law: use one of 1 \(measured\), "
+                                         r"2 \(back_emf\)"):
+        typed(enumeration(minimum="1", maximum="2"), 0)
+    with pytest.raises(ValueError, match="'torque' is not an item"):
+        typed(enumeration(minimum="1"), "torque")
 
 
 def test_the_type_table():
@@ -55,13 +81,14 @@ def only_these_resolvers(monkeypatch):
     monkeypatch.setattr(cosim.resolver, "_discovered", [])
 
 
-def test_a_registered_resolver_wins_over_a_file_of_that_name(tmp_path, only_these_resolvers):
+def test_an_existing_fmu_file_wins_over_a_resolver_s_name(tmp_path, only_these_resolvers):
+    """A path says exactly which file; no resolver is asked (a broken one cannot get in the way)."""
     (tmp_path / "x.fmu").write_bytes(b"")
     offered = tmp_path / "elsewhere" / "offered.fmu"
     asked = []
-    register(Resolver(("x.fmu", "Other"), lambda name: asked.append(name) or offered))
-    assert resolve("x.fmu", tmp_path) == offered
-    assert asked == ["x.fmu"]
+    register(Resolver(("x.fmu", "y.fmu"), lambda name: asked.append(name) or offered))
+    assert resolve("x.fmu", tmp_path) == (tmp_path / "x.fmu").resolve() and asked == []
+    assert resolve("y.fmu", tmp_path) == offered and asked == ["y.fmu"], "no such file: the resolver's"
 
 
 def test_the_first_registered_resolver_wins(tmp_path, only_these_resolvers):
