@@ -21,6 +21,7 @@ class RealTimeTimer:
         self.step_size, self.start_time, self.overrun = step_size, start_time, overrun
         self.missed_deadlines = 0
         self.skipped_slots = 0
+        self.waited = 0.0  # s spent waiting for a step's moment
         self.wall_start = None  # wall time of step 0 in the (possibly moved) schedule
 
     def wait(self, k: int):
@@ -41,7 +42,9 @@ class RealTimeTimer:
                 self.wall_start += slots * step
                 lateness -= slots * step
         if lateness < 0:
+            self.waited -= lateness
             time.sleep(-lateness)
 
     def figures(self) -> dict:
-        return {"missed_deadlines": self.missed_deadlines, "skipped_slots": self.skipped_slots}
+        return {"missed_deadlines": self.missed_deadlines, "skipped_slots": self.skipped_slots,
+                "waited_s": self.waited}

@@ -203,8 +203,9 @@ def test_the_overrun_policy_when_the_link_is_slower_than_the_step(watched, tmp_p
     figures, loop = summary["real_time"], summary["step_loop_time_s"]
     steps = figures["components"]["robot"]["step_time_median_ms"] / 1000.0
     assert steps > 0.07 and figures["missed_deadlines"] > 30
-    if policy == "warn":  # late steps back to back: the loop spends its time in them, none waiting for a slot
-        assert figures["skipped_slots"] == 0 and summary["master_time_s"] < 0.05 * loop
+    if policy == "warn":  # late steps back to back: the loop waits for no slot (what the timer did, not
+        # the scheduler: the loop's other time grows with the machine's load)
+        assert figures["skipped_slots"] == 0 and figures["waited_s"] < 0.01 * loop
     else:  # each step waits for the next free slot: a regular 100 ms period, one slot given up per step
         assert 30 <= figures["skipped_slots"] <= 50
         assert loop == pytest.approx((40 + figures["skipped_slots"]) * 0.05, rel=0.1)
