@@ -24,7 +24,7 @@ from .algorithm import AlgorithmError
 from .errors import UserError
 from .execution import Execution, Interrupted
 from .observers import CsvRecorder, HardwareFigures, MemoryRecorder, Progress, ThinnedHistory, write_summary
-from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario
+from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario  # noqa: F401 (ScenarioError: cosim.ScenarioError)
 from .slave import FmuError
 from .system import System, build_system, start_values_with
 from .timer import DeadlineError
