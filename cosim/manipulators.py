@@ -2,6 +2,8 @@
 connections, applied at the start of a macro step: scheduled events, and signals driving
 unconnected inputs."""
 
+_NOTHING = frozenset()  # what a manipulator touched when it changed no output
+
 
 class Events:
     """The scenario's events: at their time, inputs and tunable parameters get new values."""
@@ -15,6 +17,8 @@ class Events:
 
     def apply(self, t: float, active: set) -> set:
         """Apply the events due at ``t``; returns the components they touched."""
+        if not self.pending or self.pending[0][0] > t + self.slack:  # most steps: none due
+            return _NOTHING
         touched = set()
         while self.pending and self.pending[0][0] <= t + self.slack:
             _, values = self.pending.pop(0)
@@ -42,6 +46,3 @@ class Signals:
             if component in active:
                 write([signal(t) for signal in signals])
         return _NOTHING  # inputs only: outputs without feedthrough stay as they were
-
-
-_NOTHING = frozenset()
