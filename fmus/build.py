@@ -3,8 +3,10 @@
 Every FMU gets its own Python names so that FMUs sharing one interpreter never
 collide: the entry script ``singletrack_<name>.py`` and the package
 ``singletrack_<name>_model`` that holds the physics module and copies of the shared
-modules (the plumbing, the motor inversion). A hash of those sources (and of pythonfmu's version) is stored inside the
-FMU as ``resources/singletrack_source.sha256``; an FMU whose hash matches is reused.
+modules (the plumbing, the motor inversion). The archive is written compressed, with
+pythonfmu's Linux binary repaired (:mod:`fmus.binary`). A hash of the sources (and of
+pythonfmu's version and the repair) is stored inside the FMU as
+``resources/singletrack_source.sha256``; an FMU whose hash matches is reused.
 """
 
 import hashlib
@@ -19,7 +21,7 @@ from pathlib import Path
 import pythonfmu
 from pythonfmu.builder import FmuBuilder
 
-from . import FMU_EXTRA_MODULES, FMU_MODULES
+from . import FMU_EXTRA_MODULES, FMU_MODULES, binary
 
 SOURCE_DIR = Path(__file__).resolve().parent
 SHARED_MODULES = ("plumbing.py", "motor_inversion.py", "robot.py")  # bundled into every FMU
@@ -54,6 +56,7 @@ def source_hash(name: str) -> str:
     """Hash of everything an FMU is built from."""
     digest = hashlib.sha256(pythonfmu.__version__.encode())
     digest.update(ENTRY_SCRIPT.encode())
+    digest.update(Path(binary.__file__).read_bytes())
     for path in _bundled(name) + [source_file(name)]:
         digest.update(path.read_bytes())
     return digest.hexdigest()
@@ -100,9 +103,24 @@ def build_fmu(name: str, out_dir: Path, force: bool = False) -> Path:
         built = _run_pythonfmu(entry, staging, _can_roll_back(name))
         handle, partial = tempfile.mkstemp(prefix=f".{name}.", suffix=".fmu.partial", dir=out_dir)
         os.close(handle)  # a name of its own: processes building the same FMU never share the file
-        shutil.copyfile(built, partial)
+        _write_repaired(built, partial)
+        os.chmod(partial, 0o644)  # mkstemp's 0600 would keep the FMU from anyone else
         os.replace(partial, target)
     return target
+
+
+def _write_repaired(built: Path, target: str) -> None:
+    """Copy pythonfmu's archive to ``target``, compressed, its Linux binary repaired (fmus.binary)."""
+    with zipfile.ZipFile(built) as source, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as archive:
+        for entry in source.infolist():
+            data = source.read(entry)
+            if entry.filename.startswith("binaries/linux64/"):
+                try:
+                    data = binary.repaired(data)
+                except binary.BinaryError as error:
+                    raise BuildError(f"cannot repair {entry.filename} from pythonfmu {pythonfmu.__version__}: "
+                                     f"{error}; install pythonfmu 0.7.0") from None
+            archive.writestr(entry, data, zipfile.ZIP_DEFLATED)
 
 
 def _can_roll_back(name: str) -> bool:

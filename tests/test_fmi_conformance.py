@@ -1,8 +1,14 @@
 """Every FMU validates clean in fmpy and fmutool, declares units, descriptions and output
 dependencies, runs standalone with `fmpy simulate`, and loads many times in one process."""
 
+import os
+import re
 import subprocess
+import sys
+import zipfile
+from pathlib import Path
 
+import pythonfmu
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
@@ -158,3 +164,43 @@ def test_an_error_inside_the_fmu_does_not_crash_the_process(fmu_dir):
     with FmuSlave(fmu_dir / "PlanarKinematics.fmu") as kinematics:
         kinematics.initialize()
         kinematics.step(1e-3)
+
+
+
+
+HOST = """
+import sys
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+model = read_model_description(sys.argv[1])
+fmu = FMU2Slave(guid=model.guid, unzipDirectory=extract(sys.argv[1]), instanceName="x",
+                modelIdentifier=model.coSimulation.modelIdentifier)
+fmu.instantiate(); fmu.setupExperiment(startTime=0.0)
+fmu.enterInitializationMode(); fmu.exitInitializationMode()
+fmu.doStep(0.0, 1e-3); fmu.terminate(); fmu.freeInstance()
+"""
+
+
+@pytest.mark.crosstool
+def test_exit_touches_no_freed_memory_under_valgrind(fmu_dir, tmp_path):
+    """pythonfmu 0.7.0's binary resets its interpreter holder after the static destructor
+    freed it (hosts aborted at exit: "corrupted double-linked list"); fmus/binary.py repairs
+    it. The same FMU with the unrepaired binary shows that valgrind sees the fault. (One
+    process each: all pythonfmu binaries share one soname, so a process loads only the first.)"""
+    original = (Path(pythonfmu.__file__).parent / "resources/binaries/linux64/libpythonfmu-export.so").read_bytes()
+    unrepaired = tmp_path / "Encoder.fmu"
+    with zipfile.ZipFile(fmu_dir / "Encoder.fmu") as source, zipfile.ZipFile(unrepaired, "w") as target:
+        for entry in source.infolist():
+            linux = entry.filename == "binaries/linux64/Encoder.so"
+            target.writestr(entry, original if linux else source.read(entry))
+    hosts = [subprocess.Popen(["valgrind", "--error-limit=no", sys.executable, "-c", HOST, str(fmu)],
+                              stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONMALLOC": "malloc"})
+             for fmu in (fmu_dir / "Encoder.fmu", unrepaired)]
+    faults = []
+    for host in hosts:
+        _, report = host.communicate(timeout=600)
+        assert host.returncode == 0 and "ERROR SUMMARY" in report, report[-2000:]
+        faults.append([error for error in re.split(r"^==\d+== *$", report, flags=re.MULTILINE)
+                       if "finalizePythonInterpreter" in error])
+    repaired_faults, unrepaired_faults = faults
+    assert repaired_faults == [] and unrepaired_faults, faults
