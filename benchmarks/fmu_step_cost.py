@@ -1,25 +1,34 @@
-"""Cost of one doStep of each FMU through fmpy (median over many calls, microseconds).
+"""Cost of one doStep of each FMU through fmpy, now against an earlier revision's FMUs.
 
-    python benchmarks/fmu_step_cost.py [--steps N]
+    python benchmarks/fmu_step_cost.py                      # against the revision before the written-out RK4
+    python benchmarks/fmu_step_cost.py --before REV --rounds 7 --steps 20000
 
-Each FMU is stepped at 1 ms with typical inputs held; the fmpy doStep call alone is timed.
-The Encoder has no dynamics, so its figure is the pythonfmu/fmpy call overhead; the
-ratio column is each FMU's cost relative to it.
+Both revisions' FMUs are built (the earlier one from a temporary git worktree). FMUs of
+two revisions cannot share a process (they bundle modules of the same names), so each
+round measures them in two fresh processes, one after the other, alternating which goes
+first. Each process steps every FMU at 1 ms with typical inputs held and reports the
+median fmpy doStep time; the round's ratio is before / now. Printed: the medians over
+the rounds, the median ratio, and whether both revisions' FMUs ended in the same state
+(bit for bit). The Encoder has no dynamics: its figure is the call overhead alone.
 """
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from cosim.slave import FmuSlave
-from fmus import FMU_NAMES
-from fmus.build import build_all
+from worktree import ROOT, checked_out
+
+BEFORE = "a7e22aa"  # the last revision with the generic RK4 in the body and pythonfmu's accessors
 
 INPUTS = {
     "DCMotor": {"U": 6.0, "omega": 3.0},
-    "ReactionWheelBody": {"tau": 0.0},  # upright equilibrium: integrated every step, never lying
+    "ReactionWheelBody": {"tau": 0.01},
     "GyroGimbal": {"omega_G_cmd": 0.5},
     "PlanarKinematics": {"v_cmd": 1.0, "alpha_cmd": 0.1},
     "GyroSensor": {"omega": 0.2},
@@ -28,41 +37,70 @@ INPUTS = {
     "StateFeedback": {"phi_B": 0.01},
     "GimbalFeedback": {"phi_B": 0.01},
     "SteeringController": {"v": 1.0, "theta": 0.1},
-}
+}  # the NXTRobot needs a brick: not measured
+START = {"BalanceController": {"calibration_time": 0.0, "estimator": 1, "sample_period": 0.001},
+         "ReactionWheelBody": {"phi_B": 3.0, "ground_contact": False}}  # hanging: it swings, never lies
 
 
-START = {"BalanceController": {"calibration_time": 0.0, "estimator": 1, "sample_period": 0.001}}
+def measure(folder: Path, steps: int) -> dict:
+    """{FMU: (median doStep us, final outputs)} for the FMUs in ``folder`` (run in a child process)."""
+    from cosim.slave import FmuSlave
+
+    results = {}
+    for name, inputs in INPUTS.items():
+        with FmuSlave(folder / f"{name}.fmu") as slave:
+            slave.initialize(start_values=START.get(name, {}))
+            slave.set(inputs)
+            fmu, samples, t = slave._fmu, [], 0.0
+            for _ in range(steps):
+                start = time.perf_counter_ns()
+                fmu.doStep(t, 1e-3)
+                samples.append((time.perf_counter_ns() - start) / 1000.0)
+                t += 1e-3
+            outputs = sorted(v.name for v in slave.model.modelVariables if v.causality == "output")
+            results[name] = (statistics.median(samples), [repr(slave.get(o)) for o in outputs])
+    return results
 
 
-def step_cost(path: Path, inputs: dict, steps: int) -> list[float]:
-    """doStep times in microseconds; the BalanceController samples (Kalman) at every step."""
-    with FmuSlave(path) as slave:
-        slave.initialize(start_values=START.get(path.stem, {}))
-        slave.set(inputs)
-        fmu, samples, t = slave._fmu, [], 0.0
-        for _ in range(steps):
-            start = time.perf_counter_ns()
-            fmu.doStep(t, 1e-3)
-            samples.append((time.perf_counter_ns() - start) / 1000.0)
-            t += 1e-3
-    return samples
+def build(source: Path, folder: Path):
+    subprocess.run([sys.executable, "-c", f"from fmus.build import build_all; build_all({str(folder)!r})"],
+                   cwd=source, env={**os.environ, "PYTHONPATH": str(source)}, check=True)
+
+
+def in_child(folder: Path, steps: int) -> dict:
+    done = subprocess.run([sys.executable, __file__, "--measure", str(folder), "--steps", str(steps)],
+                          cwd=ROOT, capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--before", default=BEFORE, help=f"the earlier revision (default {BEFORE})")
+    parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--measure", type=Path, help=argparse.SUPPRESS)  # the child process's job
     args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as folder:
-        build_all(Path(folder))
-        costs = {name: step_cost(Path(folder) / f"{name}.fmu", INPUTS[name], args.steps)
-                 for name in FMU_NAMES}
-    baseline = statistics.median(costs["Encoder"])
-    print(f"doStep through fmpy, 1 ms step, {args.steps} calls each")
-    print(f"{'FMU':<20}{'median us':>10}{'p95 us':>10}{'x Encoder':>11}")
-    for name, samples in costs.items():
-        median = statistics.median(samples)
-        p95 = statistics.quantiles(samples, n=20)[-1]
-        print(f"{name:<20}{median:>10.1f}{p95:>10.1f}{median / baseline:>11.2f}")
+    if args.measure:
+        print(json.dumps(measure(args.measure, args.steps)))
+        return
+    with tempfile.TemporaryDirectory(prefix="fmu_step_cost_") as scratch:
+        scratch = Path(scratch)
+        with checked_out(args.before, scratch / "worktree") as old:
+            build(old, scratch / "before")
+        build(ROOT, scratch / "now")
+        rounds = []
+        for number in range(args.rounds):
+            order = ("before", "now") if number % 2 == 0 else ("now", "before")
+            rounds.append({label: in_child(scratch / label, args.steps) for label in order})
+    print(f"doStep through fmpy, 1 ms step, {args.steps} calls per FMU and process, {args.rounds} rounds; "
+          f"before = {args.before}")
+    print(f"{'FMU':<20}{'before us':>10}{'now us':>8}{'speed-up':>10}  same end state")
+    for name in INPUTS:
+        before = [r["before"][name][0] for r in rounds]
+        now = [r["now"][name][0] for r in rounds]
+        ratio = statistics.median(b / n for b, n in zip(before, now))
+        same = rounds[0]["before"][name][1] == rounds[0]["now"][name][1]
+        print(f"{name:<20}{statistics.median(before):>10.1f}{statistics.median(now):>8.1f}{ratio:>9.2f}x  {same}")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from worktree import ROOT, checked_out
+
 BEFORE = "403f0fe"  # the last revision with files as the only way in
 
 
@@ -42,13 +43,8 @@ def main():
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="front_door_") as scratch:
         scratch = Path(scratch)
-        old = scratch / "before"
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(old), args.before],
-                       check=True, capture_output=True)
-        try:
+        with checked_out(args.before, scratch / "before") as old:
             compare(old, scratch, args.repeats)
-        finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old)], capture_output=True)
 
 
 def compare(old: Path, scratch: Path, repeats: int):

@@ -16,6 +16,7 @@ never share it. The physics modules only declare variables and implement
 
 import copy
 import math
+from functools import partial
 from dataclasses import dataclass, field
 from xml.etree.ElementTree import Element, SubElement
 
@@ -100,8 +101,10 @@ class SingletrackSlave(Fmi2Slave):
         self._parameters_changed = False
         self._parameter_problem: str | None = None  # the first parameter out of range
         self._broken: str | None = None  # an internal failure; every later step is refused
-        self._real_inputs: list = []  # (name, getter) pairs checked for NaN/Inf at every step
-        self._real_outputs: list = []
+        self._accessors = {kind: ({}, {}) for kind in (Real, Integer, Boolean, String)}  # vr -> getter, setter
+        self._real_input_names: dict = {}  # vr -> name
+        self._non_finite_inputs: dict = {}  # names of Real inputs last set to NaN or Inf (ordered)
+        self._real_outputs: list = []  # (name, getter) pairs checked for NaN/Inf after every step
 
     # --- declaring variables -------------------------------------------------
 
@@ -181,8 +184,22 @@ class SingletrackSlave(Fmi2Slave):
                        VariableInfo(unit, depends_on=tuple(depends_on)))
 
     def _register(self, variable, info):
-        self._info[variable.name] = info
+        """Register ``variable`` and file its accessors by value reference. A plain attribute is
+        read and written by ``partial(getattr/setattr)``: C calls, where pythonfmu's default
+        accessors are Python lambdas, and every get and set of the master goes through them."""
+        name = variable.name
+        if variable.getter is None:
+            variable.getter = partial(getattr, self, name)
+        if variable.setter is None and hasattr(self, name) and variable.variability != Fmi2Variability.constant:
+            variable.setter = partial(setattr, self, name)
+        self._info[name] = info
         self.register_variable(variable)
+        getters, setters = self._accessors[type(variable)]
+        getters[variable.value_reference] = variable.getter
+        if variable.setter is not None:
+            setters[variable.value_reference] = variable.setter
+        if isinstance(variable, Real) and variable.causality == Fmi2Causality.input:
+            self._real_input_names[variable.value_reference] = name
 
     def _set_parameter(self, name, value):
         setattr(self, name, value)
@@ -194,12 +211,11 @@ class SingletrackSlave(Fmi2Slave):
     # logged at error level and reported by refusing the next step (fmi2Discard).
 
     def exit_initialization_mode(self):
-        self._real_inputs = self._real_getters(Fmi2Causality.input)
         # The outputs a step computes; not those fed through from inputs: at the step's end the
         # importer has not set the new inputs yet, and reading a sampled one there would take
         # its sample from the old inputs.
-        self._real_outputs = [(name, getter) for name, getter in self._real_getters(Fmi2Causality.output)
-                              if not self._info[name].depends_on]
+        self._real_outputs = [(v.name, v.getter) for v in self.vars.values() if isinstance(v, Real)
+                              and v.causality == Fmi2Causality.output and not self._info[v.name].depends_on]
         self._parameter_problem = self._check_parameters()
         if self._parameter_problem:
             self.log(self._parameter_problem, Fmi2Status.error)
@@ -216,10 +232,8 @@ class SingletrackSlave(Fmi2Slave):
         if problem is None and not step_size > 0.0:
             problem = (f"doStep at t={current_time} s with communication step {step_size} s: "
                        f"the step must be positive")
-        if problem is None:
-            bad_input = _first_non_finite(self._real_inputs)
-            if bad_input:
-                problem = f"input {bad_input} is not finite at t={current_time} s"
+        if problem is None and self._non_finite_inputs:
+            problem = f"input {next(iter(self._non_finite_inputs))} is not finite at t={current_time} s"
         if problem is not None:
             self.log(problem, Fmi2Status.error)
             return False
@@ -258,48 +272,54 @@ class SingletrackSlave(Fmi2Slave):
             return self._break(what, error)
 
     def get_real(self, vrs):
-        try:
-            return super().get_real(vrs)
-        except Exception as error:  # noqa: BLE001
-            self._break("reading a Real variable", error)
-            return [math.nan] * len(vrs)
+        return self._get(Real, vrs, math.nan)
 
     def get_integer(self, vrs):
-        try:
-            return super().get_integer(vrs)
-        except Exception as error:  # noqa: BLE001
-            self._break("reading an Integer variable", error)
-            return [0] * len(vrs)
+        return self._get(Integer, vrs, 0)
 
     def get_boolean(self, vrs):
-        try:
-            return super().get_boolean(vrs)
-        except Exception as error:  # noqa: BLE001
-            self._break("reading a Boolean variable", error)
-            return [False] * len(vrs)
+        return self._get(Boolean, vrs, False)
 
     def get_string(self, vrs):
-        try:
-            return super().get_string(vrs)
-        except Exception as error:  # noqa: BLE001
-            self._break("reading a String variable", error)
-            return [""] * len(vrs)
+        return self._get(String, vrs, "")
 
     def set_real(self, vrs, values):
-        self._guarded("setting a Real variable", super().set_real, vrs, values)
+        if self._set(Real, vrs, values) and (self._non_finite_inputs or not math.isfinite(sum(values))):
+            for vr, value in zip(vrs, values):
+                if vr in self._real_input_names:
+                    name = self._real_input_names[vr]
+                    if math.isfinite(value):
+                        self._non_finite_inputs.pop(name, None)
+                    else:
+                        self._non_finite_inputs[name] = None
 
     def set_integer(self, vrs, values):
-        self._guarded("setting an Integer variable", super().set_integer, vrs, values)
+        self._set(Integer, vrs, values)
 
     def set_boolean(self, vrs, values):
-        self._guarded("setting a Boolean variable", super().set_boolean, vrs, values)
+        self._set(Boolean, vrs, values)
 
     def set_string(self, vrs, values):
-        self._guarded("setting a String variable", super().set_string, vrs, values)
+        self._set(String, vrs, values)
 
-    def _real_getters(self, causality):
-        return [(v.name, v.getter) for v in self.vars.values()
-                if v.causality == causality and isinstance(v, Real)]
+    def _get(self, kind, vrs, fallback):
+        """The values of ``vrs``, all of type ``kind``; on a failure the FMU breaks (see above)."""
+        try:
+            getters = self._accessors[kind][0]
+            return [getters[vr]() for vr in vrs]
+        except Exception as error:  # noqa: BLE001
+            self._break(f"reading {kind.__name__} variables {list(vrs)}", _unknown_reference(error, kind))
+            return [fallback] * len(vrs)
+
+    def _set(self, kind, vrs, values):
+        """Set ``vrs`` of type ``kind``; True when done, else the FMU breaks (see above)."""
+        try:
+            setters = self._accessors[kind][1]
+            for vr, value in zip(vrs, values):
+                setters[vr](value)
+            return True
+        except Exception as error:  # noqa: BLE001
+            return self._break(f"setting {kind.__name__} variables {list(vrs)}", _unknown_reference(error, kind))
 
     def _check_parameters(self):
         """The first parameter outside its range, as a sentence, or None."""
@@ -335,7 +355,7 @@ class SingletrackSlave(Fmi2Slave):
 
     def _snapshot(self, state):
         state.update(super()._get_fmu_state())
-        for name in self.internal_state + ("_parameters_changed", "_parameter_problem"):
+        for name in self.internal_state + ("_parameters_changed", "_parameter_problem", "_non_finite_inputs"):
             state[name] = copy.deepcopy(getattr(self, name))
 
     def _set_fmu_state(self, state):
@@ -397,11 +417,19 @@ class SingletrackSlave(Fmi2Slave):
         return structure
 
 
-def _first_non_finite(getters):
-    for name, getter in getters:
-        if not math.isfinite(getter()):
-            return name
-    return None
+def _first_non_finite(named_getters):
+    """The name of the first getter whose value is NaN or Inf, or None (one sum when all are finite)."""
+    values = [getter() for _, getter in named_getters]
+    if math.isfinite(sum(values)):
+        return None
+    return next((name for (name, _), value in zip(named_getters, values) if not math.isfinite(value)), None)
+
+
+def _unknown_reference(error, kind):
+    """A missing value reference (KeyError) as the sentence it means."""
+    if isinstance(error, KeyError):
+        return TypeError(f"value reference {error.args[0]} is not a {kind.__name__} variable with that access")
+    return error
 
 
 def _number(value):

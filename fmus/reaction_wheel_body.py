@@ -26,7 +26,7 @@ import math
 from pythonfmu import Boolean, Fmi2Variability
 from pythonfmu.default_experiment import DefaultExperiment
 
-from .plumbing import SingletrackSlave, rk4_step
+from .plumbing import SingletrackSlave
 from .robot import BODY, G, GEOMETRY
 
 
@@ -99,22 +99,39 @@ class ReactionWheelBody(SingletrackSlave):
         if self.held:
             self.omega_B = 0.0
         start = (self.phi_B, self.omega_B, self.omega_W, self.phi_W)
-        end = rk4_step(self._derivative, start, h)
+        end = self._rk4(start, h)
         if self.ground_contact and abs(end[0]) >= self.phi_ground:
             fraction = self._contact_fraction(start, h)
-            self.phi_W = rk4_step(self._derivative, start, fraction * h)[3]
+            self.phi_W = self._rk4(start, fraction * h)[3]
             self._lie_down(end[0])
         else:
             self.phi_B, self.omega_B, self.omega_W, self.phi_W = end
 
-    def _derivative(self, state):
-        phi_B, omega_B, omega_W, _ = state
-        wheel_torque = self.tau - self.k_W * (omega_W - omega_B)
-        if self.held:
-            return 0.0, 0.0, wheel_torque / self.J_W, omega_W
-        body_torque = (self._lean_torque(phi_B) - self.tau
-                       + self.k_W * omega_W - (self.k_W + self.k_B) * omega_B)
-        return omega_B, body_torque / self.J_B, wheel_torque / self.J_W, omega_W
+    def _rk4(self, state, h):
+        """One classical Runge-Kutta step of eq. 9 from ``state`` = (phi_B, omega_B, omega_W,
+        phi_W), written out on plain floats: it runs in every step, and a generic RK4 over
+        tuples costs more than twice as much. Held, the body's rates are zero."""
+        phi, rate, wheel, angle = state
+        mass_moment, weight, turning, steering_rate = self._forcing
+        tau, k_W, friction, J_B, J_W = self.tau, self.k_W, self.k_W + self.k_B, self.J_B, self.J_W
+        turn, rest = mass_moment * turning, self.tau_ext - mass_moment * steering_rate - tau  # lean torque terms
+        free, sin, cos, half = (0.0 if self.held else 1.0), math.sin, math.cos, 0.5 * h
+        # each stage: the body's rate, its acceleration and the wheel's, at (phi, rate, wheel) of the stage
+        p1, w1 = free * rate, (tau - k_W * (wheel - rate)) / J_W
+        r1 = free * (weight * sin(phi) - turn * cos(phi) + rest + k_W * wheel - friction * rate) / J_B
+        phi2, rate2, wheel2 = phi + half * p1, rate + half * r1, wheel + half * w1
+        p2, w2 = free * rate2, (tau - k_W * (wheel2 - rate2)) / J_W
+        r2 = free * (weight * sin(phi2) - turn * cos(phi2) + rest + k_W * wheel2 - friction * rate2) / J_B
+        phi3, rate3, wheel3 = phi + half * p2, rate + half * r2, wheel + half * w2
+        p3, w3 = free * rate3, (tau - k_W * (wheel3 - rate3)) / J_W
+        r3 = free * (weight * sin(phi3) - turn * cos(phi3) + rest + k_W * wheel3 - friction * rate3) / J_B
+        phi4, rate4, wheel4 = phi + h * p3, rate + h * r3, wheel + h * w3
+        p4, w4 = free * rate4, (tau - k_W * (wheel4 - rate4)) / J_W
+        r4 = free * (weight * sin(phi4) - turn * cos(phi4) + rest + k_W * wheel4 - friction * rate4) / J_B
+        sixth = h / 6.0
+        return (phi + sixth * (p1 + 2.0 * p2 + 2.0 * p3 + p4), rate + sixth * (r1 + 2.0 * r2 + 2.0 * r3 + r4),
+                wheel + sixth * (w1 + 2.0 * w2 + 2.0 * w3 + w4),
+                angle + sixth * (wheel + 2.0 * wheel2 + 2.0 * wheel3 + wheel4))
 
     def _lean_forcing(self):
         """What the lean torque's terms multiply, computed once a step: the mass moment
@@ -132,7 +149,7 @@ class ReactionWheelBody(SingletrackSlave):
     def _contact_fraction(self, start, h):
         """Fraction of the step ``h`` after which ``|phi_B|`` reaches the ground (Illinois method)."""
         def excess(fraction):
-            return abs(rk4_step(self._derivative, start, fraction * h)[0]) - self.phi_ground
+            return abs(self._rk4(start, fraction * h)[0]) - self.phi_ground
 
         low, high = 0.0, 1.0
         f_low, f_high = excess(low), excess(high)

@@ -12,6 +12,7 @@ from scipy.integrate import solve_ivp
 from fmus.dc_motor import DCMotor
 from fmus.encoder import Encoder
 from fmus.planar_kinematics import PlanarKinematics
+from fmus.plumbing import rk4_step
 from fmus.reaction_wheel_body import ReactionWheelBody
 
 
@@ -133,6 +134,25 @@ def test_dc_motor_refuses_a_bad_parameter_at_the_first_step():
     assert motor.slave.do_step(0.0, 1e-3) is False
 
 
+def test_a_non_finite_input_refuses_steps_until_it_is_finite_again():
+    motor = InProcess(DCMotor)
+    motor.set(U=float("nan"), omega=float("inf"))
+    assert motor.slave.do_step(0.0, 1e-3) is False
+    assert motor.errors()[-1].endswith("input U is not finite at t=0.0 s")
+    motor.set(U=1.0)
+    assert motor.slave.do_step(0.0, 1e-3) is False
+    assert motor.errors()[-1].endswith("input omega is not finite at t=0.0 s")
+    motor.set(omega=2.0)
+    motor.step(1e-3)
+
+
+def test_a_value_reference_of_another_type_is_named_in_the_error():
+    motor = InProcess(DCMotor)
+    n_motors = motor.refs["n_motors"].value_reference
+    assert math.isnan(motor.slave.get_real([n_motors])[0])
+    assert f"value reference {n_motors} is not a Real variable" in motor.errors()[-1]
+
+
 # --- Reaction-wheel body (fmus/reaction_wheel_body.py, Table 4 defaults) ---------------------
 
 BODY = dict(J_B=0.0400, J_W=0.0092, m_B=1.0, m_W=1.1, l_1=0.1090, k_B=0.4000, k_W=2.1756e-5, g=9.8067)
@@ -164,6 +184,30 @@ def test_reaction_wheel_body_free_fall_matches_scipy(phi0, tau):
         assert body.get("omega_rel") == pytest.approx(got[2] - got[1], abs=1e-15)
         assert body.get("phi_rel") == pytest.approx(got[3] - got[0], abs=1e-15)
     assert body.get("on_ground") is False
+
+
+def test_reaction_wheel_body_written_out_rk4_is_the_generic_rk4_on_eq9():
+    """The body's RK4, written out for speed, against plumbing's generic RK4 stepping eq. 9
+    with the steering forcing (as the module's docstring writes it), torques and a turn."""
+    p, v, alpha, alpha_dot, tau, tau_ext = {**BODY, "l_2": -0.03, "a": 0.2, "b": 0.1}, 0.8, 0.1, -0.2, 0.03, 0.01
+    M = p["m_B"] * p["l_1"] + p["m_W"] * (p["l_1"] + p["l_2"])
+
+    def eq9(x):
+        phi_B, omega_B, omega_W, _ = x
+        steer = M * (v * v / p["a"] * alpha * math.cos(phi_B) + p["b"] * v / p["a"] * alpha_dot)
+        body = (M * p["g"] * math.sin(phi_B) - tau - steer + p["k_W"] * omega_W
+                - (p["k_W"] + p["k_B"]) * omega_B + tau_ext)
+        return [omega_B, body / p["J_B"], (tau - p["k_W"] * (omega_W - omega_B)) / p["J_W"], omega_W]
+
+    body = InProcess(ReactionWheelBody, phi_B=0.05, l_2=p["l_2"], a=p["a"], b=p["b"])
+    body.set(v=v, alpha=alpha, alpha_dot=alpha_dot, tau=tau, tau_ext=tau_ext)
+    state = (0.05, 0.0, 0.0, 0.0)
+    for _ in range(600):
+        body.step(1e-3)
+        state = rk4_step(eq9, state, 1e-3)
+        got = [body.get(n) for n in ("phi_B", "omega_B", "omega_W", "phi_W")]
+        np.testing.assert_allclose(got, state, rtol=1e-13, atol=1e-15)
+    assert abs(state[0]) > 0.1  # it fell: the comparison covered a large motion
 
 
 def test_reaction_wheel_body_lies_down_at_phi_ground():
