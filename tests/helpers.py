@@ -4,6 +4,8 @@ import shutil
 import sys
 from pathlib import Path
 
+import yaml
+
 
 def run(slave, step, count, outputs, inputs=None):
     """Step ``count`` times, returning the times and a row of ``outputs`` per communication point
@@ -25,11 +27,16 @@ def console_script(name):
 
 
 def write_scenario(folder, text, name="scenario.yaml"):
-    """A scenario file in ``folder`` from YAML text."""
+    """A scenario file in ``folder`` from YAML text (for the tests of a file's errors and lines)."""
     path = Path(folder) / name
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(text)
     return path
+
+
+def scenario_file(folder, scenario, name="scenario.yaml"):
+    """A scenario file in ``folder`` holding the mapping ``scenario``, for a command that needs a path."""
+    return write_scenario(folder, yaml.safe_dump(scenario, sort_keys=False), name)
 
 
 def cosim_root():

@@ -13,7 +13,7 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from helpers import console_script, cosim_root, write_scenario
+from helpers import console_script, cosim_root
 from hil.twin import Twin, TwinSettings
 
 pytestmark = pytest.mark.realtime
@@ -108,8 +108,7 @@ def test_the_delay_blind_design_falls_at_bluetooth_latency(tmp_path):
     designed = subprocess.run([console_script("singletrack"), "design", "reaction-wheel-motor", "--sample-period",
                                "0.1", "-o", str(gains)], capture_output=True, text=True, timeout=120)
     assert designed.returncode == 0, designed.stderr
-    blind = write_scenario(tmp_path, f"description: delay-blind\ninclude: [{ROBOT}, {gains}]\n"
-                                     f"experiment: {{step: 0.1}}\n", "blind.yaml")
+    blind = {"description": "delay-blind", "include": [ROBOT, gains], "experiment": {"step": 0.1}}
     results, released = balance_against_a_brick_process(blind, "bluetooth", tmp_path / "run")
     fallen = results["controller.fallen"]
     assert fallen[-1] == 1 and results["controller.U"][-1] == 0.0
@@ -190,8 +189,7 @@ def test_a_gyro_missing_from_its_port_is_one_clear_line_and_no_motor_runs(watche
 def test_the_overrun_policy_when_the_link_is_slower_than_the_step(watched, tmp_path, policy):
     # 40 ms per reply and two replies per cycle: every 50 ms step takes about 80 ms
     robot = watched(phi0=0.0, latency=0.04, jitter=0.0)
-    scenario = tmp_path / "slow.yaml"
-    scenario.write_text(f"include: {SCENARIO}\nexperiment: {{stop: 2.0, step: 0.05, overrun: {policy}}}\n")
+    scenario = {"include": SCENARIO, "experiment": {"stop": 2.0, "step": 0.05, "overrun": policy}}
 
     def run():
         return cosim.run(scenario, tmp_path / "out", progress=False, set_values=values(robot.twin))

@@ -10,50 +10,48 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from helpers import console_script, write_scenario
+from helpers import console_script, cosim_root
 from cosim.observers import Progress, ThinnedHistory
 from cosim.scenario import ScenarioError
 
-MOTOR_BODY = """
-include: {include}
-components:
-  body:
-    start: {{phi_B: 0.05, v: 0, alpha: 0, alpha_dot: 0}}
-experiment: {{stop: {stop}, step: 0.001}}
-"""
+ROBOT = cosim_root() / "scenarios" / "params" / "robot.yaml"
 
 
-def run(tmp_path, text, **options):
-    return cosim.run(write_scenario(tmp_path, text), tmp_path / "out", progress=False, **options)
+def robot_from_a_lean(stop):
+    """The shipped robot (motor and body), the body 0.05 rad from upright and at rest."""
+    return {"include": ROBOT,
+            "components": {"body": {"start": {"phi_B": 0.05, "v": 0, "alpha": 0, "alpha_dot": 0}}},
+            "experiment": {"stop": stop, "step": 0.001}}
 
 
 def test_signals_reach_their_inputs(tmp_path):
     (tmp_path / "u.csv").write_text("time,U\n0,0\n0.5,5\n1,-5\n")
     kinds = {
-        "constant": ("{signal: constant, value: 2.5}", lambda t: 2.5),
-        "step": ("{signal: step, time: 0.3, before: 1, after: 4}", lambda t: 4.0 if t >= 0.3 else 1.0),
-        "ramp": ("{signal: ramp, slope: 2, start_time: 0.2, end_time: 0.6, offset: 1}",
+        "constant": ({"signal": "constant", "value": 2.5}, lambda t: 2.5),
+        "step": ({"signal": "step", "time": 0.3, "before": 1, "after": 4}, lambda t: 4.0 if t >= 0.3 else 1.0),
+        "ramp": ({"signal": "ramp", "slope": 2, "start_time": 0.2, "end_time": 0.6, "offset": 1},
                  lambda t: 1 + 2 * (min(max(t, 0.2), 0.6) - 0.2)),
-        "sine": ("{signal: sine, amplitude: 3, frequency: 2, phase: 0.5, offset: 1}",
+        "sine": ({"signal": "sine", "amplitude": 3, "frequency": 2, "phase": 0.5, "offset": 1},
                  lambda t: 1 + 3 * math.sin(4 * math.pi * t + 0.5)),
-        "chirp": ("{signal: chirp, amplitude: 1, f0: 1, f1: 5, duration: 1}",
+        "chirp": ({"signal": "chirp", "amplitude": 1, "f0": 1, "f1": 5, "duration": 1},
                   lambda t: math.sin(2 * math.pi * (t + 2 * t * t))),
-        "table": ("{signal: table, file: u.csv}", lambda t: np.interp(t, [0, 0.5, 1], [0, 5, -5])),
+        "table": ({"signal": "table", "file": "u.csv"}, lambda t: np.interp(t, [0, 0.5, 1], [0, 5, -5])),
     }
-    components = "\n".join(f"  m_{k}: {{fmu: DCMotor}}" for k in kinds)
-    inputs = "\n".join(f"  m_{k}.U: {v[0]}" for k, v in kinds.items())
-    records = ", ".join(f"m_{k}.U" for k in kinds)
-    data = run(tmp_path, f"components:\n{components}\ninputs:\n{inputs}\n"
-                         f"experiment: {{stop: 1.0, step: 0.01}}\nrecord: {{variables: [{records}]}}\n").data
+    scenario = {"components": {f"m_{kind}": {"fmu": "DCMotor"} for kind in kinds},
+                "inputs": {f"m_{kind}.U": signal for kind, (signal, _) in kinds.items()},
+                "experiment": {"stop": 1.0, "step": 0.01},
+                "record": {"variables": [f"m_{kind}.U" for kind in kinds]}}
+    data = cosim.run(scenario, folder=tmp_path).data
     for kind, (_, expected) in kinds.items():
         np.testing.assert_allclose(data[f"m_{kind}.U"], [expected(t) for t in data["time"]], atol=1e-9,
                                    err_msg=kind)
 
 
-def test_prbs_is_a_maximal_length_sequence(tmp_path):
-    data = run(tmp_path, "components:\n  m: {fmu: DCMotor}\ninputs:\n"
-                         "  m.U: {signal: prbs, amplitude: 2, bit_time: 0.01, order: 5, seed: 3}\n"
-                         "experiment: {stop: 0.62, step: 0.01}\nrecord: {variables: [m.U]}\n").data
+def test_prbs_is_a_maximal_length_sequence():
+    data = cosim.run({"components": {"m": {"fmu": "DCMotor"}},
+                      "inputs": {"m.U": {"signal": "prbs", "amplitude": 2, "bit_time": 0.01, "order": 5, "seed": 3}},
+                      "experiment": {"stop": 0.62, "step": 0.01},
+                      "record": {"variables": ["m.U"]}}).data
     bits = data["m.U"][:62] > 0
     assert set(np.abs(data["m.U"])) == {2.0}
     assert np.array_equal(bits[:31], bits[31:62]), "period 2^5 - 1 = 31 bits"
@@ -61,44 +59,42 @@ def test_prbs_is_a_maximal_length_sequence(tmp_path):
 
 
 def test_an_event_is_the_same_as_a_step_signal(tmp_path):
-    body = "  body: {fmu: ReactionWheelBody, start: {phi_B: 0.02}}\n"
-    tail = "experiment: {stop: 0.5, step: 0.001}\nrecord: {variables: [body.phi_B]}\n"
-    with_events = run(tmp_path / "a", f"components:\n{body}events:\n  - {{time: 0.2, set: {{body.tau_ext: -0.5}}}}\n"
-                                      f"  - {{time: 0.3, set: {{body.tau_ext: 0.0}}}}\n" + tail).data
-    table = tmp_path / "b"
-    table.mkdir()
-    (table / "push.csv").write_text("time,tau\n0,0\n0.2,-0.5\n0.3,0\n")
-    with_table = run(table, f"components:\n{body}inputs:\n  body.tau_ext: {{signal: table, file: push.csv, "
-                            f"interpolation: previous}}\n" + tail).data
+    falling = {"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 0.02}}},
+               "experiment": {"stop": 0.5, "step": 0.001},
+               "record": {"variables": ["body.phi_B"]}}
+    with_events = cosim.run({**falling, "events": [{"time": 0.2, "set": {"body.tau_ext": -0.5}},
+                                                   {"time": 0.3, "set": {"body.tau_ext": 0.0}}]}).data
+    (tmp_path / "push.csv").write_text("time,tau\n0,0\n0.2,-0.5\n0.3,0\n")
+    push = {"signal": "table", "file": "push.csv", "interpolation": "previous"}
+    with_table = cosim.run({**falling, "inputs": {"body.tau_ext": push}}, folder=tmp_path).data
     np.testing.assert_array_equal(with_events["body.phi_B"], with_table["body.phi_B"])
     assert with_events["body.phi_B"][-1] < 0, "the push turned the fall around"
 
 
-def test_tunable_parameter_event(tmp_path):
-    data = run(tmp_path, "components:\n  m: {fmu: DCMotor}\ninputs:\n  m.U: {signal: constant, value: 5}\n"
-                         "events:\n  - {time: 0.5, set: {m.R: 10.0}}\n"
-                         "experiment: {stop: 1.0, step: 0.1}\nrecord: {variables: [m.i]}\n").data
+def test_tunable_parameter_event():
+    data = cosim.run({"components": {"m": {"fmu": "DCMotor"}},
+                      "inputs": {"m.U": {"signal": "constant", "value": 5}},
+                      "events": [{"time": 0.5, "set": {"m.R": 10.0}}],
+                      "experiment": {"stop": 1.0, "step": 0.1},
+                      "record": {"variables": ["m.i"]}}).data
     assert data["m.i"][0] == pytest.approx(5 / 5.2628) and data["m.i"][-1] == pytest.approx(0.5)
 
 
-def test_multi_rate_component_holds_between_its_steps(tmp_path):
-    text = """components:
-  body: {fmu: ReactionWheelBody, start: {phi_B: 0.1}}
-  gyro: {fmu: GyroSensor, step_multiple: 10, parameters: {noise_std: 0.0, sample_period: 0.001}}
-connections:
-  - body.omega_B -> gyro.omega
-experiment: {stop: 0.3, step: 0.001}
-record: {variables: [body.omega_B, gyro.counts]}
-"""
-    data = run(tmp_path, text).data
+def test_multi_rate_component_holds_between_its_steps():
+    gyro = {"fmu": "GyroSensor", "step_multiple": 10, "parameters": {"noise_std": 0.0, "sample_period": 0.001}}
+    data = cosim.run({"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 0.1}}, "gyro": gyro},
+                      "connections": ["body.omega_B -> gyro.omega"],
+                      "experiment": {"stop": 0.3, "step": 0.001},
+                      "record": {"variables": ["body.omega_B", "gyro.counts"]}}).data
     counts = data["gyro.counts"]
     changes = np.nonzero(np.diff(counts))[0] + 1
     assert len(changes) > 5 and all(k % 10 == 0 for k in changes)
 
 
 def test_decimation_and_default_record(tmp_path):
-    results = run(tmp_path, "components:\n  body: {fmu: ReactionWheelBody}\n"
-                            "experiment: {stop: 1.0, step: 0.001}\nrecord: {decimation: 10}\n")
+    results = cosim.run({"components": {"body": {"fmu": "ReactionWheelBody"}},
+                         "experiment": {"stop": 1.0, "step": 0.001},
+                         "record": {"decimation": 10}}, tmp_path)
     data = read_csv(str(results.csv))
     assert len(data) == 101
     assert set(data.dtype.names) == {"time", "body.phi_B", "body.omega_B", "body.omega_W", "body.phi_W",
@@ -106,10 +102,9 @@ def test_decimation_and_default_record(tmp_path):
 
 
 def test_summary_and_plots(tmp_path):
-    results = run(tmp_path, MOTOR_BODY.format(include="../scenarios/params/robot.yaml", stop=0.2)
-                  .replace("../scenarios", str(cosim_root() / "scenarios")) +
-                  "plots:\n  - {title: Lean, file: lean.png, signals: [body.phi_B, motor.tau]}\n"
-                  "  - {file: xy.png, x: body.phi_B, signals: [body.omega_B]}\n")
+    plots = [{"title": "Lean", "file": "lean.png", "signals": ["body.phi_B", "motor.tau"]},
+             {"file": "xy.png", "x": "body.phi_B", "signals": ["body.omega_B"]}]
+    results = cosim.run({**robot_from_a_lean(stop=0.2), "plots": plots}, tmp_path)
     summary = json.loads((results.folder / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["macro_steps"] == 200
     assert set(summary["fmu_call_time_s"]) == {"body", "motor"}
@@ -120,51 +115,40 @@ def test_summary_and_plots(tmp_path):
         assert (results.folder / name).stat().st_size > 5000
 
 
-def cosim_root():
-    from pathlib import Path
-    return Path(cosim.__file__).resolve().parent.parent
-
-
 def test_a_failing_fmu_stops_the_run_and_keeps_the_rows(tmp_path):
-    text = "components:\n  body: {fmu: ReactionWheelBody, start: {phi_B: 0.05}}\n" \
-           "events:\n  - {time: 0.25, set: {body.J_B: -1.0}}\n" \
-           "experiment: {stop: 1.0, step: 0.001}\n"
+    scenario = {"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 0.05}}},
+                "events": [{"time": 0.25, "set": {"body.J_B": -1.0}}],
+                "experiment": {"stop": 1.0, "step": 0.001}}
     with pytest.raises(cosim.RunError) as caught:
-        run(tmp_path, text)
+        cosim.run(scenario, tmp_path)
     message = str(caught.value)
     assert "body: doStep failed at t=0.25 s: parameter J_B = -1.0 kg.m2 is out of range" in message
     assert "kept in" in message
-    data = read_csv(str(tmp_path / "out" / "result.csv"))
+    data = read_csv(str(tmp_path / "result.csv"))
     assert data["time"][-1] == pytest.approx(0.25) and len(data) == 251
-    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"] == "failed" and "J_B" in summary["error"]
 
 
-def test_nan_output_of_a_foreign_fmu_stops_the_run(tmp_path, lowpass_fmu):
-    text = f"components:\n  f: {{fmu: {lowpass_fmu}}}\ninputs:\n  f.u: {{signal: constant, value: 1}}\n" \
-           "events:\n  - {time: 0.1, set: {f.k: .nan}}\nexperiment: {stop: 1.0, step: 0.01}\n"
+def test_nan_output_of_a_foreign_fmu_stops_the_run(lowpass_fmu):
+    scenario = {"components": {"f": {"fmu": lowpass_fmu}},
+                "inputs": {"f.u": {"signal": "constant", "value": 1}},
+                "events": [{"time": 0.1, "set": {"f.k": math.nan}}],
+                "experiment": {"stop": 1.0, "step": 0.01}}
     with pytest.raises(cosim.RunError, match=r"f: output y_gain is nan at t=0.1 s"):
-        run(tmp_path, text)
+        cosim.run(scenario)
 
 
-def test_foreign_c_fmu_runs_next_to_ours(tmp_path, lowpass_fmu):
+def test_foreign_c_fmu_runs_next_to_ours(lowpass_fmu):
     """The C low-pass filter smooths an 8 V step into the motors: exact first-order response."""
-    text = f"""include: {cosim_root() / 'scenarios/params/robot.yaml'}
-components:
-  filter:
-    fmu: {lowpass_fmu}
-    parameters: {{T: 0.05}}
-  body:
-    parameters: {{J_B: 1.0e+6, k_B: 1.0e+6}}
-    start: {{tau_ext: 0, v: 0, alpha: 0, alpha_dot: 0}}
-connections:
-  - filter.y -> motor.U
-inputs:
-  filter.u: {{signal: step, time: 0.1, after: 8.0}}
-experiment: {{stop: 0.5, step: 0.001}}
-record: {{variables: [filter.y, motor.U_applied, body.omega_W]}}
-"""
-    data = run(tmp_path, text).data
+    held_body = {"parameters": {"J_B": 1.0e6, "k_B": 1.0e6},
+                 "start": {"tau_ext": 0, "v": 0, "alpha": 0, "alpha_dot": 0}}
+    data = cosim.run({"include": ROBOT,
+                      "components": {"filter": {"fmu": lowpass_fmu, "parameters": {"T": 0.05}}, "body": held_body},
+                      "connections": ["filter.y -> motor.U"],
+                      "inputs": {"filter.u": {"signal": "step", "time": 0.1, "after": 8.0}},
+                      "experiment": {"stop": 0.5, "step": 0.001},
+                      "record": {"variables": ["filter.y", "motor.U_applied", "body.omega_W"]}}).data
     t = data["time"]
     expected = np.where(t >= 0.1 - 1e-9, 8.0 * (1 - np.exp(-(t - 0.1) / 0.05)), 0.0)
     np.testing.assert_allclose(data["filter.y"], expected, atol=1e-9)
@@ -172,19 +156,15 @@ record: {{variables: [filter.y, motor.U_applied, body.omega_W]}}
     assert data["body.omega_W"][-1] > 10.0
 
 
-def test_algebraic_loop_is_solved_to_the_stated_tolerance(tmp_path):
+def test_algebraic_loop_is_solved_to_the_stated_tolerance():
     """Two motors, each one's torque setting the other's speed: tau = c (U - k_e g tau_other)."""
-    text = """components:
-  a: {fmu: DCMotor, start: {U: 6.0}}
-  b: {fmu: DCMotor, start: {U: -2.0}}
-connections:
-  - {from: a.tau, to: b.omega, gain: 5.0}
-  - {from: b.tau, to: a.omega, gain: 5.0}
-experiment: {stop: 0.01, step: 0.001}
-algorithm: {name: jacobi, loop_tolerance: 1.0e-12}
-record: {variables: [a.tau, b.tau]}
-"""
-    results = run(tmp_path, text)
+    results = cosim.run({"components": {"a": {"fmu": "DCMotor", "start": {"U": 6.0}},
+                                        "b": {"fmu": "DCMotor", "start": {"U": -2.0}}},
+                         "connections": [{"from": "a.tau", "to": "b.omega", "gain": 5.0},
+                                         {"from": "b.tau", "to": "a.omega", "gain": 5.0}],
+                         "experiment": {"stop": 0.01, "step": 0.001},
+                         "algorithm": {"name": "jacobi", "loop_tolerance": 1.0e-12},
+                         "record": {"variables": ["a.tau", "b.tau"]}})
     c, k_e, g = 0.4952 / 5.2628, 0.4952, 5.0
     matrix = np.array([[1, c * k_e * g], [c * k_e * g, 1]])
     tau_a, tau_b = np.linalg.solve(matrix, [c * 6.0, c * -2.0])
@@ -193,32 +173,27 @@ record: {variables: [a.tau, b.tau]}
     assert any("algebraic loop" in w and "a.tau" in w for w in results.summary["warnings"])
 
 
-def test_algebraic_loop_without_rollback_is_refused(tmp_path, lowpass_fmu):
-    text = f"""components:
-  f: {{fmu: {lowpass_fmu}}}
-  m: {{fmu: DCMotor}}
-connections:
-  - f.y_gain -> m.U
-  - {{from: m.tau, to: f.u, gain: 1.0e-3}}
-experiment: {{stop: 0.1, step: 0.001}}
-"""
+def test_algebraic_loop_without_rollback_is_refused(lowpass_fmu):
+    scenario = {"components": {"f": {"fmu": lowpass_fmu}, "m": {"fmu": "DCMotor"}},
+                "connections": ["f.y_gain -> m.U", {"from": "m.tau", "to": "f.u", "gain": 1.0e-3}],
+                "experiment": {"stop": 0.1, "step": 0.001}}
     with pytest.raises(ScenarioError, match=r"algebraic loop .*f\.u.*: f cannot get and set its FMU state"):
-        run(tmp_path, text)
+        cosim.run(scenario)
 
 
-def test_gauss_seidel_and_jacobi_differ_by_the_coupling_error_only(tmp_path):
-    text = MOTOR_BODY.format(include=cosim_root() / "scenarios/params/robot.yaml", stop=0.5) \
-        .replace("components:\n  body:", "components:\n  motor:\n    parameters: {torque_law: 1}\n  body:") + \
-        "inputs:\n  motor.U: {signal: sine, amplitude: 6, frequency: 2}\n"
-    gs = run(tmp_path / "gs", text, algorithm="gauss-seidel").data
-    jacobi = run(tmp_path / "j", text, algorithm="jacobi").data
+def test_gauss_seidel_and_jacobi_differ_by_the_coupling_error_only():
+    scenario = robot_from_a_lean(stop=0.5)
+    scenario["components"]["motor"] = {"parameters": {"torque_law": 1}}
+    scenario["inputs"] = {"motor.U": {"signal": "sine", "amplitude": 6, "frequency": 2}}
+    gs = cosim.run(scenario, algorithm="gauss-seidel").data
+    jacobi = cosim.run(scenario, algorithm="jacobi").data
     difference = np.abs(gs["body.omega_W"] - jacobi["body.omega_W"]).max()
     assert 0 < difference < 0.1
 
 
-def test_set_and_stop_time_overrides(tmp_path):
-    text = "components:\n  body: {fmu: ReactionWheelBody}\nexperiment: {stop: 1.0, step: 0.001}\n"
-    data = run(tmp_path, text, set_values={"body.phi_B": 0.3}, stop_time=0.1).data
+def test_set_and_stop_time_overrides():
+    scenario = {"components": {"body": {"fmu": "ReactionWheelBody"}}, "experiment": {"stop": 1.0, "step": 0.001}}
+    data = cosim.run(scenario, set_values={"body.phi_B": 0.3}, stop_time=0.1).data
     assert data["time"][-1] == pytest.approx(0.1) and data["body.phi_B"][0] == 0.3
 
 
@@ -274,12 +249,14 @@ def test_shipped_scenarios_validate_and_run(tmp_path):
 
 def test_long_run_failure_keeps_every_row_before_it(tmp_path):
     """Runs of 10 000 rows and more are written by a writer process; a failure keeps them all."""
-    text = "components:\n  body: {fmu: ReactionWheelBody, parameters: {ground_contact: false}, " \
-           "start: {phi_B: 3.14}}\nevents:\n  - {time: 12.0, set: {body.J_B: 0.0}}\n" \
-           "experiment: {stop: 15.0, step: 0.001}\nrecord: {variables: [body.phi_B, body.on_ground]}\n"
+    scenario = {"components": {"body": {"fmu": "ReactionWheelBody", "parameters": {"ground_contact": False},
+                                        "start": {"phi_B": 3.14}}},
+                "events": [{"time": 12.0, "set": {"body.J_B": 0.0}}],
+                "experiment": {"stop": 15.0, "step": 0.001},
+                "record": {"variables": ["body.phi_B", "body.on_ground"]}}
     with pytest.raises(cosim.RunError, match="t=12 s"):
-        run(tmp_path, text)
-    data = read_csv(str(tmp_path / "out" / "result.csv"))
+        cosim.run(scenario, tmp_path)
+    data = read_csv(str(tmp_path / "result.csv"))
     assert len(data) == 12001 and data["time"][-1] == pytest.approx(12.0)
     assert set(data["body.on_ground"]) == {0}
 

@@ -15,7 +15,6 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import cosim
-from helpers import write_scenario
 
 J_B, J_W, MASS_MOMENT, K_B, K_W, G = 0.04, 0.0092, 2.1 * 0.109, 0.4, 2.1756e-5, 9.8067
 K_E = K_T = 0.4952
@@ -26,24 +25,23 @@ STEPS_MS = (10, 5, 2, 1, 0.5)
 BOUND_AT_1MS = {("gauss-seidel", 0): 0.02, ("jacobi", 0): 0.02,
                 ("gauss-seidel", 1): 0.004, ("jacobi", 1): 0.05}
 
-SCENARIO = """
-components:
-  motor:
-    fmu: DCMotor
-    parameters: {{n_motors: 2, torque_law: {law}}}
-  body:
-    fmu: ReactionWheelBody
-    parameters: {{ground_contact: false}}
-    start: {{phi_B: {phi0}, tau_ext: 0, v: 0, alpha: 0, alpha_dot: 0}}
-connections:
-  - motor.tau -> body.tau
-  - body.omega_rel -> motor.omega
-inputs:
-  motor.U: {{signal: sine, amplitude: 4.0, frequency: 1.5}}
-experiment: {{stop: 2.0, step: {step}}}
-record: {{variables: [body.phi_B, body.omega_W]}}
-"""
 PHI0 = math.pi + 0.05
+
+
+def scenario(law, step):
+    """The hanging body and its two motors, driven by the sine, with torque law ``law`` and a
+    communication step of ``step`` s."""
+    return {
+        "components": {
+            "motor": {"fmu": "DCMotor", "parameters": {"n_motors": 2, "torque_law": law}},
+            "body": {"fmu": "ReactionWheelBody", "parameters": {"ground_contact": False},
+                     "start": {"phi_B": PHI0, "tau_ext": 0, "v": 0, "alpha": 0, "alpha_dot": 0}},
+        },
+        "connections": ["motor.tau -> body.tau", "body.omega_rel -> motor.omega"],
+        "inputs": {"motor.U": {"signal": "sine", "amplitude": 4.0, "frequency": 1.5}},
+        "experiment": {"stop": 2.0, "step": step},
+        "record": {"variables": ["body.phi_B", "body.omega_W"]},
+    }
 
 
 def voltage(t):
@@ -77,13 +75,10 @@ def references():
                          atol=1e-12, dense_output=True)}
 
 
-def errors(tmp_path, reference, algorithm, law):
+def errors(reference, algorithm, law):
     result = {}
     for step_ms in STEPS_MS:
-        path = write_scenario(tmp_path, SCENARIO.format(phi0=PHI0, step=step_ms / 1000, law=law),
-                              f"ref_{step_ms}.yaml")
-        data = cosim.run(path, tmp_path / f"out_{algorithm}_{step_ms}", algorithm=algorithm,
-                         progress=False).data
+        data = cosim.run(scenario(law, step_ms / 1000), algorithm=algorithm, progress=False).data
         expected = reference.sol(data["time"])
         result[step_ms] = (np.abs(data["body.phi_B"] - expected[0]).max(),
                            np.abs(data["body.omega_W"] - expected[2]).max())
@@ -92,8 +87,8 @@ def errors(tmp_path, reference, algorithm, law):
 
 @pytest.mark.parametrize("law", [0, 1], ids=["without-inductance", "with-inductance"])
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
-def test_error_falls_with_the_step_at_first_order(tmp_path, references, algorithm, law):
-    table = errors(tmp_path, references[law], algorithm, law)
+def test_error_falls_with_the_step_at_first_order(references, algorithm, law):
+    table = errors(references[law], algorithm, law)
     print(f"\n{algorithm}, torque_law {law}: step [ms], max |phi_B error| [rad], "
           f"max |omega_W error| [rad/s]")
     for step_ms, (phi, omega) in table.items():

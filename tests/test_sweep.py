@@ -6,20 +6,18 @@ import subprocess
 
 import pytest
 
-from helpers import console_script, write_scenario
+from helpers import console_script, scenario_file
 from cosim.errors import UserError
 from cosim.scenario import ScenarioError
 from singletrack.sweep import grid_points, parse_figure, run_sweep, sample_points
 
-MOTOR = """components:
-  motor: {fmu: DCMotor, start: {U: 1.0, omega: 0.0}}
-experiment: {stop: 0.02, step: 0.001}
-record: {variables: [motor.tau]}
-"""
+MOTOR = {"components": {"motor": {"fmu": "DCMotor", "start": {"U": 1.0, "omega": 0.0}}},
+         "experiment": {"stop": 0.02, "step": 0.001},
+         "record": {"variables": ["motor.tau"]}}
 
 
 def test_grid_sweep_on_dask_matches_the_closed_form(tmp_path):
-    scenario = write_scenario(tmp_path, MOTOR)
+    scenario = scenario_file(tmp_path, MOTOR)
     points = grid_points(["motor.U=1,2,4", "motor.R=5,10"]) + [{"motor.U": 3.0, "motor.R": -1.0}]
     rows = run_sweep(scenario, points, parse_figure("final:motor.tau"), tmp_path / "out")
     ok = [r for r in rows if r["status"] == "ok"]
@@ -33,7 +31,7 @@ def test_grid_sweep_on_dask_matches_the_closed_form(tmp_path):
 
 
 def test_a_rerun_skips_finished_points(tmp_path):
-    scenario = write_scenario(tmp_path, MOTOR)
+    scenario = scenario_file(tmp_path, MOTOR)
     points = grid_points(["motor.U=1,2"])
     run_sweep(scenario, points, parse_figure("final:motor.tau"), tmp_path / "out", serial=True)
     again = run_sweep(scenario, points + [{"motor.U": 3.0}], parse_figure("final:motor.tau"), tmp_path / "out",
@@ -51,7 +49,7 @@ def test_monte_carlo_points_repeat_with_the_seed():
 
 
 def test_bad_sweeps(tmp_path):
-    scenario = write_scenario(tmp_path, MOTOR)
+    scenario = scenario_file(tmp_path, MOTOR)
     with pytest.raises(UserError, match="the grid is empty"):
         grid_points(["motor.U="])
     with pytest.raises(ScenarioError, match="has no variable 'Rx'"):
