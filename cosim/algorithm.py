@@ -1,5 +1,5 @@
 """The co-simulation algorithm: how a communication point is resolved and how the
-components step (libcosim's "algorithm"; the execution hands it the FMU instances).
+components step (libcosim's "algorithm").
 
 At a communication point outputs are read and connected inputs written in dependency
 order (:mod:`cosim.graph`'s plan), algebraic loops iterated to a fixed point with
@@ -8,33 +8,48 @@ after another in scenario order, each taking the outputs of those stepped before
 (Gauss-Seidel). A component with ``step_multiple`` m takes part only every m-th macro
 step, with a step of m macro steps; in between its inputs and outputs hold.
 
-The plan is compiled once into closures over ready-made FMI accessors: the step loop
-allocates no arrays and looks nothing up by name.
+The algorithm sees a component only through :class:`Component`'s operations. The plan is
+compiled once into closures over them, and those into one flat program per phase of the
+step multiples (the macro step's index modulo their least common multiple): the step
+loop runs a list of calls and looks nothing up by name.
 """
 
 import math
+from typing import Protocol
 
 from .errors import UserError
 from .graph import Loop, Read, Write
+
+MAX_PHASES = 4096  # more phases than this (step multiples without a small common multiple): not compiled
 
 
 class AlgorithmError(UserError):
     """The algorithm cannot go on (a non-finite output, a loop that does not converge)."""
 
 
+class Component(Protocol):
+    """What the algorithm needs of a component (:class:`cosim.slave.FmuSlave` provides it)."""
+
+    def reader(self, names: list): ...  # a function returning the values of ``names``
+    def writer(self, names: list): ...  # a function setting ``names`` to the values it is given
+    def step(self, step_size: float, at: float): ...
+    def get_state(self): ...
+    def set_state(self, snapshot): ...
+    def free_state(self, snapshot): ...
+
+
 class FixedStepAlgorithm:
     """Jacobi or Gauss-Seidel with fixed macro steps, step multiples and loop iteration."""
 
-    def __init__(self, system, slaves: dict):
-        self.system, self.slaves = system, slaves
+    def __init__(self, system, components: dict, total_steps: int):
+        self.system, self.components, self.total_steps = system, components, total_steps
         scenario = system.scenario
         self.step_size, self.jacobi = scenario.step, scenario.algorithm == "jacobi"
         self.loop_tolerance, self.max_iterations = scenario.loop_tolerance, scenario.max_iterations
         self.cache: dict = {}  # (component, variable) -> latest value
         self.order = list(system.components)
         self.multiples = {name: c.step_multiple for name, c in system.components.items()}
-        self.multi_rate = any(m > 1 for m in self.multiples.values())
-        self.everyone = set(self.order)
+        self.phases = math.lcm(*self.multiples.values())
         self.gauss_seidel = {} if self.jacobi else self._gauss_seidel_io()
         self.plan = []  # (components the op belongs to, components whose last step makes it redundant, op)
         for op in system.plan:
@@ -46,36 +61,71 @@ class FixedStepAlgorithm:
                                   self._write_op(op.component, op.connections)))
             else:
                 self.plan.append((set(op.components), None, self._loop_op(op)))
+        self.stepping = {name: self._step_op(name) for name in self.order}
+        self._programs: dict = {}  # phase -> (communication point ops, step ops, stepping components)
+        self._stepped: set = set()  # the components the last macro step stepped
 
     def active(self, k: int) -> set:
         """The components that take part in macro step ``k``."""
-        return {n for n in self.order if k % self.multiples[n] == 0} if self.multi_rate else self.everyone
+        return {n for n in self.order if k % self.multiples[n] == 0}
 
-    def communicate(self, t: float, active: set, unchanged: set):
-        """Resolve the communication point at ``t``; ``unchanged`` holds the components whose
-        outputs nothing touched since their own last step (their reads may be skipped)."""
-        multi_rate = self.multi_rate
-        for members, redundant_after, op in self.plan:
-            if (not multi_rate or members & active) and not (redundant_after and redundant_after <= unchanged):
-                op(t)
+    def taking_part(self, k: int) -> set:
+        """:meth:`active`, from the compiled program (do not change it)."""
+        return self._program(k)[2]
 
-    def step(self, k: int, t: float, active: set, total: int):
-        """Step the ``active`` components from ``t`` (never past macro step ``total``)."""
-        for name in self.order:
-            if name not in active:
-                continue
-            write, read = self.gauss_seidel.get(name, (None, None))
-            if write:
-                write(t)
-            self.slaves[name].step(min(self.multiples[name], total - k) * self.step_size, t)
-            if read:
-                read(t + self.step_size)
+    def communicate(self, k: int, t: float, touched: set):
+        """Resolve the communication point of macro step ``k`` at ``t``; ``touched`` holds the
+        components whose variables something outside the connections set since the last step."""
+        ops = self._program(k)[0] if k and not touched else self._point_ops(self.active(k), self._stepped - touched)
+        for op in ops:
+            op(t)
+
+    def step(self, k: int, t: float):
+        """Step the components that take part in macro step ``k`` from ``t``."""
+        _, ops, self._stepped = self._program(k)
+        for op in ops:
+            op(k, t)
+
+    def _program(self, k: int):
+        """(point ops, step ops, stepping components) of macro step ``k``, the step before it
+        having run as usual; compiled once per phase."""
+        phase = k % self.phases
+        program = self._programs.get(phase)
+        if program is None:
+            active = self.active(phase)
+            program = (self._point_ops(active, self.active(phase - 1)),
+                       [self.stepping[name] for name in self.order if name in active], active)
+            if self.phases <= MAX_PHASES:
+                self._programs[phase] = program
+        return program
+
+    def _point_ops(self, active: set, unchanged: set) -> list:
+        """The plan's ops a point runs: those of active components, less the reads and writes
+        that ``unchanged`` (components that stepped last, untouched since) make redundant."""
+        return [op for members, redundant_after, op in self.plan
+                if members & active and not (redundant_after and redundant_after <= unchanged)]
 
     # --- compiling the plan -----------------------------------------------------------------
 
+    def _step_op(self, name):
+        """A function stepping ``name`` in macro step k from t, with its Gauss-Seidel I/O
+        (never past the last macro step)."""
+        write, read = self.gauss_seidel.get(name, (None, None))
+        step, multiple, size, total = self.components[name].step, self.multiples[name], self.step_size, \
+            self.total_steps
+
+        def op(k, t):
+            if write:
+                write(t)
+            step(min(multiple, total - k) * size, t)
+            if read:
+                read(t + size)
+        return op
+
     def _read_op(self, component, variables, check=True):
         """A function reading outputs of ``component`` into the cache (and checking them)."""
-        read, keys, cache = self.slaves[component].reader(variables), [(component, v) for v in variables], self.cache
+        read, keys, cache = self.components[component].reader(variables), [(component, v) for v in variables], \
+            self.cache
 
         def op(t):
             values = read()
@@ -92,7 +142,7 @@ class FixedStepAlgorithm:
         """A function writing connected inputs of ``component`` from the cache (Integer and
         Boolean inputs take their source's value unchanged)."""
         connections = [self.system.connections[n] for n in numbers]
-        write = self.slaves[component].writer([c.target[1] for c in connections])
+        write = self.components[component].writer([c.target[1] for c in connections])
         cache = self.cache
         if all(c.target_type == "Real" for c in connections):
             links = [(c.source, c.gain, c.offset) for c in connections]
@@ -163,8 +213,8 @@ class FixedStepAlgorithm:
     def _solve_loop(self, loop: Loop, writes, reads, t):
         """Fixed-point iteration at a communication point, each pass from the same FMU states."""
         keys = loop.outputs
-        slaves = [self.slaves[name] for name in loop.components]
-        snapshots = [slave.get_state() for slave in slaves]
+        members = [self.components[name] for name in loop.components]
+        snapshots = [member.get_state() for member in members]
         try:
             for key in keys:
                 self.cache.setdefault(key, 0.0)
@@ -178,13 +228,13 @@ class FixedStepAlgorithm:
                              for key, old in zip(keys, previous))
                 if change <= self.loop_tolerance:
                     return
-                for slave, snapshot in zip(slaves, snapshots):
-                    slave.set_state(snapshot)
+                for member, snapshot in zip(members, snapshots):
+                    member.set_state(snapshot)
             raise AlgorithmError(f"algebraic loop {' -> '.join(loop.cycle)} did not converge to "
                                  f"{self.loop_tolerance:g} in {self.max_iterations} iterations at t={t:g} s")
         finally:
-            for slave, snapshot in zip(slaves, snapshots):
-                slave.free_state(snapshot)
+            for member, snapshot in zip(members, snapshots):
+                member.free_state(snapshot)
 
 
 def _non_finite(keys, values, t):

@@ -30,6 +30,10 @@ class FmuLog:
         named = _NAMED_MESSAGES.get(self.instance) if self.instance is not None else None
         return named if named else self.own
 
+    def count(self) -> int:
+        """How many messages there are: a mark that :meth:`reason` can look from."""
+        return len(self.messages)
+
     def __call__(self, environment, instance, status, category, message):
         text = message.decode(errors="replace") if message else ""
         named = _NAMED.match(text)
@@ -37,7 +41,6 @@ class FmuLog:
             _NAMED_MESSAGES[named.group(1)].append((status, named.group(2)))
         else:
             self.own.append((status, text))
-
 
     def reason(self, since: int = 0, at_least: int = 1) -> str | None:
         """The first message from index ``since`` on with a status of at least ``at_least``

@@ -52,11 +52,11 @@ class Execution:
                              unzip_dir=self.unzip_dirs.get(name))
             self.slaves[name] = slave
             slave.initialize(self.scenario.start, self.start_values[name])
-        self.algorithm = FixedStepAlgorithm(self.system, self.slaves)
+        self.algorithm = FixedStepAlgorithm(self.system, self.slaves, self.scenario.steps)
         self.manipulators = [m for m in (Events(self.system.events, self.slaves, self.scenario.step),
                                          Signals(self.system.signals, self.slaves)) if m]
         self._compile_record()
-        self._unchanged = set()  # components that stepped last and that nothing touched since
+        self._touched = set()  # components set from outside since the last step (see set())
         return self
 
     def run(self, step_finished=None) -> bool:
@@ -74,30 +74,44 @@ class Execution:
         before the step, by returning False (fmpy's callback, called at the point a step
         starts from rather than after the step; :meth:`latest` reads the point's values).
         Returns False then."""
+        k, t, last = self._next_point()
+        self.algorithm.communicate(k, t, self._manipulated(k, t))
+        self._record(k, t)
+        if not last:
+            if step_finished is not None and not step_finished(t, self):
+                return False
+            self._step(k, t)
+        self.step_index += 1
+        return True
+
+    def _next_point(self):
+        """(k, t, whether it is the last point) of the next macro step, its time waited for."""
         if self.interrupted.is_set():
             raise Interrupted
-        k, t, total, algorithm = self.step_index, self.time, self.scenario.steps, self.algorithm
+        k, t, total = self.step_index, self.time, self.scenario.steps
         if k > total:
             raise RuntimeError(f"the run is at its stop time {self.scenario.stop:g} s already")
         if self.timer:
             self.timer.wait(k)
-        active, unchanged = algorithm.active(k), self._unchanged
-        for manipulator in self.manipulators:
-            touched = manipulator.apply(t, active)
-            if touched:
-                unchanged = unchanged - touched
-        algorithm.communicate(t, active, unchanged)
-        if k % self.scenario.decimation == 0 or k == total:
-            self._record(t)
-        if step_finished is not None and k < total and not step_finished(t, self):
-            return False
-        if k < total:
-            algorithm.step(k, t, active, total)
-            for observer in self.stepping_observers:
-                observer.stepped(k, t + self.scenario.step, active)
-        self._unchanged = active
-        self.step_index += 1
-        return True
+        return k, t, k == total
+
+    def _manipulated(self, k, t) -> set:
+        """Apply the manipulators at ``t``; the components touched since the last step."""
+        touched = self._touched
+        if touched:
+            self._touched = set()
+        if self.manipulators:
+            active = self.algorithm.taking_part(k)
+            for manipulator in self.manipulators:
+                hit = manipulator.apply(t, active)
+                if hit:
+                    touched = touched | hit
+        return touched
+
+    def _step(self, k, t):
+        self.algorithm.step(k, t)
+        for observer in self.stepping_observers:
+            observer.stepped(k, t + self.scenario.step, self.algorithm.taking_part(k))
 
     def close(self):
         """Terminate and free every instance (motors stop: an FMU of hardware stops in terminate)."""
@@ -117,7 +131,7 @@ class Execution:
         """Set unconnected inputs or tunable parameters between macro steps (a caller driving
         the clock); the next communication point reads the component's outputs anew."""
         self.slaves[component].set(values)
-        self._unchanged = self._unchanged - {component}
+        self._touched.add(component)
 
     # --- recording -----------------------------------------------------------------------------
 
@@ -133,7 +147,9 @@ class Execution:
         self.recording_observers = [o for o in self.observers if hasattr(o, "record")]
         self.stepping_observers = [o for o in self.observers if hasattr(o, "stepped")]
 
-    def _record(self, t):
+    def _record(self, k, t):
+        if k % self.scenario.decimation and k != self.scenario.steps:
+            return
         for op in self.record_ops:
             op(t)
         cache = self.algorithm.cache

@@ -1,9 +1,11 @@
-"""The FMI 2.0 scalar types, once: fmpy's accessor suffix and C type for each, the SSP
-connector type, and how a value from a scenario, Python or a command line becomes one.
+"""The FMI 2.0 scalar types, once: fmpy's accessor suffix and C type for each, the numpy
+type of a result column, the SSP connector type, and how a value from a scenario, Python
+or a command line becomes one.
 """
 
 from dataclasses import dataclass
 
+import numpy as np
 from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real
 
 
@@ -11,15 +13,16 @@ from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real
 class FmiType:
     accessor: str  # fmpy's get/set suffix: getReal, fmi2GetInteger, ...
     c_type: object  # the ctypes type of a value buffer (None: not buffered)
+    numpy: object  # the type of a result column, as fmpy.simulate_fmu's (None: not recorded)
     ssp: str  # the SSP 1.0 connector and parameter element
 
 
 TYPES = {
-    "Real": FmiType("Real", fmi2Real, "Real"),
-    "Integer": FmiType("Integer", fmi2Integer, "Integer"),
-    "Enumeration": FmiType("Integer", fmi2Integer, "Integer"),
-    "Boolean": FmiType("Boolean", fmi2Boolean, "Boolean"),
-    "String": FmiType("String", None, "String"),
+    "Real": FmiType("Real", fmi2Real, np.float64, "Real"),
+    "Integer": FmiType("Integer", fmi2Integer, np.int32, "Integer"),
+    "Enumeration": FmiType("Integer", fmi2Integer, np.int32, "Integer"),
+    "Boolean": FmiType("Boolean", fmi2Boolean, np.bool_, "Boolean"),
+    "String": FmiType("String", None, None, "String"),
 }
 NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")  # what can be connected and recorded
 

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .fmi_types import TYPES
+
 ROWS_PER_WRITE = 1000
 BACKGROUND_FROM_ROWS = 10_000  # from this many rows on, a second process formats the CSV
 ROWS_PER_BLOCK = 4096
@@ -105,15 +107,12 @@ class MemoryRecorder:
 
     def data(self) -> np.ndarray:
         """The rows as a structured array, typed as ``fmpy.simulate_fmu`` types its results."""
-        dtype = [("time", np.float64)] + [(name, _NUMPY_TYPES[kind]) for name, kind in zip(self.columns, self.types)]
+        dtype = [("time", np.float64)] + [(name, TYPES[kind].numpy) for name, kind in zip(self.columns, self.types)]
         result = np.empty(len(self.times), dtype=dtype)
         result["time"] = self.times
         for index, name in enumerate(self.columns):
             result[name] = [row[index] for row in self.rows_kept]
         return result
-
-
-_NUMPY_TYPES = {"Real": np.float64, "Integer": np.int32, "Enumeration": np.int32, "Boolean": np.bool_}
 
 
 class HardwareFigures:

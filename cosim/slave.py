@@ -15,10 +15,14 @@ from ctypes import byref
 
 from fmpy import calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2True, fmi2ValueReference)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2True, fmi2ValueReference, fmi2Warning)
 
 from .errors import FmuLog
 from .fmi_types import TYPES
+
+#: FMI 2.0 statuses worse than a warning, as fmpy names them.
+_STATUS = {2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
 
 class FmuError(Exception):
     """An FMU call failed; the message names the FMU, the call, the time and the FMU's reason.
@@ -57,6 +61,9 @@ class FmuSlave:
         self._owns_unzip_dir = unzip_dir is None
         self._unzip_dir = extract(self.path) if unzip_dir is None else str(unzip_dir)
         self._fmu = self._instantiate()
+        # The step loop calls the library's functions directly (fmpy's wrappers add two Python
+        # calls to each); statuses worse than a warning raise FmuError as fmpy's would.
+        self._component, self._do_step = self._fmu.component, self._fmu.dll.fmi2DoStep
 
     def _instantiate(self):
         """An FMU2Slave with our instance name and our logger (fmpy's helper names it after the model)."""
@@ -106,12 +113,12 @@ class FmuSlave:
         """Advance by one communication step, from ``at`` (default: where the last step ended)."""
         if at is not None:
             self.time = at
-        start = time.perf_counter()
-        try:
-            self._call("doStep", self._fmu.fmi2DoStep, self._fmu.component, self.time, step_size, fmi2True)
-        finally:
-            self.last_step_seconds = time.perf_counter() - start
-            self.call_seconds += self.last_step_seconds
+        mark, start = self.log.count(), time.perf_counter()
+        status = self._do_step(self._component, self.time, step_size, fmi2True)
+        self.last_step_seconds = time.perf_counter() - start
+        self.call_seconds += self.last_step_seconds
+        if status > fmi2Warning:
+            self._raise("doStep", mark, f"fmi2DoStep returned status {status} ({_STATUS.get(status, 'illegal')})")
         self.time += step_size
 
     def reader(self, names):
@@ -120,51 +127,63 @@ class FmuSlave:
         The value arrays are made once, so the master's step loop allocates nothing for them.
         """
         batches = self._batches(names, "fmi2Get")
-        component, count, clock = self._fmu.component, len(names), time.perf_counter
+        component, count, clock, messages = self._component, len(names), time.perf_counter, self.log.count
 
-        def read():
-            mark = len(self.log.messages)
-            start = clock()
-            try:
-                if len(batches) == 1:  # one type: the buffer is the answer
-                    call, _, references, buffer = batches[0]
-                    call(component, references, count, buffer)
-                    return buffer[:]
-                values = [None] * count
-                for call, positions, references, buffer in batches:
-                    call(component, references, len(positions), buffer)
-                    for position, value in zip(positions, buffer):
-                        values[position] = value
-                return values
-            except FMICallException:
-                self._raise("reading " + ", ".join(names), mark)
-            finally:
+        def fail(mark):
+            self._raise("reading " + ", ".join(names), mark, "the FMU returned an error")
+
+        if len(batches) == 1:  # one type: the buffer is the answer
+            call, _, references, buffer = batches[0]
+
+            def read():
+                mark, start = messages(), clock()
+                status = call(component, references, count, buffer)
                 self.call_seconds += clock() - start
-        return read
+                if status > fmi2Warning:
+                    fail(mark)
+                return buffer[:]
+            return read
+
+        def read_mixed():
+            mark, start, values = messages(), clock(), [None] * count
+            for call, positions, references, buffer in batches:
+                if call(component, references, len(positions), buffer) > fmi2Warning:
+                    fail(mark)
+                for position, value in zip(positions, buffer):
+                    values[position] = value
+            self.call_seconds += clock() - start
+            return values
+        return read_mixed
 
     def writer(self, names):
         """A function setting ``names`` to the values it is given, one FMI call per type."""
         batches = self._batches(names, "fmi2Set")
-        component, count, clock = self._fmu.component, len(names), time.perf_counter
+        component, count, clock, messages = self._component, len(names), time.perf_counter, self.log.count
 
-        def write(values):
-            mark = len(self.log.messages)
-            start = clock()
-            try:
-                if len(batches) == 1:
-                    call, _, references, buffer = batches[0]
-                    buffer[:] = values
-                    call(component, references, count, buffer)
-                    return
-                for call, positions, references, buffer in batches:
-                    for slot, position in enumerate(positions):
-                        buffer[slot] = values[position]
-                    call(component, references, len(positions), buffer)
-            except FMICallException:
-                self._raise("setting " + ", ".join(names), mark)
-            finally:
+        def fail(mark):
+            self._raise("setting " + ", ".join(names), mark, "the FMU returned an error")
+
+        if len(batches) == 1:
+            call, _, references, buffer = batches[0]
+
+            def write(values):
+                mark, start = messages(), clock()
+                buffer[:] = values
+                status = call(component, references, count, buffer)
                 self.call_seconds += clock() - start
-        return write
+                if status > fmi2Warning:
+                    fail(mark)
+            return write
+
+        def write_mixed(values):
+            mark, start = messages(), clock()
+            for call, positions, references, buffer in batches:
+                for slot, position in enumerate(positions):
+                    buffer[slot] = values[position]
+                if call(component, references, len(positions), buffer) > fmi2Warning:
+                    fail(mark)
+            self.call_seconds += clock() - start
+        return write_mixed
 
     def _batches(self, names, prefix):
         groups = {}
@@ -176,7 +195,7 @@ class FmuSlave:
             c_type, suffix = TYPES[kind].c_type, TYPES[kind].accessor
             positions = [p for p, _ in members]
             references = (fmi2ValueReference * len(members))(*[r for _, r in members])
-            batches.append((getattr(self._fmu, prefix + suffix), positions, references,
+            batches.append((getattr(self._fmu.dll, prefix + suffix), positions, references,
                             (c_type * len(members))()))
         return batches
 
@@ -217,6 +236,5 @@ class FmuSlave:
             raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s", self.log, first_message,
                            str(error)) from None
 
-    def _raise(self, what, since):
-        raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s", self.log, since,
-                       "the FMU returned an error") from None
+    def _raise(self, what, since, fallback):
+        raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s", self.log, since, fallback) from None

@@ -40,7 +40,7 @@ from pythonfmu.enums import Fmi2Status
 
 from .motor_inversion import BACK_EMF, MEASURED, MOTOR_IN_DESIGN, VOLTAGE_LAW, declare_motor_inversion, motor_voltage
 from .plumbing import Selector, SingletrackSlave
-from .robot import BODY, G, STALL_TORQUE, WHEEL_MOTORS
+from .robot import BODY, ENCODER_COUNTS, G, GYRO, STALL_TORQUE, WHEEL_MOTORS
 
 ESTIMATOR = Selector("Estimator", "how the controller estimates the lean states from the gyro and the tacho", (
     ("high_pass", "the thesis's: a slowly tracked gyro offset (high-pass), the lean its integral"),
@@ -72,17 +72,17 @@ class BalanceController(SingletrackSlave):
         self.selector_parameter("estimator", ESTIMATOR, HIGH_PASS, "how the lean states are estimated")
         self.parameter("calibration_time", 5.0, "s", "gyro calibration at rest after the start",
                        minimum=0.0)
-        self.parameter("gyro_offset", 595.0, "1", "gyro offset in counts, used when "
+        self.parameter("gyro_offset", GYRO["offset"], "1", "gyro offset in counts, used when "
                        "calibration_time is 0", minimum=0.0)
         self.parameter("calibration_max_spread", 5.0, "1", "largest standard deviation of the gyro "
                        "counts during calibration (a robot held still: about 1)", above=0.0)
         self.parameter("phi_B_initial", 0.0, "rad", "lean at the end of calibration (the stand's angle)")
-        self.parameter("gyro_sensitivity", 180.0 / math.pi, "s/rad", "gyro counts per rad/s", above=0.0)
-        self.integer_parameter("counts_per_revolution", 360, "encoder counts per wheel revolution",
+        self.parameter("gyro_sensitivity", GYRO["sensitivity"], "s/rad", "gyro counts per rad/s", above=0.0)
+        self.integer_parameter("counts_per_revolution", ENCODER_COUNTS, "encoder counts per wheel revolution",
                                minimum=1)
         self.parameter("hp_time_constant", 20.0, "s", "time constant of the offset tracking "
                        "(estimator high_pass)", above=0.0)
-        self.parameter("gyro_noise", 0.6, "1", "gyro noise, counts (Kalman measurement noise)", above=0.0)
+        self.parameter("gyro_noise", GYRO["noise_std"], "1", "gyro noise, counts (Kalman measurement noise)", above=0.0)
         self.parameter("bias_random_walk", 1.0, "1", "gyro offset random walk, counts per "
                        "square root of a second (Kalman)", above=0.0)
         self.parameter("torque_noise", 0.02, "N.m", "unmodelled lean torque (Kalman process "
@@ -102,7 +102,7 @@ class BalanceController(SingletrackSlave):
         self.parameter("fall_limit", 0.6, "rad", "estimated lean beyond which the motors stop", above=0.0)
         self.parameter("saturation_time_limit", 1.0, "s", "the motors stop when the torque demand stays "
                        "beyond tau_max this long (a fall the lean estimate misses)", above=0.0)
-        self.integer_input("gyro_counts", 595, "raw gyro reading, counts")
+        self.integer_input("gyro_counts", round(GYRO["offset"]), "raw gyro reading, counts")
         self.integer_input("encoder_count", 0, "wheel motor tacho count")
         self.input("sample_interval", 0.0, "s", "time since the previous sample, as a hardware adapter "
                    "measures it (0: sample_period)")
@@ -126,7 +126,7 @@ class BalanceController(SingletrackSlave):
         self._samples = 0  # samples taken
         self._time = 0.0  # time since the start
         self._calibration_sum, self._calibration_squares, self._calibration_count = 0.0, 0.0, 0
-        self._offset = 595.0  # gyro offset from the calibration, counts
+        self._offset = GYRO["offset"]  # gyro offset from the calibration, counts
         self._tracked_offset = None  # the high-pass estimator's slowly tracked offset
         self._previous_count = None
         self._x = [0.0] * 5  # omega_B, phi_B, omega_W, phi_rel, bias

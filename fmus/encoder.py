@@ -11,6 +11,7 @@ from pythonfmu import Fmi2Variability, Integer
 from pythonfmu.default_experiment import DefaultExperiment
 
 from .plumbing import SingletrackSlave
+from .robot import ENCODER_COUNTS
 
 
 class Encoder(SingletrackSlave):
@@ -21,8 +22,8 @@ class Encoder(SingletrackSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.integer_parameter("counts_per_revolution", 360, "encoder counts per shaft revolution "
-                               "(NXT motor: 360)", minimum=1)
+        self.integer_parameter("counts_per_revolution", ENCODER_COUNTS, "encoder counts per shaft revolution",
+                               minimum=1)
         self.input("phi", 0.0, "rad", "shaft angle relative to the motor housing")
         self.output("count", None, "tacho count in encoder steps (NXT: degrees)", kind=Integer,
                     variability=Fmi2Variability.discrete, depends_on=("phi",), getter=self._count)

@@ -23,7 +23,7 @@ import math
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from .plumbing import Selector, SingletrackSlave, rk4
+from .plumbing import Selector, SingletrackSlave
 from .robot import GYROSCOPE
 
 GIMBAL_INPUT = Selector("GimbalInput", "what drives the gimbal", (
@@ -64,13 +64,26 @@ class GyroGimbal(SingletrackSlave):
         if self.mode == KINEMATIC:
             self.phi_G += self.omega_G_cmd * step
             return
-        self.phi_G, self.omega_G = rk4(self._derivative, (self.phi_G, self.omega_G), step, self.max_step)
+        count = max(1, math.ceil(step / self.max_step - 1e-9))
+        for _ in range(count):
+            self._rk4(step / count)
 
-    def _derivative(self, state):
-        phi_G, omega_G = state
-        momentum = self.J_S * self.omega_S
-        torque = self.tau_G + momentum * self.omega_B * math.cos(phi_G) - self.k_G * omega_G
-        return omega_G, torque / self.J_G
+    def _rk4(self, h):
+        """One classical Runge-Kutta step of the gimbal's equation of motion, written out on
+        plain floats."""
+        phi, rate, half, cos = self.phi_G, self.omega_G, 0.5 * h, math.cos
+        drive, gyroscopic, k_G, J_G = self.tau_G, self.J_S * self.omega_S * self.omega_B, self.k_G, self.J_G
+        # each stage: the gimbal's acceleration at (phi, rate) of the stage
+        a1 = (drive + gyroscopic * cos(phi) - k_G * rate) / J_G
+        phi2, rate2 = phi + half * rate, rate + half * a1
+        a2 = (drive + gyroscopic * cos(phi2) - k_G * rate2) / J_G
+        phi3, rate3 = phi + half * rate2, rate + half * a2
+        a3 = (drive + gyroscopic * cos(phi3) - k_G * rate3) / J_G
+        phi4, rate4 = phi + h * rate3, rate + h * a3
+        a4 = (drive + gyroscopic * cos(phi4) - k_G * rate4) / J_G
+        sixth = h / 6.0
+        self.phi_G = phi + sixth * (rate + 2.0 * rate2 + 2.0 * rate3 + rate4)
+        self.omega_G = rate + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
 
     def _gimbal_rate(self):
         return self.omega_G_cmd if self.mode == KINEMATIC else self.omega_G

@@ -18,6 +18,7 @@ from pythonfmu import Fmi2Variability, Integer
 from pythonfmu.default_experiment import DefaultExperiment
 
 from .plumbing import SingletrackSlave
+from .robot import GYRO
 
 ADC_MAX = 1023
 
@@ -31,15 +32,15 @@ class GyroSensor(SingletrackSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.parameter("offset", 595.0, "1", "raw reading at rest, in counts (thesis 3.3.1)",
+        self.parameter("offset", GYRO["offset"], "1", "raw reading at rest, in counts (thesis 3.3.1)",
                        minimum=0.0, maximum=ADC_MAX)
-        self.parameter("sensitivity", 180.0 / math.pi, "s/rad", "counts per rad/s (1 count per deg/s)",
+        self.parameter("sensitivity", GYRO["sensitivity"], "s/rad", "counts per rad/s (1 count per deg/s)",
                        above=0.0)
         self.parameter("omega_range", 2.0 * math.pi, "rad/s", "measuring range: the rate saturates "
                        "at +-omega_range (360 deg/s)", above=0.0)
-        self.parameter("noise_std", 0.6, "1", "standard deviation of the white noise, in counts",
+        self.parameter("noise_std", GYRO["noise_std"], "1", "standard deviation of the white noise, in counts",
                        minimum=0.0)
-        self.parameter("bias_random_walk", 0.02, "1", "random walk of the offset: standard deviation "
+        self.parameter("bias_random_walk", GYRO["bias_random_walk"], "1", "random walk of the offset: standard deviation "
                        "of its drift after 1 s, in counts (it grows with the square root of time)",
                        minimum=0.0)
         self.parameter("load_sensitivity", -2.0, "1/A", "offset change per ampere of motor current, "

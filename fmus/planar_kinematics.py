@@ -17,7 +17,8 @@ import math
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from .plumbing import SingletrackSlave, rk4
+from .plumbing import SingletrackSlave
+from .robot import GEOMETRY
 
 
 class PlanarKinematics(SingletrackSlave):
@@ -28,7 +29,7 @@ class PlanarKinematics(SingletrackSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.parameter("a", 0.25, "m", "wheelbase (not given in the thesis; chosen for the NXT robot)",
+        self.parameter("a", GEOMETRY["a"], "m", "wheelbase (not given in the thesis; chosen for the NXT robot)",
                        above=0.0)
         self.parameter("T_steer", 0.05, "s", "time constant of the steering servo", above=0.0)
         self.parameter("alpha_dot_max", 3.0, "rad/s", "rate limit of the steering servo", above=0.0)
@@ -47,14 +48,28 @@ class PlanarKinematics(SingletrackSlave):
                     getter=lambda: self.v_cmd / self.a * math.tan(self.alpha))
 
     def advance(self, time, step):
-        state = (self.x, self.y, self.theta, self.alpha)
-        self.x, self.y, self.theta, self.alpha = rk4(self._derivative, state, step, self.max_step)
+        count = max(1, math.ceil(step / self.max_step - 1e-9))
+        for _ in range(count):
+            self._rk4(step / count)
 
-    def _derivative(self, state):
-        _, _, theta, alpha = state
-        v = self.v_cmd
-        return (v * math.cos(theta), v * math.sin(theta), v / self.a * math.tan(alpha),
-                self._steering_rate(alpha))
+    def _rk4(self, h):
+        """One classical Runge-Kutta step of eq. 35 and the servo, written out on plain floats
+        (a generic RK4 over tuples costs nearly twice as much)."""
+        v, turn, servo, cos, sin, tan = self.v_cmd, self.v_cmd / self.a, self._steering_rate, math.cos, math.sin, math.tan
+        theta, alpha, half = self.theta, self.alpha, 0.5 * h
+        # each stage: heading and steering rates at (theta, alpha) of the stage
+        t1, a1 = turn * tan(alpha), servo(alpha)
+        theta2, alpha2 = theta + half * t1, alpha + half * a1
+        t2, a2 = turn * tan(alpha2), servo(alpha2)
+        theta3, alpha3 = theta + half * t2, alpha + half * a2
+        t3, a3 = turn * tan(alpha3), servo(alpha3)
+        theta4, alpha4 = theta + h * t3, alpha + h * a3
+        t4, a4 = turn * tan(alpha4), servo(alpha4)
+        sixth = h / 6.0
+        self.x += sixth * (v * cos(theta) + 2.0 * (v * cos(theta2)) + 2.0 * (v * cos(theta3)) + v * cos(theta4))
+        self.y += sixth * (v * sin(theta) + 2.0 * (v * sin(theta2)) + 2.0 * (v * sin(theta3)) + v * sin(theta4))
+        self.theta = theta + sixth * (t1 + 2.0 * t2 + 2.0 * t3 + t4)
+        self.alpha = alpha + sixth * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
 
     def _steering_rate(self, alpha):
         target = min(max(self.alpha_cmd, -self.alpha_max), self.alpha_max)

@@ -455,27 +455,3 @@ def _type_definitions(selectors):
         for value, (name, description) in enumerate(selector.items):
             SubElement(enumeration, "Item", {"name": name, "value": str(value), "description": description})
     return definitions
-
-
-def rk4(derivative, state, step, max_step):
-    """Integrate ``state' = derivative(state)`` over ``step`` with classical RK4.
-
-    The step is split into equal substeps no longer than ``max_step``; the state is
-    a tuple of floats. Returns the new state.
-    """
-    count = max(1, math.ceil(step / max_step - 1e-9))
-    h = step / count
-    for _ in range(count):
-        state = rk4_step(derivative, state, h)
-    return state
-
-
-def rk4_step(derivative, state, h):
-    """One classical Runge-Kutta step of length ``h`` (list comprehensions: they run in the
-    FMU's every step, and cost half of generators)."""
-    half, sixth = 0.5 * h, h / 6.0
-    k1 = derivative(state)
-    k2 = derivative([x + half * k for x, k in zip(state, k1)])
-    k3 = derivative([x + half * k for x, k in zip(state, k2)])
-    k4 = derivative([x + h * k for x, k in zip(state, k3)])
-    return tuple([x + sixth * (a + 2.0 * b + 2.0 * c + d) for x, a, b, c, d in zip(state, k1, k2, k3, k4)])

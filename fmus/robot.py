@@ -2,6 +2,8 @@
 their defaults from here (it is bundled into each), and control design, identification and
 the recoverable-lean study import it."""
 
+import math
+
 #: Table 4: the body and the reaction wheel, the wheel at the body's centre of mass (l_1 = l).
 BODY = {"J_B": 0.0400, "J_W": 0.0092, "m_B": 1.0, "m_W": 1.1, "l_1": 0.1090, "l_2": 0.0,
         "k_B": 0.4000, "k_W": 2.1756e-5}
@@ -18,3 +20,7 @@ STALL_TORQUE = 0.342  # N m, one motor's torque limit (thesis 4.4)
 #: The spin wheel of the gyroscopic model, not given in the thesis (chosen: a 0.5 kg disc of
 #: 6 cm radius at 800 rad/s; docs/thesis-errata.md, erratum 8).
 GYROSCOPE = {"J_S": 9.0e-4, "omega_S": 800.0}
+#: The HiTechnic gyro (thesis 3.3.1): its reading at rest, counts per rad/s (1 count per
+#: deg/s), white noise and offset random walk (after 1 s), in counts.
+GYRO = {"offset": 595.0, "sensitivity": 180.0 / math.pi, "noise_std": 0.6, "bias_random_walk": 0.02}
+ENCODER_COUNTS = 360  # counts per revolution of an NXT motor's encoder (1 degree)

@@ -32,7 +32,7 @@ from cosim.execution import Execution
 from cosim.scenario import load_scenario
 from cosim.system import build_system
 from fmus.build import fmu_path
-from fmus.robot import MOTOR, STALL_TORQUE, WHEEL_MOTORS
+from fmus.robot import GYRO, MOTOR, STALL_TORQUE, WHEEL_MOTORS
 
 from .protocol import (BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, DEVICE_INFO, GET_INPUT_VALUES, GET_OUTPUT_STATE,
                        INSANE_PACKET, KEEP_ALIVE, LINK_TYPE, MAX_POWER, PLAY_TONE, RESET_POSITION, SET_INPUT_MODE,
@@ -41,13 +41,14 @@ from .protocol import (BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, DEVICE_INFO, G
 STEP = 1e-3  # s, the plant's step
 I_MAX = STALL_TORQUE / MOTOR["k_t"]  # A, the current of one motor's stall torque
 HISTORY_EVERY = 10  # plant steps between two entries of the true lean's history
+LATENCY = {"usb": 0.012, "bluetooth": 0.030}  # s per request, typical: USB 10-20 ms, Bluetooth about 30 ms
 
 
 @dataclass
 class TwinSettings:
     port: int = 2727
     link: str = "usb"  # what 0x98 answers; nxt-python reports the link as "ip" + this
-    latency: float = 0.012  # s per request (USB 10-20 ms, Bluetooth about 30 ms)
+    latency: float | None = None  # s per request; None: the link's typical LATENCY
     jitter: float = 0.003  # s, uniform on top
     drop_at: float | None = None  # s after the first connection: the link goes dead
     sensor_fault_at: float | None = None  # s after the first connection: sensor reads fail (status 0xDD)
@@ -56,11 +57,15 @@ class TwinSettings:
     phi0: float = 0.0  # rad, the lean on the stand
     battery: float = 8.2  # V, unloaded
     internal_resistance: float = 0.5  # Ohm: the battery's sag per ampere
-    gyro_offset: float = 595.0
-    gyro_noise: float = 0.6
-    gyro_drift: float = 0.02
+    gyro_offset: float = GYRO["offset"]
+    gyro_noise: float = GYRO["noise_std"]
+    gyro_drift: float = GYRO["bias_random_walk"]
     seed: int = 1
     watchdog: float = 0.5  # s without a command: the brick stops its motors (see the README)
+
+    def __post_init__(self):
+        if self.latency is None:
+            self.latency = LATENCY[self.link]
 
 
 class Plant:

@@ -131,7 +131,7 @@ def _parser():
     export.add_argument("-o", "--output", type=Path, required=True, help="the .ssp file to write")
     export.set_defaults(command=_export_ssp)
 
-    sweep = commands.add_parser("sweep", help="run a scenario over a grid or a Monte-Carlo sample, on Dask")
+    sweep = commands.add_parser("sweep", help="run a scenario over a grid or a Monte-Carlo sample, on this machine's cores or a Dask cluster")
     sweep.add_argument("scenario", type=scenario_argument)
     sweep.add_argument("--grid", action="append", default=[], metavar="COMPONENT.VARIABLE=V1,V2,...")
     sweep.add_argument("--samples", type=int, help="Monte-Carlo: the number of runs")
@@ -139,26 +139,28 @@ def _parser():
                        help="Monte-Carlo distribution (normal:MEAN,STD or uniform:LOW,HIGH)")
     sweep.add_argument("--seed", type=int, default=1)
     sweep.add_argument("--figure", required=True, help="KIND:COMPONENT.VARIABLE, KIND peak, max, min, final or rms")
-    sweep.add_argument("--scheduler", help="address of a Dask scheduler (default: a local cluster)")
-    sweep.add_argument("--serial", action="store_true", help="run in this process, without Dask")
+    sweep.add_argument("--scheduler", help="address of a Dask scheduler to run on (default: a process per core here)")
+    sweep.add_argument("--serial", action="store_true", help="run in this process, one run after the other")
     sweep.add_argument("-o", "--output", type=Path, help="result folder (default: results/sweep_SCENARIO)")
     sweep.set_defaults(command=_sweep)
 
-    twin = commands.add_parser("twin", help="serve a simulated NXT brick (nxt-server protocol) on 127.0.0.1")
-    twin.add_argument("--port", type=int, default=2727)
-    twin.add_argument("--link", choices=["usb", "bluetooth"], default="usb")
-    twin.add_argument("--latency", type=float, help="s per request (default: 0.012 usb, 0.030 bluetooth)")
-    twin.add_argument("--jitter", type=float, default=0.003, help="s, uniform on top of the latency")
+    twin = commands.add_parser("twin", help="serve a simulated NXT brick (nxt-server protocol) on 127.0.0.1",
+                               argument_default=argparse.SUPPRESS)  # options left out: the twin's defaults
+    twin.add_argument("--port", type=int, help="TCP port (0: any free one)")
+    twin.add_argument("--link", choices=["usb", "bluetooth"], help="the link the brick reports and its typical latency")
+    twin.add_argument("--latency", type=float, help="s per request (default: the link's typical)")
+    twin.add_argument("--jitter", type=float, help="s, uniform on top of the latency")
     twin.add_argument("--drop-at", type=float, help="s after the first request: the link goes dead")
     twin.add_argument("--sensor-fault-at", type=float, help="s after the first request: sensor reads fail (0xDD)")
-    twin.add_argument("--release-at", type=float, default=None,
+    twin.add_argument("--release-at", type=float,
                       help="s after the first request the stand lets go (default: at the first motor command)")
-    twin.add_argument("--phi0", type=float, default=0.0, help="lean on the stand, rad")
-    twin.add_argument("--gyro-offset", type=float, default=595.0)
-    twin.add_argument("--gyro-noise", type=float, default=0.6)
-    twin.add_argument("--gyro-drift", type=float, default=0.02)
-    twin.add_argument("--battery", type=float, default=8.2, help="unloaded battery voltage, V")
-    twin.add_argument("--history", type=Path, help="on exit, write the true lean and motor powers here (CSV)")
+    twin.add_argument("--phi0", type=float, help="lean on the stand, rad")
+    twin.add_argument("--gyro-offset", type=float, help="gyro reading at rest, counts (default: the robot's)")
+    twin.add_argument("--gyro-noise", type=float, help="gyro noise, counts (default: the robot's)")
+    twin.add_argument("--gyro-drift", type=float, help="gyro offset random walk, counts after 1 s")
+    twin.add_argument("--battery", type=float, help="unloaded battery voltage, V")
+    twin.add_argument("--history", type=Path, default=None,
+                      help="on exit, write the true lean and motor powers here (CSV)")
     twin.set_defaults(command=_twin)
 
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
@@ -238,19 +240,16 @@ def _sweep(args) -> int:
 
 
 def _twin(args) -> int:
+    import dataclasses
     import time
     from hil.twin import Twin, TwinSettings
-    latency = args.latency if args.latency is not None else (0.012 if args.link == "usb" else 0.030)
-    settings = TwinSettings(port=args.port, link=args.link, latency=latency, jitter=args.jitter,
-                            drop_at=args.drop_at, sensor_fault_at=args.sensor_fault_at,
-                            release_at=args.release_at, phi0=args.phi0,
-                            battery=args.battery, gyro_offset=args.gyro_offset, gyro_noise=args.gyro_noise,
-                            gyro_drift=args.gyro_drift)
+    given = vars(args)
+    settings = TwinSettings(**{f.name: given[f.name] for f in dataclasses.fields(TwinSettings) if f.name in given})
     try:
         twin = Twin(settings).start()
     except OSError as error:
         raise UserError(str(error)) from None
-    print(f"simulated NXT brick on 127.0.0.1:{twin.port} ({args.link}, {1000 * latency:g} ms per request); "
+    print(f"simulated NXT brick on 127.0.0.1:{twin.port} ({settings.link}, {1000 * settings.latency:g} ms per request); "
           f"Ctrl-C stops it", flush=True)
     try:
         while True:

@@ -1,14 +1,25 @@
 """Parameter sweeps: one scenario run for every point of a grid or of a Monte-Carlo sample,
-a figure taken from each run, the runs spread over a Dask cluster.
+a figure taken from each run.
 
 A point sets start values (``component.variable``); a figure is ``KIND:component.variable``
 with KIND one of peak (max |x|), max, min, final, rms. Results go to ``sweep.csv`` as they
 arrive, so a sweep that stops keeps what finished, and a re-run skips the points already there.
+
+The runs are shared by this process and a pool of helper processes, one per further core;
+each prepares the scenario once (its FMUs extracted once) and runs its points from it,
+keeping every run in memory: only the figure comes back. ``serial`` runs them all in this
+process; a ``scheduler`` address sends them to a Dask cluster instead.
 """
 
+import atexit
+import collections
 import csv
 import itertools
 import math
+import multiprocessing
+import os
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import numpy as np
@@ -71,16 +82,22 @@ def parse_figure(text: str):
     return kind, variable
 
 
-def run_point(scenario: str, point: dict, figure: tuple, folder: str) -> dict:
-    """One run (in a worker): the point, its figure, and whether it succeeded."""
-    from cosim import run
+def figure_of(prepared, point: dict, figure: tuple) -> dict:
+    """One run of a prepared scenario at ``point``, in memory: the point, its figure, and
+    whether it succeeded."""
     kind, variable = figure
     try:
-        results = run(scenario, folder, set_values=point, progress=False, plots=False)
-        value = FIGURES[kind](results[variable])
-        return {**point, "figure": value, "status": "ok", "error": ""}
+        results = prepared.run(set_values=point, progress=False, plots=False)
+        return {**point, "figure": FIGURES[kind](results[variable]), "status": "ok", "error": ""}
     except Exception as error:  # noqa: BLE001 (a failed run is reported, the sweep goes on)
         return {**point, "figure": math.nan, "status": "failed", "error": str(error)}
+
+
+def run_point(scenario: str, point: dict, figure: tuple) -> dict:
+    """One run on a Dask worker (which keeps nothing between tasks)."""
+    from cosim import prepare
+    with prepare(scenario) as prepared:
+        return figure_of(prepared, point, figure)
 
 
 def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, scheduler: str | None = None,
@@ -89,8 +106,12 @@ def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, schedu
     from cosim import prepare
     from cosim.system import start_values_with
     scenario = Path(scenario)
-    with prepare(scenario) as checked:  # a bad scenario or point fails here, in one line
-        start_values_with(checked.system, {tuple(k.split(".", 1)): v for k, v in points[0].items()})
+    with prepare(scenario) as prepared:  # a bad scenario or point fails here, in one line
+        start_values_with(prepared.system, {tuple(k.split(".", 1)): v for k, v in points[0].items()})
+        return _sweep(prepared, scenario, points, figure, out_dir, scheduler, serial, progress)
+
+
+def _sweep(prepared, scenario, points, figure, out_dir, scheduler, serial, progress):
     out_dir.mkdir(parents=True, exist_ok=True)
     table = out_dir / "sweep.csv"
     names = list(points[0])
@@ -103,7 +124,7 @@ def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, schedu
         if new_file:
             writer.writeheader()
         bar = Progress(len(todo), progress)
-        for index, row in enumerate(_execute(str(scenario), todo, figure, out_dir, scheduler, serial)):
+        for index, row in enumerate(_execute(prepared, str(scenario), todo, figure, scheduler, serial)):
             writer.writerow(row)
             handle.flush()
             rows.append(row)
@@ -135,32 +156,72 @@ def plot_sweep(rows: list[dict], names: list, figure: tuple, path: Path, monte_c
     plt.close(fig)
 
 
-def _execute(scenario, points, figure, out_dir, scheduler, serial):
-    """Yield finished rows, from a Dask cluster (local unless ``scheduler``) or in this process."""
-    folders = [str(out_dir / "runs" / f"run_{i:05d}") for i in range(len(points))]
-    if serial or not points:
-        for point, folder in zip(points, folders):
-            yield run_point(scenario, point, figure, folder)
+def _execute(prepared, scenario, points, figure, scheduler, serial):
+    """Yield finished rows: from the Dask cluster at ``scheduler``, or from this process
+    (``prepared``) and, unless ``serial``, helper processes on the other cores."""
+    if scheduler:
+        yield from _on_dask(scenario, points, figure, scheduler)
         return
-    from distributed import Client, LocalCluster, as_completed
+    helpers = 0 if serial else min(len(points) - 1, cores() - 1)
+    if helpers < 1:
+        for point in points:
+            yield figure_of(prepared, point, figure)
+        return
+    queue = collections.deque(points)
+    with ProcessPoolExecutor(helpers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_prepare_worker, initargs=(scenario,)) as pool:
+        running = set()
+        try:
+            while queue or running:
+                while queue and len(running) < 2 * helpers:  # one running and one waiting per helper
+                    running.add(pool.submit(_run_in_worker, queue.popleft(), figure))
+                if queue:  # this process takes its share meanwhile
+                    yield figure_of(prepared, queue.popleft(), figure)
+                finished = [f for f in running if f.done()] if queue else \
+                    wait(running, return_when=FIRST_COMPLETED).done
+                for future in finished:
+                    running.discard(future)
+                    yield future.result()
+        except BrokenProcessPool:
+            raise UserError("a helper process of the sweep died (out of memory, or an FMU crashed it); the "
+                            "points done are in sweep.csv, and a re-run with --serial does the rest") from None
+        finally:
+            for future in running:
+                future.cancel()
+
+
+def cores() -> int:
+    """The cores this process may run on."""
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+
+
+_WORKER_SCENARIO = None  # in a pool's worker: the scenario prepared once
+
+
+def _prepare_worker(scenario):
+    from cosim import prepare
+    global _WORKER_SCENARIO
+    _WORKER_SCENARIO = prepare(scenario)
+    atexit.register(_WORKER_SCENARIO.close)
+
+
+def _run_in_worker(point, figure):
+    return figure_of(_WORKER_SCENARIO, point, figure)
+
+
+def _on_dask(scenario, points, figure, scheduler):
+    from distributed import Client, as_completed as completed
     try:
-        if scheduler:
-            client = Client(scheduler, timeout="5s")
-            cluster = None
-        else:
-            cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
-            client = Client(cluster)
+        client = Client(scheduler, timeout="5s")
     except (OSError, TimeoutError) as error:
         raise UserError(f"--scheduler {scheduler}: cannot reach the Dask scheduler ({error}); check the "
-                        f"address (e.g. tcp://host:8786) or leave it out for a local cluster") from None
+                        f"address (e.g. tcp://host:8786) or leave it out to use this machine's cores") from None
     try:
-        futures = [client.submit(run_point, scenario, p, figure, f, pure=False) for p, f in zip(points, folders)]
-        for future in as_completed(futures):
+        futures = [client.submit(run_point, scenario, point, figure, pure=False) for point in points]
+        for future in completed(futures):
             yield future.result()
     finally:
         client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 def _key(point, names):

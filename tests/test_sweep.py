@@ -1,5 +1,5 @@
-"""Parameter sweeps on a local Dask cluster: figures against closed forms, failures reported,
-finished points skipped on a re-run, bad input refused."""
+"""Parameter sweeps on this machine's cores and on a Dask cluster: figures against closed
+forms, failures reported, finished points skipped on a re-run, bad input refused."""
 
 import csv
 import subprocess
@@ -16,7 +16,7 @@ MOTOR = {"components": {"motor": {"fmu": "DCMotor", "start": {"U": 1.0, "omega":
          "record": {"variables": ["motor.tau"]}}
 
 
-def test_grid_sweep_on_dask_matches_the_closed_form(tmp_path):
+def test_grid_sweep_on_the_cores_matches_the_closed_form(tmp_path):
     scenario = scenario_file(tmp_path, MOTOR)
     points = grid_points(["motor.U=1,2,4", "motor.R=5,10"]) + [{"motor.U": 3.0, "motor.R": -1.0}]
     rows = run_sweep(scenario, points, parse_figure("final:motor.tau"), tmp_path / "out")
@@ -28,6 +28,14 @@ def test_grid_sweep_on_dask_matches_the_closed_form(tmp_path):
     assert len(failed) == 1 and "parameter R = -1.0 Ohm is out of range" in failed[0]["error"]
     with (tmp_path / "out" / "sweep.csv").open() as handle:
         assert len(list(csv.DictReader(handle))) == 7
+
+
+def test_a_dask_cluster_runs_the_points(tmp_path):
+    from distributed import LocalCluster
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+        rows = run_sweep(scenario_file(tmp_path, MOTOR), grid_points(["motor.U=1,2"]),
+                         parse_figure("final:motor.tau"), tmp_path / "out", scheduler=cluster.scheduler_address)
+    assert sorted(r["figure"] for r in rows) == pytest.approx([0.4952 / 5.2628, 2 * 0.4952 / 5.2628], rel=1e-12)
 
 
 def test_a_rerun_skips_finished_points(tmp_path):

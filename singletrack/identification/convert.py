@@ -23,7 +23,7 @@ KNOWN = {"m_B": robot.BODY["m_B"], "m_W": robot.BODY["m_W"], "k_W": robot.BODY["
          "n_motors": robot.WHEEL_MOTORS, **{k: robot.MOTOR[k] for k in ("k_t", "k_e", "R")}}
 #: What the ARX output measures: (row of the output matrix over [omega_B, delta, omega_W], scale).
 MEASUREMENTS = {"wheel-speed": ([0.0, 0.0, 1.0], 1.0),
-                "gyro-counts": ([1.0, 0.0, 0.0], 180.0 / math.pi)}
+                "gyro-counts": ([1.0, 0.0, 0.0], robot.GYRO["sensitivity"])}
 
 
 def hanging_model(values: dict, known: dict = KNOWN) -> control.StateSpace:

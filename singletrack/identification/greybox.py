@@ -17,6 +17,7 @@ from scipy.optimize import least_squares
 
 import cosim
 from cosim.errors import UserError
+from fmus.robot import ENCODER_COUNTS, GYRO, WHEEL_MOTORS
 
 from .arx import fit_percent
 
@@ -39,7 +40,7 @@ class Experiment:
     system prepared once; :meth:`close` or ``with`` releases it)."""
 
     def __init__(self, time, voltage, gyro_counts, tacho, *, phi0=math.pi, ground_contact=False,
-                 offset=None, step=None, sensitivity=180 / math.pi, counts_per_revolution=360):
+                 offset=None, step=None, sensitivity=GYRO["sensitivity"], counts_per_revolution=ENCODER_COUNTS):
         self.time = np.asarray(time, float) - float(time[0])
         counts = np.asarray(gyro_counts, float)
         self.rate = (counts - (np.mean(counts) if offset is None else offset)) / sensitivity
@@ -51,7 +52,7 @@ class Experiment:
             "components": {
                 "body": {"fmu": "ReactionWheelBody", "parameters": {"ground_contact": bool(ground_contact)},
                          "start": {"phi_B": float(phi0), "tau_ext": 0.0, "v": 0.0, "alpha": 0.0, "alpha_dot": 0.0}},
-                "motor": {"fmu": "DCMotor", "parameters": {"n_motors": 2}}},
+                "motor": {"fmu": "DCMotor", "parameters": {"n_motors": WHEEL_MOTORS}}},
             "connections": ["motor.tau -> body.tau", "body.omega_rel -> motor.omega"],
             "inputs": {"motor.U": {"signal": "table", "times": self.time.tolist(),
                                    "values": np.asarray(voltage, float).tolist(), "interpolation": "previous"}},

@@ -12,7 +12,6 @@ from scipy.integrate import solve_ivp
 from fmus.dc_motor import DCMotor
 from fmus.encoder import Encoder
 from fmus.planar_kinematics import PlanarKinematics
-from fmus.plumbing import rk4_step
 from fmus.reaction_wheel_body import ReactionWheelBody
 
 
@@ -186,6 +185,15 @@ def test_reaction_wheel_body_free_fall_matches_scipy(phi0, tau):
     assert body.get("on_ground") is False
 
 
+def rk4_step(derivative, state, h):
+    """One classical Runge-Kutta step, generic: the reference for the FMUs' written-out ones."""
+    k1 = derivative(state)
+    k2 = derivative([x + 0.5 * h * k for x, k in zip(state, k1)])
+    k3 = derivative([x + 0.5 * h * k for x, k in zip(state, k2)])
+    k4 = derivative([x + h * k for x, k in zip(state, k3)])
+    return [x + h / 6.0 * (a + 2.0 * b + 2.0 * c + d) for x, a, b, c, d in zip(state, k1, k2, k3, k4)]
+
+
 def test_reaction_wheel_body_written_out_rk4_is_the_generic_rk4_on_eq9():
     """The body's RK4, written out for speed, against plumbing's generic RK4 stepping eq. 9
     with the steering forcing (as the module's docstring writes it), torques and a turn."""
@@ -268,6 +276,26 @@ def test_planar_kinematics_drives_a_circle_of_radius_a_over_tan_alpha(alpha):
         assert car.get("y") == pytest.approx(radius * (1 - math.cos(theta)), abs=1e-9)
         assert math.hypot(car.get("x"), car.get("y") - radius) == pytest.approx(abs(radius), rel=1e-9)
     assert car.get("alpha") == alpha and car.get("alpha_dot") == 0.0
+
+
+def test_planar_kinematics_written_out_rk4_is_the_generic_rk4_on_eq35():
+    """Eq. 35 with the servo (as the module's docstring writes it) through the generic RK4,
+    the servo turning from full lock to full lock while the robot drives."""
+    a, T, rate_max, lock, v = 0.25, 0.05, 3.0, 0.6, 1.2
+    car = InProcess(PlanarKinematics)
+    state = [0.0, 0.0, 0.0, 0.0]
+    for k in range(400):
+        command = 1.0 if (k // 100) % 2 == 0 else -1.0  # beyond the lock: rate- and lock-limited
+
+        def eq35(x):
+            servo = min(max((min(max(command, -lock), lock) - x[3]) / T, -rate_max), rate_max)
+            return [v * math.cos(x[2]), v * math.sin(x[2]), v / a * math.tan(x[3]), servo]
+
+        car.set(v_cmd=v, alpha_cmd=command)
+        car.step(1e-3)
+        state = rk4_step(eq35, state, 1e-3)
+        np.testing.assert_allclose([car.get(n) for n in ("x", "y", "theta", "alpha")], state, rtol=1e-13, atol=1e-15)
+    assert abs(state[2]) > 0.2  # it turned
 
 
 def test_planar_kinematics_steering_rate_limit_and_lock():
