@@ -162,7 +162,7 @@ def _execute(prepared, scenario, points, figure, scheduler, serial):
     if scheduler:
         yield from _on_dask(scenario, points, figure, scheduler)
         return
-    helpers = 0 if serial else min(len(points) - 1, cores() - 1)
+    helpers = 0 if serial else min(len(points) - 1, _cores() - 1)
     if helpers < 1:
         for point in points:
             yield figure_of(prepared, point, figure)
@@ -190,7 +190,7 @@ def _execute(prepared, scenario, points, figure, scheduler, serial):
                 future.cancel()
 
 
-def cores() -> int:
+def _cores() -> int:
     """The cores this process may run on."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
 

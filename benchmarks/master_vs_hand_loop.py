@@ -1,0 +1,128 @@
+"""The master against a minimal hand-written fmpy loop over the same FMUs: the standard
+plant (DC motor, body hanging, gyro, encoder at 1 ms, Jacobi), interleaved in one process.
+
+    python benchmarks/master_vs_hand_loop.py [--seconds 10] [--rounds 5]
+
+The hand loop makes one get, one set and one doStep per component and macro step (12 FMI
+calls) through fmpy's FMU2Slave; the master runs the same system from a mapping, in memory,
+recording the same outputs. Printed: microseconds per macro step of both (medians over the
+rounds), the median of the per-round ratios, the master's own share beside its FMU calls,
+and whether both produced the same numbers bit for bit.
+"""
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+import cosim
+from fmus.build import fmu_path
+
+STEP = 1e-3
+U = 4.0  # V, held
+BODY_START = {"phi_B": 3.0, "ground_contact": False}
+RECORD = ["body.omega_B", "body.phi_rel", "body.omega_rel", "motor.tau", "motor.i", "gyro.counts", "encoder.count"]
+
+
+def scenario(seconds: float) -> dict:
+    return {
+        "components": {
+            "motor": {"fmu": "DCMotor", "parameters": {"n_motors": 2}, "start": {"U": U}},
+            "body": {"fmu": "ReactionWheelBody", "start": {"phi_B": BODY_START["phi_B"]},
+                     "parameters": {"ground_contact": BODY_START["ground_contact"]}},
+            "gyro": {"fmu": "GyroSensor"},
+            "encoder": {"fmu": "Encoder"}},
+        "connections": ["motor.tau -> body.tau", "body.omega_rel -> motor.omega", "body.omega_B -> gyro.omega",
+                        {"from": "motor.i", "to": "gyro.load", "gain": 2.0}, "body.phi_rel -> encoder.phi"],
+        "experiment": {"stop": seconds, "step": STEP},
+        "algorithm": "jacobi",
+        "record": {"variables": RECORD},
+    }
+
+
+class Fmu:
+    """One instance through fmpy's FMU2Slave, with its value references by name."""
+
+    def __init__(self, name, instance, start):
+        path = fmu_path(name)
+        model = read_model_description(path)
+        self.refs = {v.name: v.valueReference for v in model.modelVariables}
+        self.fmu = FMU2Slave(guid=model.guid, unzipDirectory=extract(path), instanceName=instance,
+                             modelIdentifier=model.coSimulation.modelIdentifier)
+        self.fmu.instantiate()
+        for name, value in start.items():
+            setter = {bool: self.fmu.setBoolean, int: self.fmu.setInteger, float: self.fmu.setReal}[type(value)]
+            setter([self.refs[name]], [value])
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def hand_loop(steps: int):
+    """(seconds in the loop, recorded rows) of the minimal loop: at each point read the body,
+    feed the motor, read it, feed the rest, read the sensors; then step all from the point."""
+    motor = Fmu("DCMotor", "motor", {"n_motors": 2, "U": U})
+    body = Fmu("ReactionWheelBody", "body", BODY_START)
+    gyro, encoder = Fmu("GyroSensor", "gyro", {}), Fmu("Encoder", "encoder", {})
+    try:
+        body_out = [body.refs[n] for n in ("omega_B", "phi_rel", "omega_rel")]
+        motor_in, motor_out = [motor.refs["omega"]], [motor.refs["tau"], motor.refs["i"]]
+        body_in, gyro_in, encoder_in = [body.refs["tau"]], [gyro.refs["omega"], gyro.refs["load"]], [encoder.refs["phi"]]
+        gyro_out, encoder_out = [gyro.refs["counts"]], [encoder.refs["count"]]
+        rows, t = [], 0.0
+        started = time.perf_counter()
+        for k in range(steps + 1):
+            omega_B, phi_rel, omega_rel = body.fmu.getReal(body_out)
+            motor.fmu.setReal(motor_in, [omega_rel])
+            tau, current = motor.fmu.getReal(motor_out)
+            body.fmu.setReal(body_in, [tau])
+            gyro.fmu.setReal(gyro_in, [omega_B, 2.0 * current])
+            encoder.fmu.setReal(encoder_in, [phi_rel])
+            rows.append((t, omega_B, phi_rel, omega_rel, tau, current, gyro.fmu.getInteger(gyro_out)[0],
+                         encoder.fmu.getInteger(encoder_out)[0]))
+            if k == steps:
+                break
+            for component in (motor, body, gyro, encoder):
+                component.fmu.doStep(t, STEP)
+            t = (k + 1) * STEP
+        return time.perf_counter() - started, rows
+    finally:
+        for component in (motor, body, gyro, encoder):
+            component.close()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--rounds", type=int, default=5)
+    args = parser.parse_args()
+    steps = round(args.seconds / STEP)
+    hand, master, share, same = [], [], [], True
+    with cosim.prepare(scenario(args.seconds)) as prepared:
+        for round_number in range(args.rounds):
+            results = prepared.run(progress=False)
+            seconds, rows = hand_loop(steps)
+            summary = results.summary
+            master.append(1e6 * summary["step_loop_time_s"] / steps)
+            hand.append(1e6 * seconds / steps)
+            share.append(summary["master_time_s"] / sum(summary["fmu_call_time_s"].values()))
+            ours = results.data
+            theirs = np.array(rows)
+            same &= all(np.array_equal(ours[name], theirs[:, column + 1]) for column, name in enumerate(RECORD)) \
+                and np.array_equal(ours["time"], theirs[:, 0])
+    ratio = statistics.median(m / h for m, h in zip(master, hand))
+    print(f"standard plant, {steps} macro steps of {STEP * 1e3:g} ms, Jacobi, {args.rounds} rounds")
+    print(f"  hand loop {statistics.median(hand):.1f} us/step, master {statistics.median(master):.1f} us/step: "
+          f"master / hand loop = {ratio:.2f}x")
+    print(f"  master's own time beside its FMU calls: {statistics.median(share):.0%}; same numbers: {same}")
+
+
+if __name__ == "__main__":
+    main()
