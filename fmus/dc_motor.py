@@ -78,6 +78,7 @@ class DCMotor(SingletrackSlave):
         self.output("U_applied", "V", "voltage at the motor terminals after saturation",
                     depends_on=("U",), getter=self._applied_voltage)
         self._current = 0.0  # winding current with inductance (torque_law dc_inductance); zero: switched off
+        self._torque_now = None  # (torque, current) for the present inputs, see changed()
 
     def advance(self, time, step):
         if self.torque_law != DC_WITH_INDUCTANCE:
@@ -101,8 +102,17 @@ class DCMotor(SingletrackSlave):
             return min(max(current, -self.I_max), self.I_max)
         return current
 
+    def changed(self):
+        self._torque_now = None
+
     def _torque(self):
-        """(torque on the driven shaft, current of one motor) for the present inputs."""
+        """(torque on the driven shaft, current of one motor) for the present inputs, computed
+        once until they change (``tau`` and ``i`` are read together)."""
+        if self._torque_now is None:
+            self._torque_now = self._compute_torque()
+        return self._torque_now
+
+    def _compute_torque(self):
         speed = self._motor_speed()
         if self.torque_law == MEASURED_CHARACTERISTIC:
             voltage = self._applied_voltage()

@@ -241,6 +241,7 @@ class SingletrackSlave(Fmi2Slave):
             self.advance(current_time, step_size)
         except Exception as error:  # noqa: BLE001 (see the note above: nothing may escape)
             return self._break(f"the step from t={current_time} s", error)
+        self.changed()
         bad_output = _first_non_finite(self._real_outputs)
         if bad_output:
             self.log(f"output {bad_output} became non-finite in the step from t={current_time} s",
@@ -251,6 +252,10 @@ class SingletrackSlave(Fmi2Slave):
     def advance(self, time, step):
         """Advance the model from ``time`` by ``step`` seconds with the inputs held."""
         raise NotImplementedError
+
+    def changed(self):
+        """Called after every set, step and state restore: forget what was computed from the
+        inputs, parameters and state (override to keep derived outputs computed once)."""
 
     def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
         """Log with the instance's name in front: pythonfmu 0.7 hands the messages of every
@@ -317,6 +322,7 @@ class SingletrackSlave(Fmi2Slave):
             setters = self._accessors[kind][1]
             for vr, value in zip(vrs, values):
                 setters[vr](value)
+            self.changed()
             return True
         except Exception as error:  # noqa: BLE001
             return self._break(f"setting {kind.__name__} variables {list(vrs)}", _unknown_reference(error, kind))
@@ -360,6 +366,7 @@ class SingletrackSlave(Fmi2Slave):
 
     def _set_fmu_state(self, state):
         self._guarded("setting the FMU state", super()._set_fmu_state, copy.deepcopy(state))
+        self.changed()
 
     # --- modelDescription ------------------------------------------------------------
 
