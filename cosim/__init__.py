@@ -10,7 +10,7 @@ __all__ = ["run", "prepare", "Prepared", "Results", "RunError", "ScenarioError"]
 
 
 def __getattr__(name):
-    # Imported on first use: the CSV writer process imports cosim.csv_writer alone, quickly.
+    # Imported on first use: the CSV writer process imports cosim.recording alone, quickly.
     if name in __all__:
         from . import api
         return getattr(api, name)

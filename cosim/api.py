@@ -23,7 +23,8 @@ from . import report
 from .algorithm import AlgorithmError
 from .errors import UserError
 from .execution import Execution, Interrupted
-from .observers import CsvRecorder, HardwareFigures, MemoryRecorder, Progress, ThinnedHistory, write_summary
+from .observers import HardwareFigures, Progress, ThinnedHistory, write_summary
+from .recording import Recorder
 from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario  # noqa: F401 (ScenarioError: cosim.ScenarioError)
 from .slave import FmuError
 from .system import System, build_system, start_values_with
@@ -47,7 +48,7 @@ class Results:
     summary: dict
     folder: Path | None = None
     plots: list = field(default_factory=list)
-    _memory: MemoryRecorder | None = None
+    _recorder: Recorder | None = None
 
     @property
     def csv(self) -> Path | None:
@@ -55,10 +56,7 @@ class Results:
 
     @cached_property
     def data(self) -> np.ndarray:
-        if self._memory is not None:
-            return self._memory.data()
-        from fmpy.util import read_csv
-        return read_csv(str(self.csv))
+        return self._recorder.data()
 
     def __getitem__(self, column):
         return self.data[column]
@@ -170,7 +168,7 @@ class Prepared:
                                  set_values=values)
         if folder:
             write_summary(folder / "summary.json", summary)
-        results = Results(summary, folder, drawn, None if folder else recorder)
+        results = Results(summary, folder, drawn, recorder)
         if error is not None:
             kept = f"the {recorder.rows} rows up to t={execution.time:g} s are kept"
             where = f" in {folder}" if folder else " in the error's results"
@@ -186,15 +184,12 @@ def _variable_key(key) -> tuple:
     return tuple(parts)
 
 
-def _recorder(system: System, folder: Path | None):
-    """The recorded rows' observer: ``result.csv`` in ``folder``, or memory without one."""
+def _recorder(system: System, folder: Path | None) -> Recorder:
+    """The recorded rows' observer: ``result.rows`` and ``result.csv`` in ``folder``, or memory."""
     scenario = system.scenario
-    columns = [f"{c}.{v}" for c, v in system.record]
-    types = [system.components[c].variables[v].type for c, v in system.record]
-    if folder is None:
-        return MemoryRecorder(columns, types)
-    return CsvRecorder(folder / "result.csv", columns, {n for n, t in zip(columns, types) if t != "Real"},
-                       scenario.steps // scenario.decimation + 2)
+    return Recorder([f"{c}.{v}" for c, v in system.record],
+                    [system.components[c].variables[v].type for c, v in system.record],
+                    folder, scenario.steps // scenario.decimation + 2)
 
 
 def _result_folder(out_dir) -> Path | None:

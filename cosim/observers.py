@@ -1,118 +1,19 @@
 """Observers of a run (libcosim's word): they see each recorded row or each macro step and
-change nothing. The CSV written as the run goes, the rows kept in memory, a thinned copy
-for the plots, the progress bar, the hardware components' step and link figures; and the
-JSON summary written at the end.
+change nothing. A thinned copy of the rows for the plots, the progress bar, the hardware
+components' step and link figures; and the JSON summary written at the end. The recorder
+of every row is :mod:`cosim.recording`'s.
 
 An observer has ``record(t, row)`` (a recorded row: the values of the recorded variables),
 ``stepped(k, t, active)`` (after macro step k) and ``close()``; each is optional.
 """
 
-import array
 import json
 import math
-import struct
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-
-from .fmi_types import TYPES
-
-ROWS_PER_WRITE = 1000
-BACKGROUND_FROM_ROWS = 10_000  # from this many rows on, a second process formats the CSV
-ROWS_PER_BLOCK = 4096
-
-
-class CsvRecorder:
-    """Time plus one column per recorded variable, readable by ``fmpy.util.read_csv``.
-
-    Formatting full-precision numbers is the master's largest cost, so on long runs a
-    writer process (:mod:`cosim.csv_writer`) does it on the other core: rows go to it in
-    binary blocks. Either way the file grows as the run goes and is complete up to the
-    last row when the run ends or fails.
-    """
-
-    def __init__(self, path: Path, columns: list, integer_columns: set, expected_rows: int):
-        self.path = path
-        self.rows = 0
-        with path.open("w") as file:
-            file.write(",".join(["time"] + columns) + "\n")
-        self._width = len(columns) + 1
-        self._writer = None
-        self._pending = []
-        if expected_rows >= BACKGROUND_FROM_ROWS:
-            integers = ",".join(str(i + 1) for i, name in enumerate(columns) if name in integer_columns)
-            self._writer = subprocess.Popen([sys.executable, "-m", "cosim.csv_writer", str(path),
-                                             str(self._width), integers], stdin=subprocess.PIPE)
-            self._block = array.array("d")
-        else:
-            self._file = path.open("a")
-
-    def record(self, time_point: float, values: list):
-        """One row; the values are floats and ints (FMI Integer and Boolean)."""
-        self.rows += 1
-        if self._writer is not None:
-            self._block.append(time_point)
-            self._block.extend(values)
-            if len(self._block) >= ROWS_PER_BLOCK * self._width:
-                self._send()
-            return
-        self._pending.append(repr(time_point) + "," + ",".join(map(repr, values)))
-        if len(self._pending) >= ROWS_PER_WRITE:
-            self._flush()
-
-    def _send(self):
-        data = self._block.tobytes()
-        self._writer.stdin.write(struct.pack("<Q", len(data)) + data)
-        self._block = array.array("d")
-
-    def _flush(self):
-        if self._pending:
-            self._file.write("\n".join(self._pending) + "\n")
-            self._pending.clear()
-        self._file.flush()
-
-    def close(self):
-        """Write every row recorded so far and close the file."""
-        if self._writer is None:
-            self._flush()
-            self._file.close()
-            return
-        if self._block:
-            self._send()
-        self._writer.stdin.close()
-        if self._writer.wait() != 0:
-            raise OSError(f"the CSV writer process failed writing {self.path}")
-
-
-class MemoryRecorder:
-    """Every recorded row, kept for :attr:`data`: what a run without a result folder returns."""
-
-    def __init__(self, columns: list, types: list):
-        self.columns, self.types = columns, types
-        self.times, self.rows_kept = [], []
-
-    @property
-    def rows(self) -> int:
-        return len(self.times)
-
-    def record(self, time_point: float, values: list):
-        self.times.append(time_point)
-        self.rows_kept.append(values)
-
-    def close(self):
-        pass
-
-    def data(self) -> np.ndarray:
-        """The rows as a structured array, typed as ``fmpy.simulate_fmu`` types its results."""
-        dtype = [("time", np.float64)] + [(name, TYPES[kind].numpy) for name, kind in zip(self.columns, self.types)]
-        result = np.empty(len(self.times), dtype=dtype)
-        result["time"] = self.times
-        for index, name in enumerate(self.columns):
-            result[name] = [row[index] for row in self.rows_kept]
-        return result
 
 
 class HardwareFigures:

@@ -285,17 +285,41 @@ def test_long_run_failure_keeps_every_row_before_it(tmp_path):
     assert set(data["body.on_ground"]) == {0}
 
 
-def test_csv_writer_keeps_complete_rows_when_its_input_stops(tmp_path):
-    import array
-    import io
-    import struct
-    from cosim.csv_writer import write_blocks
-    rows = array.array("d", [0.0, 1.5, 1, 0.001, 2.5, 0]).tobytes()
-    stream = io.BytesIO(struct.pack("<Q", len(rows)) + rows + struct.pack("<Q", 999) + b"trunc")
-    path = tmp_path / "out.csv"
-    path.write_text("time,a,flag\n")
-    write_blocks(stream, str(path), 3, [2])
-    assert path.read_text() == "time,a,flag\n0.0,1.5,1\n0.001,2.5,0\n"
+def test_a_cut_off_record_keeps_its_complete_blocks(tmp_path):
+    """A run killed while writing a block: the blocks before it give the CSV (and the data);
+    ``python -m cosim.recording FOLDER`` makes it."""
+    from cosim.recording import ROWS_PER_BLOCK, Recorder, main
+    recorder = Recorder(["a", "flag"], ["Real", "Boolean"], tmp_path)
+    for k in range(2 * ROWS_PER_BLOCK + 10):
+        recorder.record(k * 1e-3, [k / 3, k % 2])
+    recorder._file.close()  # killed: no last block, no end mark, no CSV
+    blocks = tmp_path / "result.rows"
+    blocks.write_bytes(blocks.read_bytes()[:-100])  # the second block cut off too
+    assert main([str(tmp_path)]) == 0
+    data = read_csv(str(tmp_path / "result.csv"))
+    assert len(data) == ROWS_PER_BLOCK and data["a"][-1] == (ROWS_PER_BLOCK - 1) / 3
+    assert list(data["flag"][:3]) == [0, 1, 0]
+    assert np.array_equal(recorder.data()["a"], data["a"])
+
+
+@pytest.mark.parametrize("writer", ["follows to the end", "killed"])
+def test_the_csv_writer_process_is_out_of_ctrl_c_s_reach_and_not_needed(tmp_path, writer):
+    """Long runs have their CSV written by a second process as the blocks arrive, in a session
+    of its own (Ctrl-C at the terminal signals the run's process group, not it); killed, the
+    run writes the CSV itself when it closes."""
+    import os
+    import signal
+    from cosim.recording import ROWS_PER_BLOCK, WRITER_FROM_ROWS, Recorder
+    recorder = Recorder(["a"], ["Real"], tmp_path, expected_rows=WRITER_FROM_ROWS)
+    assert os.getpgid(recorder._writer.pid) != os.getpgid(0)
+    for k in range(3 * ROWS_PER_BLOCK + 5):
+        recorder.record(k * 1e-3, [float(k)])
+    if writer == "killed":
+        recorder._writer.send_signal(signal.SIGKILL)
+    recorder.close()
+    assert recorder._writer.returncode == (-signal.SIGKILL if writer == "killed" else 0)
+    data = read_csv(str(tmp_path / "result.csv"))
+    assert len(data) == 3 * ROWS_PER_BLOCK + 5 and list(data["a"]) == list(range(3 * ROWS_PER_BLOCK + 5))
 
 
 @pytest.mark.crosstool

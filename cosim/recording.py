@@ -1,0 +1,167 @@
+"""Recording: a run's rows in binary as it goes, and the CSV made from them.
+
+The rows (time, then one column per recorded variable, typed as ``fmpy.simulate_fmu``
+types its results) are kept in blocks of :data:`ROWS_PER_BLOCK`: structured numpy arrays.
+Without a result folder the blocks stay in memory. With one they are appended to
+``result.rows`` as they fill, each written by ``numpy.save`` (``numpy.load`` reads them
+back one after the other) and flushed: memory stays flat, the step loop formats nothing,
+and what a run recorded is on disk whatever ends it.
+
+``result.csv`` (readable by ``fmpy.util.read_csv``) is made from the blocks: on long runs by
+a second process that follows the file as it grows, on the other core; else when the run
+closes. The writer process has a session of its own, so Ctrl-C at the terminal and SIGTERM
+to the run's process group do not reach it (the run stops at its next macro step and closes
+the file, with an empty block as its end mark); should it die, the run writes the CSV itself. ``python -m cosim.recording FOLDER`` makes the CSV of a folder whose run
+was killed before it could.
+"""
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .fmi_types import TYPES
+
+ROWS_PER_BLOCK = 4096
+WRITER_FROM_ROWS = 10_000  # from this many rows on, a second process writes the CSV as the run goes
+BLOCKS, CSV = "result.rows", "result.csv"
+
+
+def row_type(columns: list, types: list) -> np.dtype:
+    """The structured type of a row: ``time`` and the columns, by their FMI types."""
+    return np.dtype([("time", np.float64)] + [(name, TYPES[kind].numpy) for name, kind in zip(columns, types)])
+
+
+class Recorder:
+    """The observer that keeps every recorded row: in memory, or in ``folder`` (the blocks
+    and the CSV, see the module's docstring)."""
+
+    def __init__(self, columns: list, types: list, folder: Path | None = None, expected_rows: int = 0):
+        self.dtype = row_type(columns, types)
+        self.folder = folder
+        self.rows = 0
+        self._pending: list = []  # rows of the block being filled
+        self._blocks: list = []  # the full blocks, without a folder
+        self._file = self._writer = None
+        if folder is not None:
+            self._file = (folder / BLOCKS).open("wb")
+            write_header(folder / CSV, self.dtype)
+            if expected_rows >= WRITER_FROM_ROWS:
+                self._writer = subprocess.Popen([sys.executable, "-m", "cosim.recording", "--follow", str(folder)],
+                                                start_new_session=True)
+
+    def record(self, time_point: float, values: list):
+        self._pending.append((time_point, *values))
+        self.rows += 1
+        if len(self._pending) == ROWS_PER_BLOCK:
+            self._flush()
+
+    def _flush(self):
+        block = np.array(self._pending, dtype=self.dtype)
+        self._pending.clear()
+        if self._file is None:
+            self._blocks.append(block)
+        else:
+            np.save(self._file, block)
+            self._file.flush()
+
+    def close(self):
+        """Keep the rows of the last block; with a folder, end the file and finish the CSV."""
+        if self._pending:
+            self._flush()
+        if self._file is None or self._file.closed:
+            return
+        np.save(self._file, np.empty(0, self.dtype))  # the end mark
+        self._file.close()
+        if self._writer is None or self._writer.wait() != 0:
+            write_csv(self.folder)
+
+    def data(self) -> np.ndarray:
+        """Every row, as one structured array."""
+        blocks = self._blocks if self.folder is None else read_blocks(self.folder / BLOCKS)[0]
+        return np.concatenate(blocks) if blocks else np.empty(0, self.dtype)
+
+
+def read_blocks(path: Path) -> tuple[list, bool]:
+    """The complete blocks of a file, and whether its end mark was reached."""
+    blocks = []
+    with path.open("rb") as file:
+        while True:
+            block = _next_block(file)
+            if block is None:
+                return blocks, False
+            if len(block) == 0:
+                return blocks, True
+            blocks.append(block)
+
+
+def _next_block(file):
+    """The block at the file's position, or None (the position kept) if it is not all there yet."""
+    start = file.tell()
+    try:
+        return np.lib.format.read_array(file, allow_pickle=False)
+    except (ValueError, OSError, EOFError):  # a block still being written, or cut off
+        file.seek(start)
+        return None
+
+
+def write_header(path: Path, dtype: np.dtype):
+    with path.open("w") as file:
+        file.write(",".join(dtype.names) + "\n")
+
+
+def append_csv(file, block: np.ndarray):
+    """The block's rows as CSV lines: floats at full precision (``repr``), Integers and
+    Booleans as integers."""
+    columns = [block[name].tolist() if block.dtype[name].kind == "f" else block[name].astype(np.int64).tolist()
+               for name in block.dtype.names]
+    file.write("".join(",".join(map(repr, row)) + "\n" for row in zip(*columns)))
+    file.flush()
+
+
+def write_csv(folder: Path):
+    """``result.csv`` anew from every complete block of ``result.rows``."""
+    blocks, _ = read_blocks(folder / BLOCKS)
+    if not blocks:
+        return
+    write_header(folder / CSV, blocks[0].dtype)
+    with (folder / CSV).open("a") as file:
+        for block in blocks:
+            append_csv(file, block)
+
+
+def follow(folder: Path, parent: int, poll: float = 0.02):
+    """The writer process: append each block to the CSV as it arrives, until the end mark,
+    or until the run's process is gone (then what is complete is written)."""
+    with (folder / BLOCKS).open("rb") as source, (folder / CSV).open("a") as target:
+        while True:
+            block = _next_block(source)
+            if block is not None and len(block) == 0:
+                return
+            if block is not None:
+                append_csv(target, block)
+            elif os.getppid() != parent:  # the run's process is gone
+                while (block := _next_block(source)) is not None and len(block):
+                    append_csv(target, block)
+                return
+            else:
+                time.sleep(poll)
+
+
+def main(arguments=None):
+    arguments = sys.argv[1:] if arguments is None else arguments
+    if arguments[:1] == ["--follow"]:
+        follow(Path(arguments[1]), os.getppid())
+        return 0
+    if len(arguments) != 1 or not (Path(arguments[0]) / BLOCKS).is_file():
+        print(f"usage: python -m cosim.recording FOLDER (a result folder with {BLOCKS})", file=sys.stderr)
+        return 2
+    write_csv(Path(arguments[0]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
