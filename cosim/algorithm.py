@@ -50,17 +50,21 @@ class FixedStepAlgorithm:
         self.order = list(system.components)
         self.multiples = {name: c.step_multiple for name, c in system.components.items()}
         self.phases = math.lcm(*self.multiples.values())
+        self.gauss_seidel_writes: dict = {}  # component -> connections its Gauss-Seidel write sets
         self.gauss_seidel = {} if self.jacobi else self._gauss_seidel_io()
-        self.plan = []  # (components the op belongs to, components whose last step makes it redundant, op)
+        # (components the op belongs to, components whose last step makes it redundant, whether
+        # a Gauss-Seidel write overwrites it before anything reads what it sets, op)
+        self.plan = []
         for op in system.plan:
             if isinstance(op, Read):
-                self.plan.append(({op.component}, self._read_redundant_after(op),
+                self.plan.append(({op.component}, self._read_redundant_after(op), False,
                                   self._read_op(op.component, op.variables)))
             elif isinstance(op, Write):
-                self.plan.append(({op.component}, self._write_redundant_after(op),
+                overwritten = op.final and set(op.connections) <= self.gauss_seidel_writes.get(op.component, set())
+                self.plan.append(({op.component}, self._write_redundant_after(op), overwritten,
                                   self._write_op(op.component, op.connections)))
             else:
-                self.plan.append((set(op.components), None, self._loop_op(op)))
+                self.plan.append((set(op.components), None, False, self._loop_op(op)))
         self.stepping = {name: self._step_op(name) for name in self.order}
         self._programs: dict = {}  # phase -> (communication point ops, step ops, stepping components)
         self._stepped: set = set()  # the components the last macro step stepped
@@ -101,9 +105,11 @@ class FixedStepAlgorithm:
 
     def _point_ops(self, active: set, unchanged: set) -> list:
         """The plan's ops a point runs: those of active components, less the reads and writes
-        that ``unchanged`` (components that stepped last, untouched since) make redundant."""
-        return [op for members, redundant_after, op in self.plan
-                if members & active and not (redundant_after and redundant_after <= unchanged)]
+        that ``unchanged`` (components that stepped last, untouched since) make redundant and
+        the writes the step's Gauss-Seidel writes overwrite."""
+        return [op for members, redundant_after, overwritten, op in self.plan
+                if members & active and not overwritten
+                and not (redundant_after and redundant_after <= unchanged)]
 
     # --- compiling the plan -----------------------------------------------------------------
 
@@ -187,6 +193,7 @@ class FixedStepAlgorithm:
             later |= {v for c, v in needed if c == name and (c, v) in system.state_outputs}
             io[name] = (self._write_op(name, before) if before else None,
                         self._read_op(name, sorted(later)) if later else None)
+            self.gauss_seidel_writes[name] = set(before)
         return io
 
     def _read_redundant_after(self, op: Read):

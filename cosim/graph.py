@@ -24,6 +24,7 @@ class Write:
 
     component: str
     connections: list  # indices into the system's connections
+    final: bool = False  # no output needed at this point depends on these inputs
 
 
 @dataclass
@@ -95,7 +96,8 @@ def resolution_plan(connections, needed_outputs, feedthrough):
         for output in sorted(feedthrough.get(target, ())):
             if output in needed_outputs:
                 successors.setdefault(("in", number), []).append(("out",) + output)
-    groups = strongly_connected(nodes, successors)
+    leaves = [n for n in nodes if not successors.get(n)]  # nothing at this point depends on them
+    groups = [g for g in strongly_connected(nodes, successors) if not (len(g) == 1 and g[0] in leaves)]
     plan = []
     for group in _batched_order(groups, successors, connections):
         looped = len(group) > 1 or group[0] in successors.get(group[0], ())
@@ -106,7 +108,33 @@ def resolution_plan(connections, needed_outputs, feedthrough):
         else:
             number = group[0][1]
             _append(plan, Write, connections[number][1][0], number)
+    _gather_leaves(plan, leaves, connections)
     return plan
+
+
+def _gather_leaves(plan, leaves, connections):
+    """Resolve the leaves last, one FMI call per component where possible: the outputs only
+    recorded, with the component's last read if nothing is written to it after that read,
+    else in a read of their own; then the writes to inputs no needed output depends on, a
+    batch per component. Neither can change what the rest of the point reads."""
+    writes, reads = {}, {}
+    for node in leaves:
+        if node[0] == "in":
+            writes.setdefault(connections[node[1]][1][0], []).append(node[1])
+        else:
+            reads.setdefault(node[1], []).append(node[2])
+    for component, variables in reads.items():
+        last = next((op for op in reversed(plan) if _touches(op, component)), None)
+        if isinstance(last, Read):
+            last.variables.extend(variables)
+        else:
+            plan.append(Read(component, variables))
+    for component, numbers in writes.items():
+        plan.append(Write(component, numbers, final=True))
+
+
+def _touches(op, component) -> bool:
+    return component in op.components if isinstance(op, Loop) else op.component == component
 
 
 def _batched_order(groups, successors, connections):
@@ -116,7 +144,7 @@ def _batched_order(groups, successors, connections):
     after = [set() for _ in groups]
     for index, group in enumerate(groups):
         for node in group:
-            after[index] |= {group_of[s] for s in successors.get(node, ()) if group_of[s] != index}
+            after[index] |= {group_of[s] for s in successors.get(node, ()) if group_of.get(s, index) != index}
     waiting = [0] * len(groups)
     for targets in after:
         for target in targets:

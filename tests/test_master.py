@@ -94,9 +94,9 @@ def test_multi_rate_component_holds_between_its_steps():
 @pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
 def test_the_compiled_step_programs_skip_only_what_is_redundant(monkeypatch, algorithm):
     """Step multiples 1, 3 and 7 (21 phases), events: the programs compiled per phase, which
-    skip the reads and writes a Gauss-Seidel step made redundant, give what a point that
-    reads and writes everything gives, bit for bit."""
-    from cosim.execution import Execution
+    skip the reads and writes a Gauss-Seidel step made redundant or overwrites, give what a
+    point that reads and writes everything gives, bit for bit."""
+    from cosim.algorithm import FixedStepAlgorithm
     scenario = {"components": {"motor": {"fmu": "DCMotor", "start": {"U": 3.0}},
                                "body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 0.1}},
                                "gyro": {"fmu": "GyroSensor", "step_multiple": 3},
@@ -106,9 +106,8 @@ def test_the_compiled_step_programs_skip_only_what_is_redundant(monkeypatch, alg
                 "events": [{"time": 0.05, "set": {"motor.U": -2.0}}, {"time": 0.12, "set": {"gyro.omega_range": 5.0}}],
                 "experiment": {"stop": 0.2, "step": 0.001}, "algorithm": algorithm}
     compiled = cosim.run(scenario).data
-    manipulated = Execution._manipulated
-    monkeypatch.setattr(Execution, "_manipulated",  # every component touched: nothing is skipped
-                        lambda self, k, t: manipulated(self, k, t) | set(self.slaves))
+    monkeypatch.setattr(FixedStepAlgorithm, "_point_ops",  # every op of the active components
+                        lambda self, active, unchanged: [op for members, *_, op in self.plan if members & active])
     everything = cosim.run(scenario).data
     assert compiled.dtype.names == everything.dtype.names and len(compiled) == 201
     for name in compiled.dtype.names:

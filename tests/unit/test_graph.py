@@ -164,3 +164,14 @@ def test_random_graphs_order_every_edge_and_find_the_loops_scipy_finds():
             if labels[number[a]] != labels[number[b]]:
                 assert where[a] < where[b], (a, b, plan)
     assert loops_seen > 20, "the random graphs exercise loops too"
+
+
+def test_recorded_outputs_and_inputs_that_feed_nothing_go_last_in_one_call_each():
+    """a.y -> b.u (feeds b.z) and b.z -> c.v; a.x -> c.w; a.r and b.r only recorded: b.r joins
+    b's read of z, a.r reads in a's batch (nothing written to a), c gets one write."""
+    connections = [(("a", "y"), ("b", "u")), (("b", "z"), ("c", "v")), (("a", "x"), ("c", "w"))]
+    needed = {("a", "y"), ("a", "x"), ("b", "z"), ("a", "r"), ("b", "r")}
+    plan = resolution_plan(connections, needed, {("b", "u"): {("b", "z")}})
+    assert steps(plan) == [("read", "a", ["r", "x", "y"]), ("write", "b", [0]), ("read", "b", ["r", "z"]),
+                           ("write", "c", [1, 2])]
+    assert plan[-1].final and not plan[1].final
