@@ -189,7 +189,7 @@ def _recorder(system: System, folder: Path | None) -> Recorder:
     scenario = system.scenario
     return Recorder([f"{c}.{v}" for c, v in system.record],
                     [system.components[c].variables[v].type for c, v in system.record],
-                    folder, scenario.steps // scenario.decimation + 2)
+                    folder, scenario.steps // scenario.decimation + 2, mat=scenario.mat)
 
 
 def _result_folder(out_dir) -> Path | None:

@@ -12,7 +12,8 @@ a second process that follows the file as it grows, on the other core; else when
 closes. The writer process has a session of its own, so Ctrl-C at the terminal and SIGTERM
 to the run's process group do not reach it (the run stops at its next macro step and closes
 the file, with an empty block as its end mark); should it die, the run writes the CSV itself. ``python -m cosim.recording FOLDER`` makes the CSV of a folder whose run
-was killed before it could.
+was killed before it could. On request (``record: {mat: true}``) ``result.mat`` is written
+from the blocks too, for MATLAB: ``time`` and a struct per component with its columns.
 """
 
 import os
@@ -27,7 +28,7 @@ from .fmi_types import TYPES
 
 ROWS_PER_BLOCK = 4096
 WRITER_FROM_ROWS = 10_000  # from this many rows on, a second process writes the CSV as the run goes
-BLOCKS, CSV = "result.rows", "result.csv"
+BLOCKS, CSV, MAT = "result.rows", "result.csv", "result.mat"
 
 
 def row_type(columns: list, types: list) -> np.dtype:
@@ -39,9 +40,10 @@ class Recorder:
     """The observer that keeps every recorded row: in memory, or in ``folder`` (the blocks
     and the CSV, see the module's docstring)."""
 
-    def __init__(self, columns: list, types: list, folder: Path | None = None, expected_rows: int = 0):
+    def __init__(self, columns: list, types: list, folder: Path | None = None, expected_rows: int = 0,
+                 mat: bool = False):
         self.dtype = row_type(columns, types)
-        self.folder = folder
+        self.folder, self.mat = folder, mat
         self.rows = 0
         self._pending: list = []  # rows of the block being filled
         self._blocks: list = []  # the full blocks, without a folder
@@ -78,24 +80,22 @@ class Recorder:
         self._file.close()
         if self._writer is None or self._writer.wait() != 0:
             write_csv(self.folder)
+        if self.mat:
+            write_mat(self.folder / MAT, self.data())
 
     def data(self) -> np.ndarray:
         """Every row, as one structured array."""
-        blocks = self._blocks if self.folder is None else read_blocks(self.folder / BLOCKS)[0]
+        blocks = self._blocks if self.folder is None else read_blocks(self.folder / BLOCKS)
         return np.concatenate(blocks) if blocks else np.empty(0, self.dtype)
 
 
-def read_blocks(path: Path) -> tuple[list, bool]:
-    """The complete blocks of a file, and whether its end mark was reached."""
+def read_blocks(path: Path) -> list:
+    """The complete blocks of a file, up to its end mark or to where it was cut off."""
     blocks = []
     with path.open("rb") as file:
-        while True:
-            block = _next_block(file)
-            if block is None:
-                return blocks, False
-            if len(block) == 0:
-                return blocks, True
+        while (block := _next_block(file)) is not None and len(block):
             blocks.append(block)
+    return blocks
 
 
 def _next_block(file):
@@ -124,13 +124,29 @@ def append_csv(file, block: np.ndarray):
 
 def write_csv(folder: Path):
     """``result.csv`` anew from every complete block of ``result.rows``."""
-    blocks, _ = read_blocks(folder / BLOCKS)
+    blocks = read_blocks(folder / BLOCKS)
     if not blocks:
         return
     write_header(folder / CSV, blocks[0].dtype)
     with (folder / CSV).open("a") as file:
         for block in blocks:
             append_csv(file, block)
+
+
+def write_mat(path: Path, data: np.ndarray):
+    """The rows as MATLAB data: ``time``, and per component a struct of its columns (names
+    that are not MATLAB identifiers get ``_`` for what is not a letter, digit or ``_``)."""
+    from scipy.io import savemat
+    structs: dict = {}
+    for column in data.dtype.names[1:]:
+        component, variable = column.split(".", 1)
+        structs.setdefault(_identifier(component), {})[_identifier(variable)] = data[column].astype(np.float64)
+    savemat(path, {"time": data["time"], **structs}, oned_as="column")
+
+
+def _identifier(name: str) -> str:
+    text = "".join(c if c.isalnum() or c == "_" else "_" for c in name)
+    return text if text[:1].isalpha() else "v_" + text
 
 
 def follow(folder: Path, parent: int, poll: float = 0.02):

@@ -322,6 +322,7 @@ class Scenario:
     events: list
     record: list | None  # None: every output
     decimation: int
+    mat: bool  # also write result.mat
     plots: list
     document: dict  # the merged document, for the run summary
     overrun: str  # real-time runs: what a missed deadline does
@@ -383,6 +384,7 @@ def load_scenario(source, overrides: dict | None = None, folder: Path | None = N
         events=_events(document["events"]),
         record=[split_path(v) for v in record["variables"]] if "variables" in record else None,
         decimation=int(record["decimation"]),
+        mat=bool(record["mat"]),
         plots=_plots(document["plots"]),
         document=json.loads(json.dumps(document)),
         overrun=experiment["overrun"],

@@ -284,6 +284,17 @@ def test_long_run_failure_keeps_every_row_before_it(tmp_path):
     assert set(data["body.on_ground"]) == {0}
 
 
+def test_result_mat_holds_the_columns_as_structs_per_component(tmp_path):
+    from scipy.io import loadmat
+    results = cosim.run({"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 0.1}}},
+                         "experiment": {"stop": 0.1, "step": 0.001},
+                         "record": {"variables": ["body.phi_B", "body.on_ground"], "mat": True}}, tmp_path)
+    mat = loadmat(str(tmp_path / "result.mat"), squeeze_me=True)
+    assert np.array_equal(mat["time"], results["time"]) and len(mat["time"]) == 101
+    assert np.array_equal(mat["body"]["phi_B"].item(), results["body.phi_B"])
+    assert np.array_equal(mat["body"]["on_ground"].item(), results["body.on_ground"].astype(float))
+
+
 def test_a_cut_off_record_keeps_its_complete_blocks(tmp_path):
     """A run killed while writing a block: the blocks before it give the CSV (and the data);
     ``python -m cosim.recording FOLDER`` makes it."""
