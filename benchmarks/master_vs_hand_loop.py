@@ -1,18 +1,26 @@
 """The master against a minimal hand-written fmpy loop over the same FMUs: the standard
-plant (DC motor, body hanging, gyro, encoder at 1 ms, Jacobi), interleaved in one process.
+plant (DC motor, body hanging, gyro, encoder at 1 ms, Jacobi), interleaved.
 
     python benchmarks/master_vs_hand_loop.py [--seconds 10] [--rounds 5]
+    python benchmarks/master_vs_hand_loop.py --processes     # whole processes, writing CSVs
 
 The hand loop makes one get, one set and one doStep per component and macro step (12 FMI
-calls) through fmpy's FMU2Slave; the master runs the same system from a mapping, in memory,
-recording the same outputs. Printed: microseconds per macro step of both (medians over the
-rounds), the median of the per-round ratios, the master's own share beside its FMU calls,
-and whether both produced the same numbers bit for bit.
+calls) through fmpy's FMU2Slave; the master runs the same system, recording the same
+outputs. In one process (the default) the master runs from a mapping, in memory: printed
+are microseconds per macro step of both (medians over the rounds), the median of the
+per-round ratios, the master's own share beside its FMU calls, and whether both produced
+the same numbers bit for bit. With ``--processes``, ``singletrack run --no-plots`` of the
+scenario written to a file against a process running the hand loop and writing its rows as CSV:
+the wall times, their median ratio, and whether the CSVs hold the same numbers.
 """
 
 import argparse
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -98,12 +106,52 @@ def hand_loop(steps: int):
             component.close()
 
 
+def write_csv(path: Path, rows: list):
+    header = ["time"] + RECORD
+    path.write_text(",".join(header) + "\n" + "".join(",".join(map(repr, row)) + "\n" for row in rows))
+
+
+def whole_processes(seconds: float, rounds: int):
+    """Wall times of ``singletrack run`` and of a hand-loop process, interleaved."""
+    import yaml
+    from fmpy.util import read_csv
+    times = {"master": [], "hand loop": []}
+    with tempfile.TemporaryDirectory(prefix="hand_loop_") as scratch:
+        scratch = Path(scratch)
+        plant = scratch / "plant.yaml"
+        plant.write_text(yaml.safe_dump(scenario(seconds)))
+        commands = {"master": [sys.executable, "-m", "singletrack.cli", "run", str(plant), "-o", str(scratch / "master"),
+                               "--no-plots"],
+                    "hand loop": [sys.executable, __file__, "--hand-loop-into", str(scratch / "hand.csv"),
+                                  "--seconds", str(seconds)]}
+        for number in range(rounds + 1):  # round 0 builds and loads everything once, not counted
+            for name in (("master", "hand loop") if number % 2 == 0 else ("hand loop", "master")):
+                started = time.perf_counter()
+                subprocess.run(commands[name], check=True, capture_output=True)
+                if number:
+                    times[name].append(time.perf_counter() - started)
+        ours, theirs = read_csv(str(scratch / "master" / "result.csv")), read_csv(str(scratch / "hand.csv"))
+        same = all(np.array_equal(ours[name], theirs[name]) for name in ["time"] + RECORD)
+    ratio = statistics.median(m / h for m, h in zip(times["master"], times["hand loop"]))
+    print(f"standard plant, {seconds:g} s at {STEP * 1e3:g} ms, Jacobi, whole processes writing CSVs, {rounds} rounds")
+    print(f"  hand loop {statistics.median(times['hand loop']):.2f} s, singletrack run "
+          f"{statistics.median(times['master']):.2f} s: {ratio:.2f}x; same numbers: {same}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--processes", action="store_true", help="whole processes, writing CSVs")
+    parser.add_argument("--hand-loop-into", type=Path, help=argparse.SUPPRESS)  # the hand-loop process's job
     args = parser.parse_args()
     steps = round(args.seconds / STEP)
+    if args.hand_loop_into:
+        write_csv(args.hand_loop_into, hand_loop(steps)[1])
+        return
+    if args.processes:
+        whole_processes(args.seconds, args.rounds)
+        return
     hand, master, share, same = [], [], [], True
     with cosim.prepare(scenario(args.seconds)) as prepared:
         for round_number in range(args.rounds):

@@ -16,16 +16,15 @@ import shutil
 import sys
 import tempfile
 import zipfile
+from importlib.metadata import version
 from pathlib import Path
-
-import pythonfmu
-from pythonfmu.builder import FmuBuilder
 
 from . import FMU_EXTRA_MODULES, FMU_MODULES, binary
 
 SOURCE_DIR = Path(__file__).resolve().parent
 SHARED_MODULES = ("plumbing.py", "motor_inversion.py", "robot.py")  # bundled into every FMU
 HASH_FILE = "singletrack_source.sha256"
+PYTHONFMU_VERSION = version("pythonfmu")  # pythonfmu itself is imported only to build
 
 # pythonfmu 0.7's loader (findClass) runs the entry script again at every
 # instantiation and then releases one reference to the module's namespace that it
@@ -54,7 +53,7 @@ def default_build_dir() -> Path:
 
 def source_hash(name: str) -> str:
     """Hash of everything an FMU is built from."""
-    digest = hashlib.sha256(pythonfmu.__version__.encode())
+    digest = hashlib.sha256(PYTHONFMU_VERSION.encode())
     digest.update(ENTRY_SCRIPT.encode())
     digest.update(Path(binary.__file__).read_bytes())
     for path in _bundled(name) + [source_file(name)]:
@@ -118,7 +117,7 @@ def _write_repaired(built: Path, target: str) -> None:
                 try:
                     data = binary.repaired(data)
                 except binary.BinaryError as error:
-                    raise BuildError(f"cannot repair {entry.filename} from pythonfmu {pythonfmu.__version__}: "
+                    raise BuildError(f"cannot repair {entry.filename} from pythonfmu {PYTHONFMU_VERSION}: "
                                      f"{error}; install pythonfmu 0.7.0") from None
             archive.writestr(entry, data, zipfile.ZIP_DEFLATED)
 
@@ -168,6 +167,7 @@ def _stage_sources(name: str, staging: Path, digest: str) -> Path:
 
 def _run_pythonfmu(entry: Path, staging: Path, can_roll_back: bool) -> Path:
     """Run pythonfmu's builder on the staged sources, leaving this process as it was."""
+    from pythonfmu.builder import FmuBuilder
     project = entry.parent
     path_before, modules_before = list(sys.path), set(sys.modules)
     try:

@@ -65,6 +65,8 @@ def _parser():
                             help="start value of a parameter, input or state (repeatable)")
     run_parser.add_argument("--stop-time", type=float, default=None, help="stop time in s")
     run_parser.add_argument("--algorithm", choices=["jacobi", "gauss-seidel"], default=None)
+    run_parser.add_argument("--no-plots", dest="plots", action="store_false",
+                            help="draw no plots (matplotlib is not even imported)")
     run_parser.set_defaults(command=_run)
 
     check = commands.add_parser("validate", help="check a scenario without running it")
@@ -272,7 +274,8 @@ def _run(args) -> int:
         return 0
     values = dict(_assignment(text) for text in args.set)
     out_dir = args.output or Path("results") / args.scenario.stem
-    results = run(args.scenario, out_dir, set_values=values, stop_time=args.stop_time, algorithm=args.algorithm)
+    results = run(args.scenario, out_dir, set_values=values, stop_time=args.stop_time, algorithm=args.algorithm,
+                  plots=args.plots)
     for warning in results.summary["warnings"]:
         print(f"warning: {warning}", file=sys.stderr)
     summary = results.summary

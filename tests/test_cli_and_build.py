@@ -1,6 +1,7 @@
 """The `singletrack` command (build-fmus, fmus, simulate) and rebuilding on source change."""
 
 import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -65,6 +66,16 @@ def test_simulate_writes_csv_and_plot(tmp_path):
 ])
 def test_simulate_with_bad_settings(tmp_path, setting, fragments):
     assert_one_line_error(singletrack("simulate", "DCMotor", "--set", setting, "-o", tmp_path), *fragments)
+
+
+def test_run_without_plots_writes_the_results_and_imports_no_matplotlib(tmp_path):
+    check = ("import sys; from singletrack.cli import main; code = main(sys.argv[1:]); "
+             "assert 'matplotlib' not in sys.modules, 'matplotlib imported'; sys.exit(code)")
+    result = subprocess.run([sys.executable, "-c", check, "run", "open_loop_fall", "--no-plots", "-o", str(tmp_path)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "; 0 plots;" in result.stdout
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result.csv", "result.rows", "summary.json"]
 
 
 def test_negative_inertia_is_refused():
