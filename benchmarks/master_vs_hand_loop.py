@@ -3,6 +3,7 @@ plant (DC motor, body hanging, gyro, encoder at 1 ms, Jacobi), interleaved.
 
     python benchmarks/master_vs_hand_loop.py [--seconds 10] [--rounds 5]
     python benchmarks/master_vs_hand_loop.py --processes     # whole processes, writing CSVs
+    python benchmarks/master_vs_hand_loop.py --count-calls   # the master's FMI calls a step
 
 The hand loop makes one get, one set and one doStep per component and macro step (12 FMI
 calls) through fmpy's FMU2Slave; the master runs the same system, recording the same
@@ -138,11 +139,34 @@ def whole_processes(seconds: float, rounds: int):
           f"{statistics.median(times['master']):.2f} s: {ratio:.2f}x; same numbers: {same}")
 
 
+def count_calls(seconds: float):
+    """The master's FMI calls per macro step on the plant, Jacobi and Gauss-Seidel (counted by
+    wrapping FmuSlave's readers, writers and doStep)."""
+    from cosim.slave import FmuSlave
+    counts = {"calls": 0}
+    reader, writer, step = FmuSlave.reader, FmuSlave.writer, FmuSlave.step
+
+    def counted(function):
+        def call(*args):
+            counts["calls"] += 1
+            return function(*args)
+        return call
+
+    FmuSlave.reader = lambda self, names: counted(reader(self, names))
+    FmuSlave.writer = lambda self, names: counted(writer(self, names))
+    FmuSlave.step = lambda self, *args: counted(step)(self, *args)
+    for algorithm in ("jacobi", "gauss-seidel"):
+        counts["calls"] = 0
+        steps = cosim.run({**scenario(seconds), "algorithm": algorithm}).summary["macro_steps"]
+        print(f"  {algorithm}: {counts['calls'] / steps:.2f} FMI calls a macro step")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--processes", action="store_true", help="whole processes, writing CSVs")
+    parser.add_argument("--count-calls", action="store_true", help="the master's FMI calls a macro step")
     parser.add_argument("--hand-loop-into", type=Path, help=argparse.SUPPRESS)  # the hand-loop process's job
     args = parser.parse_args()
     steps = round(args.seconds / STEP)
@@ -151,6 +175,9 @@ def main():
         return
     if args.processes:
         whole_processes(args.seconds, args.rounds)
+        return
+    if args.count_calls:
+        count_calls(args.seconds)
         return
     hand, master, share, same = [], [], [], True
     with cosim.prepare(scenario(args.seconds)) as prepared:

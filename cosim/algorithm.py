@@ -52,6 +52,7 @@ class FixedStepAlgorithm:
         self.phases = math.lcm(*self.multiples.values())
         self.gauss_seidel_writes: dict = {}  # component -> connections its Gauss-Seidel write sets
         self.gauss_seidel = {} if self.jacobi else self._gauss_seidel_io()
+        recorded = set(system.record)
         # (components the op belongs to, components whose last step makes it redundant, whether
         # a Gauss-Seidel write overwrites it before anything reads what it sets, op)
         self.plan = []
@@ -60,7 +61,8 @@ class FixedStepAlgorithm:
                 self.plan.append(({op.component}, self._read_redundant_after(op), False,
                                   self._read_op(op.component, op.variables)))
             elif isinstance(op, Write):
-                overwritten = op.final and set(op.connections) <= self.gauss_seidel_writes.get(op.component, set())
+                overwritten = op.final and set(op.connections) <= self.gauss_seidel_writes.get(op.component, set()) \
+                    and not any(system.connections[n].target in recorded for n in op.connections)
                 self.plan.append(({op.component}, self._write_redundant_after(op), overwritten,
                                   self._write_op(op.component, op.connections)))
             else:
@@ -80,7 +82,10 @@ class FixedStepAlgorithm:
     def communicate(self, k: int, t: float, touched: set):
         """Resolve the communication point of macro step ``k`` at ``t``; ``touched`` holds the
         components whose variables something outside the connections set since the last step."""
-        ops = self._program(k)[0] if k and not touched else self._point_ops(self.active(k), self._stepped - touched)
+        if k and not touched and k < self.total_steps:
+            ops = self._program(k)[0]
+        else:  # the first, a touched or the last point (no step overwrites its writes)
+            ops = self._point_ops(self.active(k), self._stepped - touched, last=k == self.total_steps)
         for op in ops:
             op(t)
 
@@ -103,12 +108,13 @@ class FixedStepAlgorithm:
                 self._programs[phase] = program
         return program
 
-    def _point_ops(self, active: set, unchanged: set) -> list:
+    def _point_ops(self, active: set, unchanged: set, last: bool = False) -> list:
         """The plan's ops a point runs: those of active components, less the reads and writes
-        that ``unchanged`` (components that stepped last, untouched since) make redundant and
-        the writes the step's Gauss-Seidel writes overwrite."""
+        that ``unchanged`` (components that stepped last, untouched since) make redundant and,
+        but at the ``last`` point, the writes (of inputs nobody reads or records there) that
+        the step's Gauss-Seidel writes overwrite."""
         return [op for members, redundant_after, overwritten, op in self.plan
-                if members & active and not overwritten
+                if members & active and not (overwritten and not last)
                 and not (redundant_after and redundant_after <= unchanged)]
 
     # --- compiling the plan -----------------------------------------------------------------

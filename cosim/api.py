@@ -35,9 +35,9 @@ class RunError(UserError):
     """A run stopped; what it computed up to then is kept (``results``, and the result
     folder if it had one)."""
 
-    def __init__(self, message: str, results=None):
+    def __init__(self, message: str, results=None, interrupted: bool = False):
         super().__init__(message)
-        self.results = results
+        self.results, self.interrupted = results, interrupted  # interrupted: Ctrl-C or SIGTERM
 
 
 @dataclass
@@ -155,7 +155,7 @@ class Prepared:
         except (FmuError, AlgorithmError, DeadlineError) as failure:
             error = failure
         except (Interrupted, KeyboardInterrupt):
-            error = RunError(f"interrupted at t={execution.time:g} s")
+            error = RunError(f"interrupted at t={execution.time:g} s", interrupted=True)
         finally:
             execution.close()  # first: hardware stops its motors here
             _restore_signals(previous)
@@ -172,7 +172,8 @@ class Prepared:
         if error is not None:
             kept = f"the {recorder.rows} rows up to t={execution.time:g} s are kept"
             where = f" in {folder}" if folder else " in the error's results"
-            raise RunError(f"{error} ({kept}{where})", results) from None
+            raise RunError(f"{error} ({kept}{where})", results,
+                           getattr(error, "interrupted", False)) from None
         return results
 
 

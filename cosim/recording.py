@@ -4,8 +4,9 @@ The rows (time, then one column per recorded variable, typed as ``fmpy.simulate_
 types its results) are kept in blocks of :data:`ROWS_PER_BLOCK`: structured numpy arrays.
 Without a result folder the blocks stay in memory. With one they are appended to
 ``result.rows`` as they fill, each written by ``numpy.save`` (``numpy.load`` reads them
-back one after the other) and flushed: memory stays flat, the step loop formats nothing,
-and what a run recorded is on disk whatever ends it.
+back one after the other; a record of hundreds of columns needs its ``max_header_size``)
+and flushed: memory stays flat, the step loop formats nothing, and every full block is on
+disk whatever ends the run (the last, partial one when the run closes).
 
 ``result.csv`` (readable by ``fmpy.util.read_csv``) is made from the blocks: on long runs by
 a second process that follows the file as it grows, on the other core; else when the run
@@ -27,6 +28,7 @@ import numpy as np
 from .fmi_types import TYPES
 
 ROWS_PER_BLOCK = 4096
+MAX_HEADER = 1 << 24  # bytes of a block's header: numpy's 10 000 hold only about 250 columns
 WRITER_FROM_ROWS = 10_000  # from this many rows on, a second process writes the CSV as the run goes
 BLOCKS, CSV, MAT = "result.rows", "result.csv", "result.mat"
 
@@ -48,12 +50,10 @@ class Recorder:
         self._pending: list = []  # rows of the block being filled
         self._blocks: list = []  # the full blocks, without a folder
         self._file = self._writer = None
+        self._wants_writer = folder is not None and expected_rows >= WRITER_FROM_ROWS
         if folder is not None:
             self._file = (folder / BLOCKS).open("wb")
             write_header(folder / CSV, self.dtype)
-            if expected_rows >= WRITER_FROM_ROWS:
-                self._writer = subprocess.Popen([sys.executable, "-m", "cosim.recording", "--follow", str(folder)],
-                                                start_new_session=True)
 
     def record(self, time_point: float, values: list):
         self._pending.append((time_point, *values))
@@ -66,18 +66,26 @@ class Recorder:
         self._pending.clear()
         if self._file is None:
             self._blocks.append(block)
-        else:
-            np.save(self._file, block)
-            self._file.flush()
+            return
+        np.save(self._file, block)
+        self._file.flush()
+        if self._wants_writer and self._writer is None:  # started with the first block: a run that
+            self._writer = subprocess.Popen(  # fails before it records leaves no process behind
+                [sys.executable, "-m", "cosim.recording", "--follow", str(self.folder)], start_new_session=True)
 
     def close(self):
         """Keep the rows of the last block; with a folder, end the file and finish the CSV."""
-        if self._pending:
-            self._flush()
-        if self._file is None or self._file.closed:
-            return
-        np.save(self._file, np.empty(0, self.dtype))  # the end mark
-        self._file.close()
+        try:
+            if self._pending:
+                self._flush()
+            if self._file is None or self._file.closed:
+                return
+            np.save(self._file, np.empty(0, self.dtype))  # the end mark
+            self._file.close()
+        except BaseException:
+            if self._writer is not None:  # it would wait for an end mark that never comes
+                self._writer.kill()
+            raise
         if self._writer is None or self._writer.wait() != 0:
             write_csv(self.folder)
         if self.mat:
@@ -102,7 +110,7 @@ def _next_block(file):
     """The block at the file's position, or None (the position kept) if it is not all there yet."""
     start = file.tell()
     try:
-        return np.lib.format.read_array(file, allow_pickle=False)
+        return np.lib.format.read_array(file, allow_pickle=False, max_header_size=MAX_HEADER)
     except (ValueError, OSError, EOFError):  # a block still being written, or cut off
         file.seek(start)
         return None

@@ -221,6 +221,7 @@ class SingletrackSlave(Fmi2Slave):
             self.log(self._parameter_problem, Fmi2Status.error)
         else:
             self._guarded("initialization", self.initialize)
+        self.changed()
 
     def initialize(self):
         """Compute what depends on parameters and start values (override as needed)."""
@@ -254,8 +255,9 @@ class SingletrackSlave(Fmi2Slave):
         raise NotImplementedError
 
     def changed(self):
-        """Called after every set, step and state restore: forget what was computed from the
-        inputs, parameters and state (override to keep derived outputs computed once)."""
+        """Called after every set, step, state restore and the initialisation: forget what was
+        computed from the inputs, parameters and state (override to keep derived outputs
+        computed once)."""
 
     def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
         """Log with the instance's name in front: pythonfmu 0.7 hands the messages of every

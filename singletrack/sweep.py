@@ -18,6 +18,7 @@ import itertools
 import math
 import multiprocessing
 import os
+import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
@@ -85,10 +86,15 @@ def parse_figure(text: str):
 def figure_of(prepared, point: dict, figure: tuple) -> dict:
     """One run of a prepared scenario at ``point``, in memory: the point, its figure, and
     whether it succeeded."""
+    from cosim import RunError
     kind, variable = figure
     try:
         results = prepared.run(set_values=point, progress=False, plots=False)
         return {**point, "figure": FIGURES[kind](results[variable]), "status": "ok", "error": ""}
+    except RunError as error:
+        if error.interrupted:  # Ctrl-C or SIGTERM: the sweep stops, not just this point
+            raise
+        return {**point, "figure": math.nan, "status": "failed", "error": str(error)}
     except Exception as error:  # noqa: BLE001 (a failed run is reported, the sweep goes on)
         return {**point, "figure": math.nan, "status": "failed", "error": str(error)}
 
@@ -171,7 +177,7 @@ def _execute(prepared, scenario, points, figure, scheduler, serial):
     with ProcessPoolExecutor(helpers, mp_context=multiprocessing.get_context("spawn"),
                              initializer=_prepare_worker, initargs=(scenario,)) as pool:
         running = set()
-        try:
+        try:  # on Ctrl-C this process stops; the helpers, which ignore it, end with their point
             while queue or running:
                 while queue and len(running) < 2 * helpers:  # one running and one waiting per helper
                     running.add(pool.submit(_run_in_worker, queue.popleft(), figure))
@@ -183,11 +189,11 @@ def _execute(prepared, scenario, points, figure, scheduler, serial):
                     running.discard(future)
                     yield future.result()
         except BrokenProcessPool:
-            raise UserError("a helper process of the sweep died (out of memory, or an FMU crashed it); the "
-                            "points done are in sweep.csv, and a re-run with --serial does the rest") from None
+            raise UserError("a helper process of the sweep failed or died (it could not prepare the scenario, "
+                            "ran out of memory, or an FMU crashed it); the points done are in sweep.csv, and "
+                            "a re-run with --serial does the rest") from None
         finally:
-            for future in running:
-                future.cancel()
+            pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _cores() -> int:
@@ -200,6 +206,7 @@ _WORKER_SCENARIO = None  # in a pool's worker: the scenario prepared once
 
 def _prepare_worker(scenario):
     from cosim import prepare
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group: the sweep's process decides
     global _WORKER_SCENARIO
     _WORKER_SCENARIO = prepare(scenario)
     atexit.register(_WORKER_SCENARIO.close)

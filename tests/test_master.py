@@ -104,10 +104,13 @@ def test_the_compiled_step_programs_skip_only_what_is_redundant(monkeypatch, alg
                 "connections": ["motor.tau -> body.tau", "body.omega_rel -> motor.omega", "body.omega_B -> gyro.omega",
                                 "motor.i -> gyro.load", "body.phi_rel -> encoder.phi"],
                 "events": [{"time": 0.05, "set": {"motor.U": -2.0}}, {"time": 0.12, "set": {"gyro.omega_range": 5.0}}],
-                "experiment": {"stop": 0.2, "step": 0.001}, "algorithm": algorithm}
+                "experiment": {"stop": 0.2, "step": 0.001}, "algorithm": algorithm,
+                "record": {"variables": ["body.tau", "motor.tau", "motor.i", "body.phi_B", "body.omega_rel",
+                                         "gyro.counts", "encoder.count"]}}
     compiled = cosim.run(scenario).data
+    np.testing.assert_array_equal(compiled["body.tau"], compiled["motor.tau"])  # a recorded input is current
     monkeypatch.setattr(FixedStepAlgorithm, "_point_ops",  # every op of the active components
-                        lambda self, active, unchanged: [op for members, *_, op in self.plan if members & active])
+                        lambda self, active, unchanged, last=False: [op for members, *_, op in self.plan if members & active])
     everything = cosim.run(scenario).data
     assert compiled.dtype.names == everything.dtype.names and len(compiled) == 201
     for name in compiled.dtype.names:
@@ -312,6 +315,19 @@ def test_a_cut_off_record_keeps_its_complete_blocks(tmp_path):
     assert np.array_equal(recorder.data()["a"], data["a"])
 
 
+@pytest.mark.parametrize("rows", [100, 30_000])
+def test_a_record_of_many_columns_is_written_whole(tmp_path, rows):
+    """400 columns: a block's header is larger than numpy reads by default."""
+    from cosim.recording import Recorder
+    columns = [f"c{i}.x" for i in range(400)]
+    recorder = Recorder(columns, ["Real"] * 400, tmp_path, expected_rows=rows)
+    for k in range(rows):
+        recorder.record(k * 1e-3, [float(k)] * 400)
+    recorder.close()
+    data = read_csv(str(tmp_path / "result.csv"))
+    assert len(data) == rows and data["c399.x"][-1] == rows - 1 and len(recorder.data()) == rows
+
+
 @pytest.mark.parametrize("writer", ["follows to the end", "killed"])
 def test_the_csv_writer_process_is_out_of_ctrl_c_s_reach_and_not_needed(tmp_path, writer):
     """Long runs have their CSV written by a second process as the blocks arrive, in a session
@@ -321,9 +337,9 @@ def test_the_csv_writer_process_is_out_of_ctrl_c_s_reach_and_not_needed(tmp_path
     import signal
     from cosim.recording import ROWS_PER_BLOCK, WRITER_FROM_ROWS, Recorder
     recorder = Recorder(["a"], ["Real"], tmp_path, expected_rows=WRITER_FROM_ROWS)
-    assert os.getpgid(recorder._writer.pid) != os.getpgid(0)
     for k in range(3 * ROWS_PER_BLOCK + 5):
         recorder.record(k * 1e-3, [float(k)])
+    assert os.getpgid(recorder._writer.pid) != os.getpgid(0)
     if writer == "killed":
         recorder._writer.send_signal(signal.SIGKILL)
     recorder.close()

@@ -67,3 +67,21 @@ def test_bad_sweeps(tmp_path):
                              "-o", str(tmp_path / "s")], capture_output=True, text=True, timeout=120)
     assert result.returncode == 1 and "cannot reach the Dask scheduler" in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_an_interrupted_point_stops_the_sweep_and_a_failed_one_does_not():
+    from cosim import RunError
+    from singletrack.sweep import figure_of
+
+    class Stopping:
+        def __init__(self, interrupted):
+            self.interrupted = interrupted
+
+        def run(self, **options):
+            raise RunError("interrupted at t=1 s" if self.interrupted else "body: doStep failed", None,
+                           self.interrupted)
+
+    with pytest.raises(RunError, match="interrupted"):
+        figure_of(Stopping(True), {"motor.U": 1.0}, parse_figure("final:motor.tau"))
+    row = figure_of(Stopping(False), {"motor.U": 1.0}, parse_figure("final:motor.tau"))
+    assert row["status"] == "failed" and "doStep failed" in row["error"]

@@ -195,7 +195,7 @@ def rk4_step(derivative, state, h):
 
 
 def test_reaction_wheel_body_written_out_rk4_is_the_generic_rk4_on_eq9():
-    """The body's RK4, written out for speed, against plumbing's generic RK4 stepping eq. 9
+    """The body's RK4, written out for speed, against the generic RK4 above stepping eq. 9
     with the steering forcing (as the module's docstring writes it), torques and a turn."""
     p, v, alpha, alpha_dot, tau, tau_ext = {**BODY, "l_2": -0.03, "a": 0.2, "b": 0.1}, 0.8, 0.1, -0.2, 0.03, 0.01
     M = p["m_B"] * p["l_1"] + p["m_W"] * (p["l_1"] + p["l_2"])
