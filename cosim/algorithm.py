@@ -72,12 +72,12 @@ class FixedStepAlgorithm:
         self._stepped: set = set()  # the components the last macro step stepped
 
     def active(self, k: int) -> set:
-        """The components that take part in macro step ``k``."""
-        return {n for n in self.order if k % self.multiples[n] == 0}
-
-    def taking_part(self, k: int) -> set:
-        """:meth:`active`, from the compiled program (do not change it)."""
+        """The components that take part in macro step ``k`` (the compiled program's set: do
+        not change it)."""
         return self._program(k)[2]
+
+    def _taking_part(self, k: int) -> set:
+        return {n for n in self.order if k % self.multiples[n] == 0}
 
     def communicate(self, k: int, t: float, touched: set):
         """Resolve the communication point of macro step ``k`` at ``t``; ``touched`` holds the
@@ -101,8 +101,8 @@ class FixedStepAlgorithm:
         phase = k % self.phases
         program = self._programs.get(phase)
         if program is None:
-            active = self.active(phase)
-            program = (self._point_ops(active, self.active(phase - 1)),
+            active = self._taking_part(phase)
+            program = (self._point_ops(active, self._taking_part(phase - 1)),
                        [self.stepping[name] for name in self.order if name in active], active)
             if self.phases <= MAX_PHASES:
                 self._programs[phase] = program

@@ -101,7 +101,7 @@ class Execution:
         if touched:
             self._touched = set()
         if self.manipulators:
-            active = self.algorithm.taking_part(k)
+            active = self.algorithm.active(k)
             for manipulator in self.manipulators:
                 hit = manipulator.apply(t, active)
                 if hit:
@@ -111,7 +111,7 @@ class Execution:
     def _step(self, k, t):
         self.algorithm.step(k, t)
         for observer in self.stepping_observers:
-            observer.stepped(k, t + self.scenario.step, self.algorithm.taking_part(k))
+            observer.stepped(k, t + self.scenario.step, self.algorithm.active(k))
 
     def close(self):
         """Terminate and free every instance (motors stop: an FMU of hardware stops in terminate)."""
