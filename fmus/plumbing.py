@@ -311,23 +311,25 @@ class SingletrackSlave(Fmi2Slave):
 
     def _get(self, kind, vrs, fallback):
         """The values of ``vrs``, all of type ``kind``; on a failure the FMU breaks (see above)."""
+        getters = self._accessors[kind][0]
         try:
-            getters = self._accessors[kind][0]
             return [getters[vr]() for vr in vrs]
         except Exception as error:  # noqa: BLE001
-            self._break(f"reading {kind.__name__} variables {list(vrs)}", _unknown_reference(error, kind))
+            self._break(f"reading {kind.__name__} variables {list(vrs)}",
+                        _unknown_reference(error, kind, getters, vrs))
             return [fallback] * len(vrs)
 
     def _set(self, kind, vrs, values):
         """Set ``vrs`` of type ``kind``; True when done, else the FMU breaks (see above)."""
+        setters = self._accessors[kind][1]
         try:
-            setters = self._accessors[kind][1]
             for vr, value in zip(vrs, values):
                 setters[vr](value)
             self.changed()
             return True
         except Exception as error:  # noqa: BLE001
-            return self._break(f"setting {kind.__name__} variables {list(vrs)}", _unknown_reference(error, kind))
+            return self._break(f"setting {kind.__name__} variables {list(vrs)}",
+                               _unknown_reference(error, kind, setters, vrs))
 
     def _check_parameters(self):
         """The first parameter outside its range, as a sentence, or None."""
@@ -434,10 +436,12 @@ def _first_non_finite(named_getters):
     return next((name for (name, _), value in zip(named_getters, values) if not math.isfinite(value)), None)
 
 
-def _unknown_reference(error, kind):
-    """A missing value reference (KeyError) as the sentence it means."""
-    if isinstance(error, KeyError):
-        return TypeError(f"value reference {error.args[0]} is not a {kind.__name__} variable with that access")
+def _unknown_reference(error, kind, accessors, vrs):
+    """The failure as the sentence it means when one of ``vrs`` has no accessor of ``kind``
+    (the importer's mistake), else as it was (the FMU's own)."""
+    missing = next((vr for vr in vrs if vr not in accessors), None)
+    if missing is not None:
+        return TypeError(f"value reference {missing} is not a {kind.__name__} variable with that access")
     return error
 
 

@@ -152,6 +152,14 @@ def test_a_value_reference_of_another_type_is_named_in_the_error():
     assert f"value reference {n_motors} is not a Real variable" in motor.errors()[-1]
 
 
+def test_a_key_error_inside_a_getter_is_reported_as_it_is():
+    motor = InProcess(DCMotor)
+    tau = motor.refs["tau"].value_reference
+    motor.slave._accessors[Real][0][tau] = lambda: {}["missing"]  # a getter's own fault
+    assert math.isnan(motor.slave.get_real([tau])[0])
+    assert "KeyError('missing')" in motor.errors()[-1] and "is not a Real" not in motor.errors()[-1]
+
+
 # --- Reaction-wheel body (fmus/reaction_wheel_body.py, Table 4 defaults) ---------------------
 
 BODY = dict(J_B=0.0400, J_W=0.0092, m_B=1.0, m_W=1.1, l_1=0.1090, k_B=0.4000, k_W=2.1756e-5, g=9.8067)
