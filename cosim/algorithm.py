@@ -50,8 +50,8 @@ class FixedStepAlgorithm:
         self.order = list(system.components)
         self.multiples = {name: c.step_multiple for name, c in system.components.items()}
         self.phases = math.lcm(*self.multiples.values())
-        self.gauss_seidel_writes: dict = {}  # component -> connections its Gauss-Seidel write sets
-        self.gauss_seidel = {} if self.jacobi else self._gauss_seidel_io()
+        # per component: its Gauss-Seidel (write, read) ops, and the connections the write sets
+        self.gauss_seidel, self.gauss_seidel_writes = ({}, {}) if self.jacobi else self._gauss_seidel_io()
         recorded = set(system.record)
         # (components the op belongs to, components whose last step makes it redundant, whether
         # a Gauss-Seidel write overwrites it before anything reads what it sets, op)
@@ -61,7 +61,7 @@ class FixedStepAlgorithm:
                 self.plan.append(({op.component}, self._read_redundant_after(op), False,
                                   self._read_op(op.component, op.variables)))
             elif isinstance(op, Write):
-                overwritten = op.final and set(op.connections) <= self.gauss_seidel_writes.get(op.component, set()) \
+                overwritten = op.final and self._written_before_step(op) \
                     and not any(system.connections[n].target in recorded for n in op.connections)
                 self.plan.append(({op.component}, self._write_redundant_after(op), overwritten,
                                   self._write_op(op.component, op.connections)))
@@ -183,11 +183,12 @@ class FixedStepAlgorithm:
     def _gauss_seidel_io(self):
         """Per component, in stepping order: the writes of inputs fed by components stepped
         before it in the same macro step, and the reads after its step: the outputs that feed
-        later components and all its needed outputs without direct feedthrough. A multi-rate
-        component's outputs are read at its own communication points only."""
+        later components and all its needed outputs without direct feedthrough (as ops), and the
+        connections the write sets. A multi-rate component's outputs are read at its own
+        communication points only."""
         system, position = self.system, {name: index for index, name in enumerate(self.order)}
         needed = system.needed_outputs()
-        io = {}
+        io, writes = {}, {}
         for name in self.order:
             if system.components[name].step_multiple > 1:
                 continue
@@ -199,8 +200,8 @@ class FixedStepAlgorithm:
             later |= {v for c, v in needed if c == name and (c, v) in system.state_outputs}
             io[name] = (self._write_op(name, before) if before else None,
                         self._read_op(name, sorted(later)) if later else None)
-            self.gauss_seidel_writes[name] = set(before)
-        return io
+            writes[name] = set(before)
+        return io, writes
 
     def _read_redundant_after(self, op: Read):
         """Gauss-Seidel reads outputs without feedthrough right after a component's step; at
@@ -210,16 +211,15 @@ class FixedStepAlgorithm:
             return {op.component}
         return None
 
+    def _written_before_step(self, op: Write) -> bool:
+        """Whether the target's Gauss-Seidel write sets all of these inputs before its step."""
+        return set(op.connections) <= self.gauss_seidel_writes.get(op.component, set())
+
     def _write_redundant_after(self, op: Write):
         """Gauss-Seidel wrote these inputs just before the target's step, from outputs without
         feedthrough of components stepped before it: unchanged if all of them stepped."""
-        if self.jacobi:
-            return None
         connections = [self.system.connections[n] for n in op.connections]
-        single_rate = {n for n, m in self.multiples.items() if m == 1}
-        if op.component in single_rate and all(
-                c.source in self.system.state_outputs and c.source[0] in single_rate
-                and self.order.index(c.source[0]) < self.order.index(op.component) for c in connections):
+        if self._written_before_step(op) and all(c.source in self.system.state_outputs for c in connections):
             return {op.component} | {c.source[0] for c in connections}
         return None
 

@@ -87,7 +87,7 @@ class ReactionWheelBody(SingletrackSlave):
             self._lie_down(self.phi_B)
 
     def advance(self, time, step):
-        self._forcing = self._lean_forcing()  # inputs and parameters hold over the step
+        self._forcing = self._lean_forcing()
         count = max(1, math.ceil(step / self.max_step - 1e-9))
         for _ in range(count):
             self._substep(step / count)
@@ -112,9 +112,9 @@ class ReactionWheelBody(SingletrackSlave):
         phi_W), written out on plain floats: it runs in every step, and a generic RK4 over
         tuples costs more than twice as much. Held, the body's rates are zero."""
         phi, rate, wheel, angle = state
-        mass_moment, weight, turning, steering_rate = self._forcing
+        weight, turn, offset = self._forcing  # the lean torque's terms (see _lean_forcing)
         tau, k_W, friction, J_B, J_W = self.tau, self.k_W, self.k_W + self.k_B, self.J_B, self.J_W
-        turn, rest = mass_moment * turning, self.tau_ext - mass_moment * steering_rate - tau  # lean torque terms
+        rest = offset - tau
         free, sin, cos, half = (0.0 if self.held else 1.0), math.sin, math.cos, 0.5 * h
         # each stage: the body's rate, its acceleration and the wheel's, at (phi, rate, wheel) of the stage
         p1, w1 = free * rate, (tau - k_W * (wheel - rate)) / J_W
@@ -134,17 +134,18 @@ class ReactionWheelBody(SingletrackSlave):
                 angle + sixth * (wheel + 2.0 * wheel2 + 2.0 * wheel3 + wheel4))
 
     def _lean_forcing(self):
-        """What the lean torque's terms multiply, computed once a step: the mass moment
-        m_B l_1 + m_W l, its weight, and the turning and steering-rate factors."""
+        """The lean torque's terms, computed once a step (inputs and parameters hold over it):
+        with the mass moment M = m_B l_1 + m_W l, the torque at lean phi_B is
+        ``weight sin(phi_B) - turn cos(phi_B) + offset`` (gravity, the turn's forcing, and the
+        steering rate's forcing with the external torque)."""
         mass_moment = self.m_B * self.l_1 + self.m_W * (self.l_1 + self.l_2)
-        return (mass_moment, mass_moment * self.g, self.v * self.v / self.a * self.alpha,
-                self.b * self.v / self.a * self.alpha_dot)
+        return (mass_moment * self.g, mass_moment * (self.v * self.v / self.a * self.alpha),
+                self.tau_ext - mass_moment * (self.b * self.v / self.a * self.alpha_dot))
 
     def _lean_torque(self, phi_B):
         """Gravity, steering forcing and external torque on the body at lean ``phi_B``."""
-        mass_moment, weight, turning, steering_rate = self._forcing
-        steering = mass_moment * (turning * math.cos(phi_B) + steering_rate)
-        return weight * math.sin(phi_B) - steering + self.tau_ext
+        weight, turn, offset = self._forcing
+        return weight * math.sin(phi_B) - turn * math.cos(phi_B) + offset
 
     def _contact_fraction(self, start, h):
         """Fraction of the step ``h`` after which ``|phi_B|`` reaches the ground (Illinois method)."""
