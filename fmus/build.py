@@ -16,7 +16,7 @@ import shutil
 import sys
 import tempfile
 import zipfile
-from importlib.metadata import version
+from importlib.metadata import distribution, version
 from pathlib import Path
 
 from . import FMU_EXTRA_MODULES, FMU_MODULES, binary
@@ -111,6 +111,8 @@ def build_fmu(name: str, out_dir: Path, force: bool = False) -> Path:
 def _write_repaired(built: Path, target: str) -> None:
     """Copy pythonfmu's archive to ``target``, compressed, its Linux binary repaired (fmus.binary)."""
     with zipfile.ZipFile(built) as source, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as archive:
+        if not any(name.startswith("binaries/linux64/") for name in source.namelist()):
+            raise BuildError(f"pythonfmu built {built.name} without its Linux binary; reinstall pythonfmu 0.7.0")
         for entry in source.infolist():
             data = source.read(entry)
             if entry.filename.startswith("binaries/linux64/"):
@@ -166,11 +168,17 @@ def _stage_sources(name: str, staging: Path, digest: str) -> Path:
 
 
 def _run_pythonfmu(entry: Path, staging: Path, can_roll_back: bool) -> Path:
-    """Run pythonfmu's builder on the staged sources, leaving this process as it was."""
-    from pythonfmu.builder import FmuBuilder
-    project = entry.parent
-    path_before, modules_before = list(sys.path), set(sys.modules)
+    """Run the installed pythonfmu's builder on the staged sources, leaving this process as it
+    was. A pythonfmu FMU loaded in this process has put its modules and its own copy of
+    pythonfmu (without the binaries) in sys.modules: they are set aside while the builder runs."""
+    path_before, modules_before = list(sys.path), dict(sys.modules)
+    for module in modules_before:
+        if _set_aside(module):
+            del sys.modules[module]
+    sys.path.insert(0, str(Path(distribution("pythonfmu").locate_file("pythonfmu")).parent))
     try:
+        from pythonfmu.builder import FmuBuilder
+        project = entry.parent
         return FmuBuilder.build_FMU(
             entry, dest=staging / "out",
             project_files=[project / HASH_FILE] + [p for p in project.iterdir() if p.is_dir()],
@@ -178,6 +186,12 @@ def _run_pythonfmu(entry: Path, staging: Path, can_roll_back: bool) -> Path:
         )
     finally:
         sys.path[:] = path_before
-        for module in set(sys.modules) - modules_before:
-            if module.startswith("singletrack_"):
+        for module in list(sys.modules):
+            if _set_aside(module):
                 del sys.modules[module]
+        sys.modules.update((name, module) for name, module in modules_before.items() if _set_aside(name))
+
+
+def _set_aside(module: str) -> bool:
+    """A module the builder must import afresh: pythonfmu's, or an FMU's own."""
+    return module == "pythonfmu" or module.startswith(("pythonfmu.", "singletrack_"))

@@ -92,6 +92,26 @@ def test_fmu_is_rebuilt_only_when_its_source_changes(tmp_path, monkeypatch):
     assert build._stored_hash(first) == "changed source"
 
 
+def test_an_fmu_built_after_one_ran_in_the_process_has_its_binaries(tmp_path):
+    """A pythonfmu FMU run in a process puts its own pythonfmu (without the binaries) and its
+    modules in sys.modules; a build afterwards still uses the installed pythonfmu, and the
+    FMU's modules are back in place after it. A fresh process: pythonfmu not yet imported."""
+    script = f"""
+import sys, zipfile
+import cosim
+from fmus.build import build_fmu
+cosim.run({{"components": {{"m": {{"fmu": "Encoder"}}}}, "experiment": {{"stop": 0.01, "step": 0.001}}}})
+assert "resources" in sys.modules["pythonfmu"].__file__, "the FMU's own pythonfmu is loaded"
+built = build_fmu("Encoder", {str(tmp_path)!r}, force=True)
+assert "binaries/linux64/Encoder.so" in zipfile.ZipFile(built).namelist(), "the binary is in the FMU"
+assert "resources" in sys.modules["pythonfmu"].__file__, "the FMU's modules are back"
+run = cosim.run({{"components": {{"e": {{"fmu": str(built)}}}}, "experiment": {{"stop": 0.01, "step": 0.001}}}})
+assert len(run.data) == 11
+"""
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+
+
 def test_readme_fmu_reference_is_current():
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     result = singletrack("fmus", "--markdown")
