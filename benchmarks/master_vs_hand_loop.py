@@ -7,15 +7,20 @@ plant (DC motor, body hanging, gyro, encoder at 1 ms, Jacobi), interleaved.
 
 The hand loop makes one get, one set and one doStep per component and macro step (12 FMI
 calls) through fmpy's FMU2Slave; the master runs the same system, recording the same
-outputs. In one process (the default) the master runs from a mapping, in memory: printed
-are microseconds per macro step of both (medians over the rounds), the median of the
-per-round ratios, the master's own share beside its FMU calls, and whether both produced
-the same numbers bit for bit. With ``--processes``, ``singletrack run --no-plots`` of the
-scenario written to a file against a process running the hand loop and writing its rows as CSV:
-the wall times, their median ratio, and whether the CSVs hold the same numbers.
+outputs. In one process (the default) the master runs from a mapping, in memory, against
+the hand loop and against the floor loop: the same 12 calls straight into the FMU
+libraries (as the master makes them), values moved by hand, nothing else; run once more
+with every call timed, the floor gives the time inside the FMU calls. Printed are
+microseconds per macro step (medians over the rounds), the medians of the per-round
+ratios, the master's own time (its step loop less the time inside the FMU calls) as a
+share of the latter, and whether all produced the same numbers bit for bit. With
+``--processes``, ``singletrack run --no-plots`` of the scenario written to a file against a
+process running the hand loop and writing its rows as CSV: the wall times, their median
+ratio, and whether the CSVs hold the same numbers.
 """
 
 import argparse
+import ctypes
 import statistics
 import subprocess
 import sys
@@ -25,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi2 import FMU2Slave, fmi2ValueReference
 
 import cosim
 from fmus.build import fmu_path
@@ -107,6 +112,74 @@ def hand_loop(steps: int):
             component.close()
 
 
+def floor_loop(steps: int, timed: bool):
+    """(seconds in the loop, seconds inside the FMU calls if ``timed``, recorded rows) of the
+    hand loop's calls made straight into the FMU libraries, as the master makes them."""
+    motor = Fmu("DCMotor", "motor", {"n_motors": 2, "U": U})
+    body = Fmu("ReactionWheelBody", "body", BODY_START)
+    gyro, encoder = Fmu("GyroSensor", "gyro", {}), Fmu("Encoder", "encoder", {})
+    components = (motor, body, gyro, encoder)
+    try:
+        library = body.fmu.dll  # one library serves every pythonfmu FMU of a process
+        get_real, set_real, get_integer, do_step = (library.fmi2GetReal, library.fmi2SetReal,
+                                                    library.fmi2GetInteger, library.fmi2DoStep)
+
+        def call_list(fmu, names, kind=ctypes.c_double):
+            return (fmi2ValueReference * len(names))(*[fmu.refs[n] for n in names]), (kind * len(names))()
+
+        (body_out, body_values), (motor_in, motor_inputs) = call_list(body, ["omega_B", "phi_rel", "omega_rel"]), \
+            call_list(motor, ["omega"])
+        (motor_out, motor_values), (body_in, body_inputs) = call_list(motor, ["tau", "i"]), call_list(body, ["tau"])
+        (gyro_in, gyro_inputs), (encoder_in, encoder_inputs) = call_list(gyro, ["omega", "load"]), \
+            call_list(encoder, ["phi"])
+        (gyro_out, gyro_values), (encoder_out, encoder_values) = call_list(gyro, ["counts"], ctypes.c_int), \
+            call_list(encoder, ["count"], ctypes.c_int)
+        handles = [c.fmu.component for c in components]
+        motor_h, body_h, gyro_h, encoder_h = handles
+        rows, t, in_fmus, clock = [], 0.0, 0.0, time.perf_counter
+        started = clock()
+        for k in range(steps + 1):
+            if timed:  # the same calls, each timed
+                c = clock(); get_real(body_h, body_out, 3, body_values); in_fmus += clock() - c  # noqa: E702
+                motor_inputs[0] = body_values[2]
+                c = clock(); set_real(motor_h, motor_in, 1, motor_inputs); in_fmus += clock() - c  # noqa: E702
+                c = clock(); get_real(motor_h, motor_out, 2, motor_values); in_fmus += clock() - c  # noqa: E702
+                body_inputs[0] = motor_values[0]
+                c = clock(); set_real(body_h, body_in, 1, body_inputs); in_fmus += clock() - c  # noqa: E702
+                gyro_inputs[0], gyro_inputs[1] = body_values[0], 2.0 * motor_values[1]
+                c = clock(); set_real(gyro_h, gyro_in, 2, gyro_inputs); in_fmus += clock() - c  # noqa: E702
+                encoder_inputs[0] = body_values[1]
+                c = clock(); set_real(encoder_h, encoder_in, 1, encoder_inputs); in_fmus += clock() - c  # noqa: E702
+                c = clock(); get_integer(gyro_h, gyro_out, 1, gyro_values); in_fmus += clock() - c  # noqa: E702
+                c = clock(); get_integer(encoder_h, encoder_out, 1, encoder_values); in_fmus += clock() - c  # noqa: E702
+            else:
+                get_real(body_h, body_out, 3, body_values)
+                motor_inputs[0] = body_values[2]
+                set_real(motor_h, motor_in, 1, motor_inputs)
+                get_real(motor_h, motor_out, 2, motor_values)
+                body_inputs[0] = motor_values[0]
+                set_real(body_h, body_in, 1, body_inputs)
+                gyro_inputs[0], gyro_inputs[1] = body_values[0], 2.0 * motor_values[1]
+                set_real(gyro_h, gyro_in, 2, gyro_inputs)
+                encoder_inputs[0] = body_values[1]
+                set_real(encoder_h, encoder_in, 1, encoder_inputs)
+                get_integer(gyro_h, gyro_out, 1, gyro_values)
+                get_integer(encoder_h, encoder_out, 1, encoder_values)
+            rows.append((t, *body_values, *motor_values, gyro_values[0], encoder_values[0]))
+            if k == steps:
+                break
+            for handle in handles:
+                if timed:
+                    c = clock(); do_step(handle, t, STEP, 1); in_fmus += clock() - c  # noqa: E702
+                else:
+                    do_step(handle, t, STEP, 1)
+            t = (k + 1) * STEP
+        return clock() - started, in_fmus, rows
+    finally:
+        for component in components:
+            component.close()
+
+
 def write_csv(path: Path, rows: list):
     header = ["time"] + RECORD
     path.write_text(",".join(header) + "\n" + "".join(",".join(map(repr, row)) + "\n" for row in rows))
@@ -141,20 +214,28 @@ def whole_processes(seconds: float, rounds: int):
 
 def count_calls(seconds: float):
     """The master's FMI calls per macro step on the plant, Jacobi and Gauss-Seidel (counted by
-    wrapping FmuSlave's readers, writers and doStep)."""
+    wrapping the FMI functions FmuSlave hands the algorithm)."""
+    import functools
     from cosim.slave import FmuSlave
     counts = {"calls": 0}
-    reader, writer, step = FmuSlave.reader, FmuSlave.writer, FmuSlave.step
 
     def counted(function):
+        @functools.wraps(function)
         def call(*args):
             counts["calls"] += 1
             return function(*args)
         return call
 
-    FmuSlave.reader = lambda self, names: counted(reader(self, names))
-    FmuSlave.writer = lambda self, names: counted(writer(self, names))
-    FmuSlave.step = lambda self, *args: counted(step)(self, *args)
+    calls, initialize = FmuSlave.calls, FmuSlave.initialize
+
+    def counted_initialize(self, *args, **kwargs):
+        initialize(self, *args, **kwargs)
+        self.do_step = counted(self.do_step)
+        return self
+
+    FmuSlave.calls = lambda self, names, direction: [(counted(function), *rest)
+                                                     for function, *rest in calls(self, names, direction)]
+    FmuSlave.initialize = counted_initialize
     for algorithm in ("jacobi", "gauss-seidel"):
         counts["calls"] = 0
         steps = cosim.run({**scenario(seconds), "algorithm": algorithm}).summary["macro_steps"]
@@ -179,24 +260,35 @@ def main():
     if args.count_calls:
         count_calls(args.seconds)
         return
-    hand, master, share, same = [], [], [], True
+    times = {"hand loop": [], "floor": [], "master": [], "in FMU calls": []}
+    same = True
     with cosim.prepare(scenario(args.seconds)) as prepared:
-        for round_number in range(args.rounds):
+        for _ in range(args.rounds):
             results = prepared.run(progress=False)
+            times["master"].append(results.summary["step_loop_time_s"])
             seconds, rows = hand_loop(steps)
-            summary = results.summary
-            master.append(1e6 * summary["step_loop_time_s"] / steps)
-            hand.append(1e6 * seconds / steps)
-            share.append(summary["master_time_s"] / sum(summary["fmu_call_time_s"].values()))
+            times["hand loop"].append(seconds)
+            seconds, _, floor_rows = floor_loop(steps, timed=False)
+            times["floor"].append(seconds)
+            times["in FMU calls"].append(floor_loop(steps, timed=True)[1])
             ours = results.data
-            theirs = np.array(rows)
-            same &= all(np.array_equal(ours[name], theirs[:, column + 1]) for column, name in enumerate(RECORD)) \
-                and np.array_equal(ours["time"], theirs[:, 0])
-    ratio = statistics.median(m / h for m, h in zip(master, hand))
+            for theirs in (np.array(rows), np.array(floor_rows)):
+                same &= all(np.array_equal(ours[name], theirs[:, column + 1]) for column, name in enumerate(RECORD)) \
+                    and np.array_equal(ours["time"], theirs[:, 0])
+
+    def per_step(name):
+        return 1e6 * statistics.median(times[name]) / steps
+
+    def ratio(name, to):
+        return statistics.median(a / b for a, b in zip(times[name], times[to]))
+
+    own = statistics.median((m - f) / f for m, f in zip(times["master"], times["in FMU calls"]))
     print(f"standard plant, {steps} macro steps of {STEP * 1e3:g} ms, Jacobi, {args.rounds} rounds")
-    print(f"  hand loop {statistics.median(hand):.1f} us/step, master {statistics.median(master):.1f} us/step: "
-          f"master / hand loop = {ratio:.2f}x")
-    print(f"  master's own time beside its FMU calls: {statistics.median(share):.0%}; same numbers: {same}")
+    print(f"  hand loop {per_step('hand loop'):.1f} us/step, floor loop {per_step('floor'):.1f}, master "
+          f"{per_step('master'):.1f}: master / hand loop = {ratio('master', 'hand loop'):.2f}x, "
+          f"master / floor loop = {ratio('master', 'floor'):.2f}x")
+    print(f"  inside the FMU calls {per_step('in FMU calls'):.1f} us/step; the master's own time "
+          f"{own:.0%} of it; same numbers: {same}")
 
 
 if __name__ == "__main__":

@@ -8,19 +8,23 @@ after another in scenario order, each taking the outputs of those stepped before
 (Gauss-Seidel). A component with ``step_multiple`` m takes part only every m-th macro
 step, with a step of m macro steps; in between its inputs and outputs hold.
 
-The algorithm sees a component only through :class:`Component`'s operations. The plan is
-compiled once into closures over them, and those into one flat program per phase of the
-step multiples (the macro step's index modulo their least common multiple): the step
-loop runs a list of calls and looks nothing up by name.
+The algorithm sees a component only through :class:`Component`'s operations. It writes
+each kind of macro step as a flat Python function (:mod:`cosim.program`): one for the
+communication point and one for the step, per phase of the step multiples (the macro
+step's index modulo their least common multiple). Values move between the FMUs through
+one list, a slot per connected or recorded variable; the step loop calls those functions
+and looks nothing up by name.
 """
 
 import math
+import time
 from typing import Protocol
 
-from .errors import UserError
+from .errors import LOGGED, UserError
 from .graph import Loop, Read, Write
+from .program import Source
 
-MAX_PHASES = 4096  # more phases than this (step multiples without a small common multiple): not compiled
+MAX_PHASES = 4096  # more phases than this (step multiples without a small common multiple): not kept by phase
 
 
 class AlgorithmError(UserError):
@@ -30,46 +34,64 @@ class AlgorithmError(UserError):
 class Component(Protocol):
     """What the algorithm needs of a component (:class:`cosim.slave.FmuSlave` provides it)."""
 
-    def reader(self, names: list): ...  # a function returning the values of ``names``
-    def writer(self, names: list): ...  # a function setting ``names`` to the values it is given
-    def step(self, step_size: float, at: float): ...
+    handle: object  # the instance, as the FMI functions take it
+    do_step: object  # the FMI doStep function
+    call_seconds: float  # time in its FMI calls, added to by the compiled functions
+    last_step_seconds: float  # the last doStep's, kept for hardware components
+    def calls(self, names: list, direction: str) -> list: ...  # FMI get/set calls, see FmuSlave.calls
+    def failing(self, what: str, function: str): ...  # fail(t, mark, status) raises the call's error
     def get_state(self): ...
     def set_state(self, snapshot): ...
     def free_state(self, snapshot): ...
 
 
 class FixedStepAlgorithm:
-    """Jacobi or Gauss-Seidel with fixed macro steps, step multiples and loop iteration."""
+    """Jacobi or Gauss-Seidel with fixed macro steps, step multiples and loop iteration;
+    ``timing`` times every FMI call (else only the steps of hardware components)."""
 
-    def __init__(self, system, components: dict, total_steps: int):
-        self.system, self.components, self.total_steps = system, components, total_steps
+    def __init__(self, system, components: dict, total_steps: int, timing: bool = False):
+        self.system, self.components, self.total_steps, self.timing = system, components, total_steps, timing
         scenario = system.scenario
         self.step_size, self.jacobi = scenario.step, scenario.algorithm == "jacobi"
         self.loop_tolerance, self.max_iterations = scenario.loop_tolerance, scenario.max_iterations
-        self.cache: dict = {}  # (component, variable) -> latest value
+        self.values: list = []  # the latest value of each connected or recorded variable, by slot
+        self.slots: dict = {}  # (component, variable) -> its slot in values; the recorded ones first
+        for key in system.record:
+            self.slot(key)
         self.order = list(system.components)
         self.multiples = {name: c.step_multiple for name, c in system.components.items()}
         self.phases = math.lcm(*self.multiples.values())
-        # per component: its Gauss-Seidel (write, read) ops, and the connections the write sets
-        self.gauss_seidel, self.gauss_seidel_writes = ({}, {}) if self.jacobi else self._gauss_seidel_io()
+        # per component: its Gauss-Seidel (connections written before its step, outputs read after)
+        self.gauss_seidel = {} if self.jacobi else self._gauss_seidel_io()
         recorded = set(system.record)
         # (components the op belongs to, components whose last step makes it redundant, whether
-        # a Gauss-Seidel write overwrites it before anything reads what it sets, op)
+        # a Gauss-Seidel write overwrites it before anything reads what it sets, its emitter)
         self.plan = []
         for op in system.plan:
             if isinstance(op, Read):
                 self.plan.append(({op.component}, self._read_redundant_after(op), False,
-                                  self._read_op(op.component, op.variables)))
+                                  lambda source, op=op: self._emit_read(source, op.component, op.variables, "t")))
             elif isinstance(op, Write):
                 overwritten = op.final and self._written_before_step(op) \
                     and not any(system.connections[n].target in recorded for n in op.connections)
                 self.plan.append(({op.component}, self._write_redundant_after(op), overwritten,
-                                  self._write_op(op.component, op.connections)))
+                                  lambda source, op=op: self._emit_write(source, op.component, op.connections)))
             else:
-                self.plan.append((set(op.components), None, False, self._loop_op(op)))
-        self.stepping = {name: self._step_op(name) for name in self.order}
-        self._programs: dict = {}  # phase -> (communication point ops, step ops, stepping components)
-        self._stepped: set = set()  # the components the last macro step stepped
+                self.plan.append((set(op.components), None, False, self._loop_emitter(op)))
+        self._programs: dict = {}  # phase -> (point function, step function, stepping components)
+        self._functions: dict = {}  # what a function does -> the compiled function
+        self._stepped: set = set()  # those stepping in the last macro step handed out (stepped by the next)
+
+    def slot(self, key: tuple) -> int:
+        """The slot of (component, variable) in :attr:`values` (a new one starts at 0.0)."""
+        if key not in self.slots:
+            self.slots[key] = len(self.values)
+            self.values.append(0.0)
+        return self.slots[key]
+
+    def latest(self, key: tuple):
+        """The value of (component, variable) as last read."""
+        return self.values[self.slots[key]]
 
     def active(self, k: int) -> set:
         """The components that take part in macro step ``k`` (the compiled program's set: do
@@ -79,116 +101,178 @@ class FixedStepAlgorithm:
     def _taking_part(self, k: int) -> set:
         return {n for n in self.order if k % self.multiples[n] == 0}
 
-    def communicate(self, k: int, t: float, touched: set):
-        """Resolve the communication point of macro step ``k`` at ``t``; ``touched`` holds the
-        components whose variables something outside the connections set since the last step."""
-        if k and not touched and k < self.total_steps:
-            ops = self._program(k)[0]
-        else:  # the first, a touched or the last point (no step overwrites its writes)
-            ops = self._point_ops(self.active(k), self._stepped - touched, last=k == self.total_steps)
-        for op in ops:
-            op(t)
+    def program(self, k: int, touched: set):
+        """(point function, step function, stepping components) of macro step ``k``;
+        ``touched`` holds the components whose variables something outside the connections
+        set since the last step. The functions resolve the point at t (``point(t)``) and step
+        from it (``step(k, t)``)."""
+        program = self._program(k)
+        if not k or touched or k == self.total_steps:  # the first, a touched or the last point
+            program = (self._point_function(program[2], self._stepped - touched, last=k == self.total_steps),
+                       *program[1:])
+        self._stepped = program[2]
+        return program
 
-    def step(self, k: int, t: float):
-        """Step the components that take part in macro step ``k`` from ``t``."""
-        _, ops, self._stepped = self._program(k)
-        for op in ops:
-            op(k, t)
+    def record_function(self, component, variables):
+        """A function of t reading variables that are not outputs (states, parameters) into
+        their slots."""
+        source = self._source("record", "t")
+        self._emit_read(source, component, variables, "t", check=False)
+        return source.compile()
 
     def _program(self, k: int):
-        """(point ops, step ops, stepping components) of macro step ``k``, the step before it
-        having run as usual; compiled once per phase."""
+        """(point function, step function, stepping components) of macro step ``k``, the step
+        before it having run as usual; made once per phase."""
         phase = k % self.phases
         program = self._programs.get(phase)
         if program is None:
             active = self._taking_part(phase)
-            program = (self._point_ops(active, self._taking_part(phase - 1)),
-                       [self.stepping[name] for name in self.order if name in active], active)
+            program = (self._point_function(active, self._taking_part(phase - 1)), self._step_function(active), active)
             if self.phases <= MAX_PHASES:
                 self._programs[phase] = program
         return program
 
+    def _point_function(self, active: set, unchanged: set, last: bool = False):
+        """The function of t resolving a point with :meth:`_point_ops`."""
+        key = ("point", frozenset(active), frozenset(unchanged), last)
+        if key not in self._functions:
+            source = self._source("point", "t")
+            for emit in self._point_ops(active, unchanged, last):
+                emit(source)
+            self._functions[key] = source.compile()
+        return self._functions[key]
+
     def _point_ops(self, active: set, unchanged: set, last: bool = False) -> list:
-        """The plan's ops a point runs: those of active components, less the reads and writes
-        that ``unchanged`` (components that stepped last, untouched since) make redundant and,
-        but at the ``last`` point, the writes (of inputs nobody reads or records there) that
-        the step's Gauss-Seidel writes overwrite."""
-        return [op for members, redundant_after, overwritten, op in self.plan
+        """The plan's ops (emitters) a point runs: those of active components, less the reads
+        and writes that ``unchanged`` (components that stepped last, untouched since) make
+        redundant and, but at the ``last`` point, the writes (of inputs nobody reads or
+        records there) that the step's Gauss-Seidel writes overwrite."""
+        return [emit for members, redundant_after, overwritten, emit in self.plan
                 if members & active and not (overwritten and not last)
                 and not (redundant_after and redundant_after <= unchanged)]
 
-    # --- compiling the plan -----------------------------------------------------------------
+    def _step_function(self, active: set):
+        """The function of (k, t) stepping the ``active`` components from t, in order, each
+        with its Gauss-Seidel I/O (never past the last macro step)."""
+        key = ("step", frozenset(active))
+        if key not in self._functions:
+            source = self._source("step", "k, t")
+            for name in self.order:
+                if name in active:
+                    self._emit_step(source, name)
+            self._functions[key] = source.compile()
+        return self._functions[key]
 
-    def _step_op(self, name):
-        """A function stepping ``name`` in macro step k from t, with its Gauss-Seidel I/O
-        (never past the last macro step)."""
-        write, read = self.gauss_seidel.get(name, (None, None))
-        step, multiple, size, total = self.components[name].step, self.multiples[name], self.step_size, \
-            self.total_steps
+    # --- writing the functions ------------------------------------------------------------------
+    # Each FMI call: a status worse than a warning (> 1) raises the component's error, explained
+    # by the messages logged since ``mark``. Timed into the component's call_seconds: every call
+    # with ``timing``, else a hardware component's steps (its figures show each step's time).
 
-        def op(k, t):
-            if write:
-                write(t)
-            step(min(multiple, total - k) * size, t)
-            if read:
-                read(t + size)
-        return op
+    @staticmethod
+    def _source(name: str, parameters: str) -> Source:
+        source = Source(name, parameters)
+        source.add(f"mark = {source.bind(LOGGED, 'logged')}[0]")
+        return source
 
-    def _read_op(self, component, variables, check=True):
-        """A function reading outputs of ``component`` into the cache (and checking them)."""
-        read, keys, cache = self.components[component].reader(variables), [(component, v) for v in variables], \
-            self.cache
-
-        def op(t):
-            values = read()
-            if check and not math.isfinite(sum(values)):
-                _non_finite(keys, values, t)
-            cache.update(zip(keys, values))
-        return op
-
-    def record_op(self, component, variables):
-        """A function reading variables that are not outputs (states, parameters) into the cache."""
-        return self._read_op(component, variables, check=False)
-
-    def _write_op(self, component, numbers):
-        """A function writing connected inputs of ``component`` from the cache (Integer and
-        Boolean inputs take their source's value unchanged)."""
-        connections = [self.system.connections[n] for n in numbers]
-        write = self.components[component].writer([c.target[1] for c in connections])
-        cache = self.cache
-        if all(c.target_type == "Real" for c in connections):
-            links = [(c.source, c.gain, c.offset) for c in connections]
-
-            def op(t):
-                write([cache[source] * gain + offset for source, gain, offset in links])
+    def _emit_call(self, source, name, function, arguments: str, what: str, at: str, step: bool = False):
+        """One FMI ``function`` of component ``name``, called with its instance and ``arguments``."""
+        slave = self.components[name]
+        call = f"status = {source.bind(function, 'fmi')}({source.bind(slave.handle, 'instance')}, {arguments})"
+        hardware = step and self.system.components[name].real_time
+        if not (self.timing or hardware):
+            source.add(call)
         else:
-            typed = [(c.source, c.gain, c.offset, c.target_type == "Real") for c in connections]
+            clock, component = source.bind(time.perf_counter, "clock"), source.bind(slave, "component")
+            source.add(f"started = {clock}()")
+            source.add(call)
+            source.add(f"{component}.last_step_seconds = seconds = {clock}() - started" if hardware
+                       else f"seconds = {clock}() - started")
+            source.add(f"{component}.call_seconds += seconds")
+        source.add(f"if status > 1: {source.bind(slave.failing(what, function.__name__), 'fail')}({at}, mark, status)")
 
-            def op(t):
-                write([cache[source] * gain + offset if real else cache[source]
-                       for source, gain, offset, real in typed])
-        return op
+    def _emit_read(self, source, component, variables, at: str, check: bool = True):
+        """Read outputs of ``component`` into their slots; non-finite Reals fail (``check``)."""
+        slave, values = self.components[component], source.bind(self.values, "values")
+        what, reals = "reading " + ", ".join(variables), []
+        for function, references, buffer, positions in slave.calls(variables, "Get"):
+            data = source.bind(buffer, "buffer")
+            self._emit_call(source, component, function, f"{source.bind(references, 'references')}, "
+                            f"{len(positions)}, {data}", what, at)
+            names = [source.local() for _ in positions]
+            source.add(f"{', '.join(names)}, = {data}")
+            for name, position in zip(names, positions):
+                source.add(f"{values}[{self.slot((component, variables[position]))}] = {name}")
+            if function.__name__ == "fmi2GetReal":
+                reals += names
+        if check and reals:  # x - x is 0.0 for a finite x, nan for an infinite or nan one
+            keys = [(component, v) for v in variables]
+            slots = [self.slots[key] for key in keys]
+            failing = source.bind(lambda t: _non_finite(keys, [self.values[s] for s in slots], t), "non_finite")
+            source.add(f"if {' + '.join(f'{n} - {n}' for n in reals)}: {failing}({at})")
 
-    def _loop_op(self, loop: Loop):
-        writers = {}
+    def _emit_write(self, source, component, numbers, at: str = "t"):
+        """Write connected inputs of ``component`` from their sources' slots (Integer and
+        Boolean inputs take their source's value unchanged; gain and offset where not 1, 0)."""
+        connections = [self.system.connections[n] for n in numbers]
+        slave, values = self.components[component], source.bind(self.values, "values")
+        targets = [c.target[1] for c in connections]
+        for function, references, buffer, positions in slave.calls(targets, "Set"):
+            data = source.bind(buffer, "buffer")
+            for index, position in enumerate(positions):
+                connection = connections[position]
+                value = f"{values}[{self.slot(connection.source)}]"
+                if connection.target_type == "Real" and connection.gain != 1:
+                    value += f" * {float(connection.gain)!r}"
+                if connection.target_type == "Real" and connection.offset != 0:
+                    value += f" + {float(connection.offset)!r}"
+                source.add(f"{data}[{index}] = {value}")
+            self._emit_call(source, component, function, f"{source.bind(references, 'references')}, "
+                            f"{len(positions)}, {data}", "setting " + ", ".join(targets), at)
+
+    def _emit_step(self, source, name):
+        """Step ``name`` from t: min(multiple, steps left) macro steps; Gauss-Seidel writes
+        before, reads after."""
+        before, after = self.gauss_seidel.get(name, ((), ()))
+        if before:
+            self._emit_write(source, name, before)
+        slave, multiple = self.components[name], self.multiples[name]
+        size = repr(self.step_size) if multiple == 1 else f"min({multiple}, {self.total_steps} - k) * {self.step_size!r}"
+        self._emit_call(source, name, slave.do_step, f"t, {size}, 1", "doStep", "t", step=True)
+        if after:
+            self._emit_read(source, name, after, f"t + {self.step_size!r}")
+
+    def _loop_emitter(self, loop: Loop):
+        """The emitter of an algebraic loop: a call of its solver, which runs a function
+        writing the loop's connections and reading its outputs until they settle."""
+        writes, reads = {}, {}
         for number in loop.connections:
-            writers.setdefault(self.system.connections[number].target[0], []).append(number)
-        readers = {}
+            writes.setdefault(self.system.connections[number].target[0], []).append(number)
         for component, variable in loop.outputs:
-            readers.setdefault(component, []).append(variable)
-        writes = [self._write_op(c, numbers) for c, numbers in writers.items()]
-        reads = [self._read_op(c, variables) for c, variables in readers.items()]
-        return lambda t: self._solve_loop(loop, writes, reads, t)
+            reads.setdefault(component, []).append(variable)
+        resolved = []  # the compiled function, made with the first point that needs it
+
+        def solve(t):
+            if not resolved:
+                source = self._source("loop", "t")
+                for component, numbers in writes.items():
+                    self._emit_write(source, component, numbers)
+                for component, variables in reads.items():
+                    self._emit_read(source, component, variables, "t")
+                resolved.append(source.compile())
+            self._solve_loop(loop, resolved[0], t)
+        return lambda source: source.add(f"{source.bind(solve, 'loop')}(t)")
+
+    # --- the plan's analysis ---------------------------------------------------------------------
 
     def _gauss_seidel_io(self):
-        """Per component, in stepping order: the writes of inputs fed by components stepped
-        before it in the same macro step, and the reads after its step: the outputs that feed
-        later components and all its needed outputs without direct feedthrough (as ops), and the
-        connections the write sets. A multi-rate component's outputs are read at its own
+        """Per component, in stepping order: the connections it takes from components stepped
+        before it in the same macro step (written before its step), and the outputs read
+        after its step: those that feed later components and all its needed outputs without
+        direct feedthrough. A multi-rate component's outputs are read at its own
         communication points only."""
         system, position = self.system, {name: index for index, name in enumerate(self.order)}
         needed = system.needed_outputs()
-        io, writes = {}, {}
+        io = {}
         for name in self.order:
             if system.components[name].step_multiple > 1:
                 continue
@@ -198,22 +282,20 @@ class FixedStepAlgorithm:
             later = {c.source[1] for c in system.connections
                      if c.source[0] == name and position[c.target[0]] > position[name]}
             later |= {v for c, v in needed if c == name and (c, v) in system.state_outputs}
-            io[name] = (self._write_op(name, before) if before else None,
-                        self._read_op(name, sorted(later)) if later else None)
-            writes[name] = set(before)
-        return io, writes
+            io[name] = (before, sorted(later))
+        return io
 
     def _read_redundant_after(self, op: Read):
         """Gauss-Seidel reads outputs without feedthrough right after a component's step; at
         the next communication point they are unchanged: the components to have stepped."""
-        if self.gauss_seidel.get(op.component, (None, None))[1] is not None and \
+        if self.gauss_seidel.get(op.component, ((), ()))[1] and \
                 all((op.component, v) in self.system.state_outputs for v in op.variables):
             return {op.component}
         return None
 
     def _written_before_step(self, op: Write) -> bool:
         """Whether the target's Gauss-Seidel write sets all of these inputs before its step."""
-        return set(op.connections) <= self.gauss_seidel_writes.get(op.component, set())
+        return set(op.connections) <= set(self.gauss_seidel.get(op.component, ((), ()))[0])
 
     def _write_redundant_after(self, op: Write):
         """Gauss-Seidel wrote these inputs just before the target's step, from outputs without
@@ -223,22 +305,16 @@ class FixedStepAlgorithm:
             return {op.component} | {c.source[0] for c in connections}
         return None
 
-    def _solve_loop(self, loop: Loop, writes, reads, t):
+    def _solve_loop(self, loop: Loop, resolve, t):
         """Fixed-point iteration at a communication point, each pass from the same FMU states."""
-        keys = loop.outputs
+        values, slots = self.values, [self.slot(key) for key in loop.outputs]
         members = [self.components[name] for name in loop.components]
         snapshots = [member.get_state() for member in members]
         try:
-            for key in keys:
-                self.cache.setdefault(key, 0.0)
             for _ in range(self.max_iterations):
-                previous = [self.cache[key] for key in keys]
-                for write in writes:
-                    write(t)
-                for read in reads:
-                    read(t)
-                change = max(abs(self.cache[key] - old) / (1.0 + abs(self.cache[key]))
-                             for key, old in zip(keys, previous))
+                previous = [values[s] for s in slots]
+                resolve(t)
+                change = max(abs(values[s] - old) / (1.0 + abs(values[s])) for s, old in zip(slots, previous))
                 if change <= self.loop_tolerance:
                     return
                 for member, snapshot in zip(members, snapshots):

@@ -64,7 +64,7 @@ class Results:
 
 def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: float | None = None,
         algorithm: str | None = None, progress: bool | None = None, plots: bool = True,
-        step_finished=None, folder: Path | None = None) -> Results:
+        step_finished=None, folder: Path | None = None, timing: bool = False) -> Results:
     """Run ``scenario`` once and return its results.
 
     ``set_values`` maps ``"component.variable"`` to a start value (text is parsed as the
@@ -72,11 +72,12 @@ def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: fl
     the scenario's; ``step_finished(t, execution)``, called after each communication point,
     ends the run there by returning False (as in fmpy; ``execution.latest(component,
     variable)`` reads what the point resolved); ``folder`` is what a mapping's relative
-    paths are relative to; ``plots=False`` draws nothing.
+    paths are relative to; ``plots=False`` draws nothing; ``timing=True`` times every FMI
+    call, for the summary's split of the step loop's time into the FMUs' and the master's.
     """
     with prepare(scenario, stop_time=stop_time, algorithm=algorithm, folder=folder) as prepared:
         return prepared.run(out_dir, set_values=set_values, progress=progress, plots=plots,
-                            step_finished=step_finished)
+                            step_finished=step_finished, timing=timing)
 
 
 def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None = None,
@@ -124,7 +125,7 @@ class Prepared:
         shutil.rmtree(self._scratch, ignore_errors=True)
 
     def run(self, out_dir=None, *, set_values: dict | None = None, progress: bool | None = None,
-            plots: bool = True, step_finished=None) -> Results:
+            plots: bool = True, step_finished=None, timing: bool = False) -> Results:
         """One run, with ``set_values`` (``"component.variable"`` or (component, variable) to
         value) over the scenario's start values; the rest as :func:`run`."""
         system = self.system
@@ -134,7 +135,7 @@ class Prepared:
         recorder = _recorder(system, folder)
         history = ThinnedHistory() if folder and plots else None
         bar = Progress(system.scenario.steps, progress)
-        execution = Execution(system, start_values, unzip_dirs=self.unzip_dirs)
+        execution = Execution(system, start_values, unzip_dirs=self.unzip_dirs, timing=timing)
         hardware = HardwareFigures(execution.slaves, {n: c for n, c in system.components.items() if c.real_time})
         execution.observers = [o for o in (recorder, history, bar if bar.enabled else None,
                                            hardware if system.real_time else None) if o is not None]

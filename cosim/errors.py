@@ -14,13 +14,17 @@ _NAMED = re.compile(r"^\[([^\]]+)\] (.*)$", re.S)
 #: pythonfmu 0.7 gives every pythonfmu FMU's messages to the last-instantiated FMU's logger.
 _NAMED_MESSAGES: dict[str, list] = {}
 
+#: How many messages all FMUs of the process have logged: message i carries number i, and a
+#: mark (the count before some calls) selects the messages those calls logged.
+LOGGED = [0]
+
 
 class FmuLog:
     """Collects an FMU's log messages (an fmpy logger callback) to explain a failure."""
 
     def __init__(self, instance: str | None = None):
         self.instance = instance
-        self.own: list[tuple[int, str]] = []
+        self.own: list[tuple[int, int, str]] = []  # (number, status, text)
         if instance is not None:
             _NAMED_MESSAGES[instance] = []
 
@@ -30,24 +34,26 @@ class FmuLog:
         named = _NAMED_MESSAGES.get(self.instance) if self.instance is not None else None
         return named if named else self.own
 
-    def count(self) -> int:
-        """How many messages there are: a mark that :meth:`reason` can look from."""
-        return len(self.messages)
+    @staticmethod
+    def mark() -> int:
+        """A mark that :meth:`reason` can look from: the messages logged after now."""
+        return LOGGED[0]
 
     def __call__(self, environment, instance, status, category, message):
         text = message.decode(errors="replace") if message else ""
+        number, LOGGED[0] = LOGGED[0], LOGGED[0] + 1
         named = _NAMED.match(text)
         if named and named.group(1) in _NAMED_MESSAGES:
-            _NAMED_MESSAGES[named.group(1)].append((status, named.group(2)))
+            _NAMED_MESSAGES[named.group(1)].append((number, status, named.group(2)))
         else:
-            self.own.append((status, text))
+            self.own.append((number, status, text))
 
     def reason(self, since: int = 0, at_least: int = 1) -> str | None:
-        """The first message from index ``since`` on with a status of at least ``at_least``
-        (1 warning, 3 error): the cause, not its consequences; without pythonfmu's
-        exception wrapping."""
-        for status, message in self.messages[since:]:
-            if status >= at_least:
+        """The first message logged from the mark ``since`` on with a status of at least
+        ``at_least`` (1 warning, 3 error): the cause, not its consequences; without
+        pythonfmu's exception wrapping."""
+        for number, status, message in self.messages:
+            if number >= since and status >= at_least:
                 match = _PYTHON_EXCEPTION.search(message)
                 return (match.group(2) if match else message.splitlines()[-1]).strip()
         return None

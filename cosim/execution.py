@@ -17,21 +17,26 @@ from .system import System
 from .timer import RealTimeTimer
 
 
+_NOTHING = frozenset()  # no component touched
+
+
 class Interrupted(Exception):
     """The run was asked to stop (Ctrl-C, SIGTERM) and stopped between two macro steps."""
 
 
 class Execution:
     """One run of ``system``: ``start_values`` per component (default: the system's),
-    ``observers`` seeing it; ``unzip_dirs`` per component spare extracting the FMUs again."""
+    ``observers`` seeing it; ``unzip_dirs`` per component spare extracting the FMUs again;
+    ``timing`` times every FMI call of the step loop (else only hardware components' steps)."""
 
     def __init__(self, system: System, start_values: dict | None = None, observers=(),
-                 unzip_dirs: dict | None = None):
+                 unzip_dirs: dict | None = None, timing: bool = False):
         self.system = system
         self.scenario = system.scenario
         self.start_values = start_values or {n: c.start_values for n, c in system.components.items()}
         self.observers = list(observers)
         self.unzip_dirs = unzip_dirs or {}
+        self.timing = timing
         self.slaves: dict = {}
         self.step_index = 0  # the next macro step
         self.interrupted = threading.Event()  # set from a signal handler: stop at the next step
@@ -52,7 +57,7 @@ class Execution:
                              unzip_dir=self.unzip_dirs.get(name))
             self.slaves[name] = slave
             slave.initialize(self.scenario.start, self.start_values[name])
-        self.algorithm = FixedStepAlgorithm(self.system, self.slaves, self.scenario.steps)
+        self.algorithm = FixedStepAlgorithm(self.system, self.slaves, self.scenario.steps, self.timing)
         self.manipulators = [m for m in (Events(self.system.events, self.slaves, self.scenario.step),
                                          Signals(self.system.signals, self.slaves)) if m]
         self._compile_record()
@@ -74,44 +79,37 @@ class Execution:
         before the step, by returning False (fmpy's callback, called at the point a step
         starts from rather than after the step; :meth:`latest` reads the point's values).
         Returns False then."""
-        k, t, last = self._next_point()
-        self.algorithm.communicate(k, t, self._manipulated(k, t))
-        self._record(k, t)
-        if not last:
+        if self.interrupted.is_set():
+            raise Interrupted
+        k, total = self.step_index, self.scenario.steps
+        if k > total:
+            raise RuntimeError(f"the run is at its stop time {self.scenario.stop:g} s already")
+        t = self.time
+        if self.timer:
+            self.timer.wait(k)
+        touched = self._manipulated(k, t) if self.manipulators or self._touched else _NOTHING
+        point, step, active = self.algorithm.program(k, touched)
+        point(t)
+        if k == total or not k % self.scenario.decimation:
+            self._record(t)
+        if k < total:
             if step_finished is not None and not step_finished(t, self):
                 return False
-            self._step(k, t)
+            step(k, t)
+            for observer in self.stepping_observers:
+                observer.stepped(k, t + self.scenario.step, active)
         self.step_index += 1
         return True
 
-    def _next_point(self):
-        """(k, t, whether it is the last point) of the next macro step, its time waited for."""
-        if self.interrupted.is_set():
-            raise Interrupted
-        k, t, total = self.step_index, self.time, self.scenario.steps
-        if k > total:
-            raise RuntimeError(f"the run is at its stop time {self.scenario.stop:g} s already")
-        if self.timer:
-            self.timer.wait(k)
-        return k, t, k == total
-
     def _manipulated(self, k, t) -> set:
         """Apply the manipulators at ``t``; the components touched since the last step."""
-        touched = self._touched
-        if touched:
-            self._touched = set()
-        if self.manipulators:
-            active = self.algorithm.active(k)
-            for manipulator in self.manipulators:
-                hit = manipulator.apply(t, active)
-                if hit:
-                    touched = touched | hit
+        touched, self._touched = self._touched, set()
+        active = self.algorithm.active(k)
+        for manipulator in self.manipulators:
+            hit = manipulator.apply(t, active)
+            if hit:
+                touched = touched | hit
         return touched
-
-    def _step(self, k, t):
-        self.algorithm.step(k, t)
-        for observer in self.stepping_observers:
-            observer.stepped(k, t + self.scenario.step, self.algorithm.active(k))
 
     def close(self):
         """Terminate and free every instance (motors stop: an FMU of hardware stops in terminate)."""
@@ -121,7 +119,7 @@ class Execution:
     def latest(self, component: str, variable: str):
         """A connected or recorded output as read at the last communication point (after a
         Gauss-Seidel step: an output without feedthrough as the step left it)."""
-        return self.algorithm.cache[(component, variable)]
+        return self.algorithm.latest((component, variable))
 
     def value(self, component: str, variable: str):
         """The present value of a variable (between macro steps)."""
@@ -137,22 +135,23 @@ class Execution:
 
     def _compile_record(self):
         """Outputs are read at every communication point already; other recorded variables
-        (states, parameters) get a read of their own."""
-        system = self.system
+        (states, parameters) get a read of their own. The recorded variables hold the first
+        slots of the algorithm's values, in order, unless one is recorded twice."""
+        system, algorithm = self.system, self.algorithm
         others = {}
         for component, variable in system.record:
             if system.components[component].variables[variable].causality != "output":
                 others.setdefault(component, []).append(variable)
-        self.record_ops = [self.algorithm.record_op(c, vs) for c, vs in others.items()]
-        self.recording_observers = [o for o in self.observers if hasattr(o, "record")]
+        self.record_reads = [algorithm.record_function(c, vs) for c, vs in others.items()]
+        slots = [algorithm.slot(key) for key in self.record_keys]
+        self._row_slots = None if slots == list(range(len(slots))) else slots  # None: the first len(slots)
+        self.recording_observers = [o.record for o in self.observers if hasattr(o, "record")]
         self.stepping_observers = [o for o in self.observers if hasattr(o, "stepped")]
 
-    def _record(self, k, t):
-        if k % self.scenario.decimation and k != self.scenario.steps:
-            return
-        for op in self.record_ops:
-            op(t)
-        cache = self.algorithm.cache
-        row = [cache[key] for key in self.record_keys]
-        for observer in self.recording_observers:
-            observer.record(t, row)
+    def _record(self, t):
+        for read in self.record_reads:
+            read(t)
+        values = self.algorithm.values
+        row = values[:len(self.record_keys)] if self._row_slots is None else [values[s] for s in self._row_slots]
+        for record in self.recording_observers:
+            record(t, row)

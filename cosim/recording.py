@@ -46,7 +46,7 @@ class Recorder:
                  mat: bool = False):
         self.dtype = row_type(columns, types)
         self.folder, self.mat = folder, mat
-        self.rows = 0
+        self._flushed = 0  # rows in full blocks
         self._pending: list = []  # rows of the block being filled
         self._blocks: list = []  # the full blocks, without a folder
         self._file = self._writer = None
@@ -55,14 +55,20 @@ class Recorder:
             self._file = (folder / BLOCKS).open("wb")
             write_header(folder / CSV, self.dtype)
 
+    @property
+    def rows(self) -> int:
+        """How many rows were recorded."""
+        return self._flushed + len(self._pending)
+
     def record(self, time_point: float, values: list):
-        self._pending.append((time_point, *values))
-        self.rows += 1
-        if len(self._pending) == ROWS_PER_BLOCK:
+        pending = self._pending
+        pending.append((time_point, *values))
+        if len(pending) == ROWS_PER_BLOCK:
             self._flush()
 
     def _flush(self):
         block = np.array(self._pending, dtype=self.dtype)
+        self._flushed += len(block)
         self._pending.clear()
         if self._file is None:
             self._blocks.append(block)

@@ -16,7 +16,7 @@ def summary(system: System, execution, *, wall: float, loop_seconds: float, rows
     scenario = system.scenario
     steps = min(execution.step_index, scenario.steps)  # macro steps made
     simulated = steps * scenario.step
-    in_fmus = {name: slave.call_seconds for name, slave in execution.slaves.items()}
+    in_fmus = {name: slave.call_seconds for name, slave in execution.slaves.items()} if execution.timing else None
     real_time = None
     if execution.timer:
         real_time = {**execution.timer.figures(), "components": hardware.summary()}
@@ -33,8 +33,8 @@ def summary(system: System, execution, *, wall: float, loop_seconds: float, rows
         "wall_time_s": wall,
         "real_time_factor": simulated / wall if wall > 0 else None,
         "step_loop_time_s": loop_seconds,
-        "fmu_call_time_s": in_fmus,
-        "master_time_s": loop_seconds - sum(in_fmus.values()),
+        "fmu_call_time_s": in_fmus,  # with timing only
+        "master_time_s": loop_seconds - sum(in_fmus.values()) if in_fmus is not None else None,
         "set_values": {f"{c}.{v}": value for (c, v), value in set_values.items()},
         "warnings": system.warnings,
         "real_time": real_time,

@@ -63,7 +63,7 @@ class FmuSlave:
         self._fmu = self._instantiate()
         # The step loop calls the library's functions directly (fmpy's wrappers add two Python
         # calls to each); statuses worse than a warning raise FmuError as fmpy's would.
-        self._component, self._do_step = self._fmu.component, self._fmu.dll.fmi2DoStep
+        self.handle, self.do_step = self._fmu.component, self._fmu.dll.fmi2DoStep
 
     def _instantiate(self):
         """An FMU2Slave with our instance name and our logger (fmpy's helper names it after the model)."""
@@ -85,7 +85,7 @@ class FmuSlave:
         An FMU that logs an error while initialising has failed, whatever status it returns.
         """
         self.time = start_time
-        first_message = len(self.log.messages)
+        first_message = FmuLog.mark()
         self._call("setting start values", self.set, start_values or {})
         self._call("setupExperiment", self._fmu.setupExperiment, startTime=start_time)
         self._call("enterInitializationMode", self._fmu.enterInitializationMode)
@@ -113,91 +113,73 @@ class FmuSlave:
         """Advance by one communication step, from ``at`` (default: where the last step ended)."""
         if at is not None:
             self.time = at
-        mark, start = self.log.count(), time.perf_counter()
-        status = self._do_step(self._component, self.time, step_size, fmi2True)
+        mark, start = FmuLog.mark(), time.perf_counter()
+        status = self.do_step(self.handle, self.time, step_size, fmi2True)
         self.last_step_seconds = time.perf_counter() - start
         self.call_seconds += self.last_step_seconds
         if status > fmi2Warning:
-            self._raise("doStep", mark, f"fmi2DoStep returned status {status} ({_STATUS.get(status, 'illegal')})")
+            self.failing("doStep", "fmi2DoStep")(self.time, mark, status)
         self.time += step_size
 
-    def reader(self, names):
-        """A function returning the values of ``names``, in order, with one FMI call per type.
-
-        The value arrays are made once, so the master's step loop allocates nothing for them.
-        """
-        batches = self._batches(names, "fmi2Get")
-        component, count, clock, messages = self._component, len(names), time.perf_counter, self.log.count
-
-        def fail(mark):
-            self._raise("reading " + ", ".join(names), mark, "the FMU returned an error")
-
-        if len(batches) == 1:  # one type: the buffer is the answer
-            call, _, references, buffer = batches[0]
-
-            def read():
-                mark, start = messages(), clock()
-                status = call(component, references, count, buffer)
-                self.call_seconds += clock() - start
-                if status > fmi2Warning:
-                    fail(mark)
-                return buffer[:]
-            return read
-
-        def read_mixed():
-            mark, start, values = messages(), clock(), [None] * count
-            for call, positions, references, buffer in batches:
-                if call(component, references, len(positions), buffer) > fmi2Warning:
-                    fail(mark)
-                for position, value in zip(positions, buffer):
-                    values[position] = value
-            self.call_seconds += clock() - start
-            return values
-        return read_mixed
-
-    def writer(self, names):
-        """A function setting ``names`` to the values it is given, one FMI call per type."""
-        batches = self._batches(names, "fmi2Set")
-        component, count, clock, messages = self._component, len(names), time.perf_counter, self.log.count
-
-        def fail(mark):
-            self._raise("setting " + ", ".join(names), mark, "the FMU returned an error")
-
-        if len(batches) == 1:
-            call, _, references, buffer = batches[0]
-
-            def write(values):
-                mark, start = messages(), clock()
-                buffer[:] = values
-                status = call(component, references, count, buffer)
-                self.call_seconds += clock() - start
-                if status > fmi2Warning:
-                    fail(mark)
-            return write
-
-        def write_mixed(values):
-            mark, start = messages(), clock()
-            for call, positions, references, buffer in batches:
-                for slot, position in enumerate(positions):
-                    buffer[slot] = values[position]
-                if call(component, references, len(positions), buffer) > fmi2Warning:
-                    fail(mark)
-            self.call_seconds += clock() - start
-        return write_mixed
-
-    def _batches(self, names, prefix):
+    def calls(self, names, direction: str) -> list:
+        """The raw FMI calls that get (``direction`` "Get") or set ("Set") ``names``: one per
+        type, as (function, value-reference array, value buffer, positions in ``names``).
+        A call is ``function(handle, references, len(positions), buffer)``; the buffers are
+        made here, once."""
         groups = {}
         for position, name in enumerate(names):
             variable = self.variables[name]
             groups.setdefault(variable.type, []).append((position, variable.valueReference))
-        batches = []
+        calls = []
         for kind, members in groups.items():
-            c_type, suffix = TYPES[kind].c_type, TYPES[kind].accessor
-            positions = [p for p, _ in members]
+            accessor = TYPES[kind].accessor
             references = (fmi2ValueReference * len(members))(*[r for _, r in members])
-            batches.append((getattr(self._fmu.dll, prefix + suffix), positions, references,
-                            (c_type * len(members))()))
-        return batches
+            calls.append((getattr(self._fmu.dll, f"fmi2{direction}{accessor}"), references,
+                          (TYPES[kind].c_type * len(members))(), [p for p, _ in members]))
+        return calls
+
+    def failing(self, what: str, function: str):
+        """A function raising the FmuError of ``what`` (made by the FMI ``function``) failing
+        at t with ``status``, explained by the messages logged from ``mark`` on."""
+        def fail(t, mark, status):
+            self.time = t
+            self._raise(what, mark, f"{function} returned status {status} ({_STATUS.get(status, 'illegal')})")
+        return fail
+
+    def reader(self, names):
+        """A function returning the values of ``names``, in order (one FMI call per type)."""
+        what = "reading " + ", ".join(names)
+        calls = [(*call, self.failing(what, call[0].__name__)) for call in self.calls(names, "Get")]
+        handle, count, clock = self.handle, len(names), time.perf_counter
+
+        def read():
+            mark, start, values = FmuLog.mark(), clock(), [None] * count
+            for function, references, buffer, positions, fail in calls:
+                status = function(handle, references, len(positions), buffer)
+                if status > fmi2Warning:
+                    fail(self.time, mark, status)
+                for position, value in zip(positions, buffer):
+                    values[position] = value
+            self.call_seconds += clock() - start
+            return values
+        return read
+
+    def writer(self, names):
+        """A function setting ``names`` to the values it is given (one FMI call per type)."""
+        what = "setting " + ", ".join(names)
+        calls = [(*call, self.failing(what, call[0].__name__)) for call in self.calls(names, "Set")]
+        handle, clock = self.handle, time.perf_counter
+
+        def write(values):
+            mark, start = FmuLog.mark(), clock()
+            for function, references, buffer, positions, fail in calls:
+                for slot, position in enumerate(positions):
+                    buffer[slot] = values[position]
+                status = function(handle, references, len(positions), buffer)
+                if status > fmi2Warning:
+                    fail(self.time, mark, status)
+            self.call_seconds += clock() - start
+        return write
 
     def get_state(self):
         """A snapshot of the FMU (and of its time) to come back to."""
@@ -229,7 +211,7 @@ class FmuSlave:
         self.close()
 
     def _call(self, what, function, *args, **kwargs):
-        first_message = len(self.log.messages)
+        first_message = FmuLog.mark()
         try:
             return function(*args, **kwargs)
         except FMICallException as error:

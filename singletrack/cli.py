@@ -67,6 +67,8 @@ def _parser():
     run_parser.add_argument("--algorithm", choices=["jacobi", "gauss-seidel"], default=None)
     run_parser.add_argument("--no-plots", dest="plots", action="store_false",
                             help="draw no plots (matplotlib is not even imported)")
+    run_parser.add_argument("--timing", action="store_true",
+                            help="time every FMI call: the summary splits the time into the FMUs' and the master's")
     run_parser.set_defaults(command=_run)
 
     check = commands.add_parser("validate", help="check a scenario without running it")
@@ -275,7 +277,7 @@ def _run(args) -> int:
     values = dict(_assignment(text) for text in args.set)
     out_dir = args.output or Path("results") / args.scenario.stem
     results = run(args.scenario, out_dir, set_values=values, stop_time=args.stop_time, algorithm=args.algorithm,
-                  plots=args.plots)
+                  plots=args.plots, timing=args.timing)
     for warning in results.summary["warnings"]:
         print(f"warning: {warning}", file=sys.stderr)
     summary = results.summary

@@ -130,11 +130,13 @@ def test_decimation_and_default_record(tmp_path):
 def test_summary_and_plots(tmp_path):
     plots = [{"title": "Lean", "file": "lean.png", "signals": ["body.phi_B", "motor.tau"]},
              {"file": "xy.png", "x": "body.phi_B", "signals": ["body.omega_B"]}]
-    results = cosim.run({**robot_from_a_lean(stop=0.2), "plots": plots}, tmp_path)
+    results = cosim.run({**robot_from_a_lean(stop=0.2), "plots": plots}, tmp_path, timing=True)
     summary = json.loads((results.folder / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["macro_steps"] == 200
-    assert set(summary["fmu_call_time_s"]) == {"body", "motor"}
+    assert set(summary["fmu_call_time_s"]) == {"body", "motor"} and min(summary["fmu_call_time_s"].values()) > 0
     assert 0 < summary["master_time_s"] < summary["wall_time_s"]
+    untimed = cosim.run(robot_from_a_lean(stop=0.2)).summary
+    assert untimed["fmu_call_time_s"] is None and untimed["master_time_s"] is None
     assert summary["real_time_factor"] > 0 and summary["versions"]["fmpy"]
     assert any("body.tau_ext" in w for w in summary["warnings"])
     for name in ("lean.png", "xy.png"):
