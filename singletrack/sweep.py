@@ -16,10 +16,7 @@ import collections
 import csv
 import itertools
 import math
-import multiprocessing
-import os
-import signal
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
@@ -27,6 +24,8 @@ import numpy as np
 
 from cosim.errors import UserError
 from cosim.observers import Progress
+
+from .parallel import cores, helper_pool
 
 FIGURES = {"peak": lambda x: float(np.max(np.abs(x))), "max": lambda x: float(np.max(x)),
            "min": lambda x: float(np.min(x)), "final": lambda x: float(x[-1]),
@@ -168,14 +167,13 @@ def _execute(prepared, scenario, points, figure, scheduler, serial):
     if scheduler:
         yield from _on_dask(scenario, points, figure, scheduler)
         return
-    helpers = 0 if serial else min(len(points) - 1, _cores() - 1)
+    helpers = 0 if serial else min(len(points) - 1, cores() - 1)
     if helpers < 1:
         for point in points:
             yield figure_of(prepared, point, figure)
         return
     queue = collections.deque(points)
-    with ProcessPoolExecutor(helpers, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=_prepare_worker, initargs=(scenario,)) as pool:
+    with helper_pool(helpers, _prepare_worker, scenario) as pool:
         running = set()
         try:  # on Ctrl-C this process stops; the helpers, which ignore it, end with their point
             while queue or running:
@@ -196,17 +194,11 @@ def _execute(prepared, scenario, points, figure, scheduler, serial):
             pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _cores() -> int:
-    """The cores this process may run on."""
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
-
-
 _WORKER_SCENARIO = None  # in a pool's worker: the scenario prepared once
 
 
 def _prepare_worker(scenario):
     from cosim import prepare
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group: the sweep's process decides
     global _WORKER_SCENARIO
     _WORKER_SCENARIO = prepare(scenario)
     atexit.register(_WORKER_SCENARIO.close)

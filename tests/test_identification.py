@@ -121,8 +121,9 @@ def test_grey_box_fit_and_step_validation(hanging, tmp_path):
     """Output-error fit of the co-simulated body and motor to the hanging experiment's gyro and
     tacho counts, from the defaults; then the fitted model on the 8 V step (Fig. 19).
     Measured: J_B -2.5 %, J_W +1.4 %, k_B -0.9 %, l -4 mm; k_W (2e-5) is below what the
-    data can see; validation fit 90.0 % on the lean rate (the gyro offset moves once the stalled
-    motors draw current) and 99.3 % on the wheel angle."""
+    data can see (doubling it moves the signals by 0.02 % of their spread), so it keeps its
+    initial value and says so; validation fit 90.0 % on the lean rate (the gyro offset moves
+    once the stalled motors draw current) and 99.3 % on the wheel angle."""
     step = cosim.run(SCENARIOS / "step_validation.yaml", tmp_path / "step", progress=False).csv
     result = singletrack("identify", hanging, "--model", "greybox", "--input", "motor.U", "--every", 5,
                          "--validation", step, "-o", tmp_path / "out")
@@ -134,6 +135,26 @@ def test_grey_box_fit_and_step_validation(hanging, tmp_path):
     assert values["J_W"] == pytest.approx(0.0092, rel=0.05)
     assert values["k_B"] == pytest.approx(0.4000, rel=0.05)
     assert values["l_1"] == pytest.approx(0.109, abs=0.005)
+    assert values["k_W"] == 2.1756e-05, "kept at its initial value"
+    assert "| k_W | 2.1756e-05 | not identifiable from this data" in result.stdout
+    assert result.stdout.count("not identifiable") == 1, result.stdout
     fits = [float(f) for f in re.findall(r"fit (-?[0-9.]+) % \(lean rate\), (-?[0-9.]+) %", result.stdout)[0]]
     assert fits[0] > 85.0 and fits[1] > 95.0, result.stdout
     assert (tmp_path / "out" / "step_validation.png").stat().st_size > 5000
+
+
+def test_grey_box_jacobian_in_a_helper_process_gives_the_same_fit(hanging):
+    """The Jacobian's columns shared with a helper process: the same fit, bit for bit, with
+    the same number of co-simulations."""
+    from fmpy.util import read_csv
+    from singletrack.identification.command import INITIAL
+    from singletrack.identification.greybox import NAMES, Experiment, fit
+    data = read_csv(str(hanging))[:3000:20]  # 3 s at 20 ms: a fast fit
+    initial = {name: INITIAL[name] for name in NAMES}
+    results = []
+    for helpers in (0, 1):
+        with Experiment(data["time"], data["motor.U"], data["gyro.counts"], data["encoder.count"]) as experiment:
+            results.append(fit(experiment, initial, helpers=helpers))
+    alone, shared = results
+    assert alone.values == shared.values and alone.evaluations == shared.evaluations > 10
+    assert alone.fixed == shared.fixed and alone.values != initial, "the fit moved"

@@ -110,7 +110,9 @@ def _greybox(args, folder):
                      "wheel angle to body": {"tacho": result.measured["angle"], "fitted model": result.fitted["angle"]}},
                     {"lean rate": "rad/s", "wheel angle to body": "rad"}, folder / "greybox_fit.png",
                     title="Grey-box fit: the sensors against the co-simulated model")
-    rows = [f"| {name} | {result.values[name]:.6g} | {result.standard_errors[name]:.2g} |" for name in NAMES]
+    rows = [f"| {name} | {result.values[name]:.6g} | "
+            f"{'not identifiable from this data: kept at its initial value' if name in result.fixed else format(result.standard_errors[name], '.2g')} |"
+            for name in NAMES]
     lines = [f"grey-box fit of {args.data} ({result.evaluations} co-simulations, residual rms "
              f"{result.rms_residual:.3g} of the signals' spread)", "| parameter | estimate | standard error |",
              "| --- | --- | --- |", *rows, f"written {folder / 'parameters.yaml'} and {folder / 'greybox_fit.png'}"]
