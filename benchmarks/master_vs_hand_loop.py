@@ -3,6 +3,7 @@ plant (DC motor, body hanging, gyro, encoder at 1 ms, Jacobi), interleaved.
 
     python benchmarks/master_vs_hand_loop.py [--seconds 10] [--rounds 5]
     python benchmarks/master_vs_hand_loop.py --processes     # whole processes, writing CSVs
+    python benchmarks/master_vs_hand_loop.py --processes --closed-loop   # balance_from_5deg.yaml
     python benchmarks/master_vs_hand_loop.py --count-calls   # the master's FMI calls a step
 
 The hand loop makes one get, one set and one doStep per component and macro step (12 FMI
@@ -16,7 +17,9 @@ ratios, the master's own time (its step loop less the time inside the FMU calls)
 share of the latter, and whether all produced the same numbers bit for bit. With
 ``--processes``, ``singletrack run --no-plots`` of the scenario written to a file against a
 process running the hand loop and writing its rows as CSV: the wall times, their median
-ratio, and whether the CSVs hold the same numbers.
+ratio, and whether the CSVs hold the same numbers. ``--closed-loop`` does that for the
+shipped ``balance_from_5deg`` (the plant at 1 ms, Gauss-Seidel, the BalanceController every
+10 ms, the stand released at 5 s) against a Gauss-Seidel hand loop of its own.
 """
 
 import argparse
@@ -39,6 +42,9 @@ STEP = 1e-3
 U = 4.0  # V, held
 BODY_START = {"phi_B": 3.0, "ground_contact": False}
 RECORD = ["body.omega_B", "body.phi_rel", "body.omega_rel", "motor.tau", "motor.i", "gyro.counts", "encoder.count"]
+CLOSED_LOOP = Path(__file__).resolve().parent.parent / "scenarios" / "balance_from_5deg.yaml"
+CLOSED_LOOP_RECORD = ["body.phi_B", "body.omega_B", "body.omega_W", "motor.tau", "controller.U", "controller.phi_B_hat",
+                      "controller.omega_B_hat", "controller.bias_hat", "controller.calibrating"]
 
 
 def scenario(seconds: float) -> dict:
@@ -180,24 +186,87 @@ def floor_loop(steps: int, timed: bool):
             component.close()
 
 
-def write_csv(path: Path, rows: list):
-    header = ["time"] + RECORD
+def closed_loop_hand_loop(steps: int):
+    """(seconds in the loop, recorded rows) of balance_from_5deg by hand, Gauss-Seidel: at each
+    point the controller's exchange (every 10th), the body's torque; then body, motor, gyro and
+    encoder step one after the other, each fed by those before it, and the controller every 10th."""
+    body = Fmu("ReactionWheelBody", "body", {"phi_B": 0.0873, "held": True, "tau_ext": 0.0, "v": 0.0, "alpha": 0.0,
+                                             "alpha_dot": 0.0})
+    motor = Fmu("DCMotor", "motor", {"n_motors": 2, "torque_law": 0, "current_limit": True, "I_max": 0.6906})
+    gyro, encoder = Fmu("GyroSensor", "gyro", {"seed": 3}), Fmu("Encoder", "encoder", {})
+    controller = Fmu("BalanceController", "controller", {
+        "sample_period": 0.01, "estimator": 1, "phi_B_initial": 0.0873, "K_omega_B": -0.6633, "K_phi_B": -8.9905,
+        "K_omega_W": -0.0295, "voltage_law": 2, "tau_max": 0.684})
+    components = (body, motor, gyro, encoder, controller)
+    try:
+        body_out = [body.refs[n] for n in ("phi_B", "omega_B", "omega_W", "omega_rel", "phi_rel")]
+        estimates = [controller.refs[n] for n in ("U", "phi_B_hat", "omega_B_hat", "bias_hat")]
+        held, body_tau, motor_u, motor_omega = [body.refs["held"]], [body.refs["tau"]], [motor.refs["U"]], \
+            [motor.refs["omega"]]
+        motor_out, gyro_in, gyro_out = [motor.refs["tau"], motor.refs["i"]], [gyro.refs["omega"], gyro.refs["load"]], \
+            [gyro.refs["counts"]]
+        encoder_in, encoder_out = [encoder.refs["phi"]], [encoder.refs["count"]]
+        sensors, calibrating = [controller.refs["gyro_counts"], controller.refs["encoder_count"]], \
+            [controller.refs["calibrating"]]
+        phi_B, omega_B, omega_W, omega_rel, phi_rel = body.fmu.getReal(body_out)
+        motor.fmu.setReal(motor_omega, [omega_rel])
+        encoder.fmu.setReal(encoder_in, [phi_rel])
+        counts, count = gyro.fmu.getInteger(gyro_out)[0], encoder.fmu.getInteger(encoder_out)[0]
+        rows, t = [], 0.0
+        started = time.perf_counter()
+        for k in range(steps + 1):
+            if k == 5000:  # the event at 5 s
+                body.fmu.setBoolean(held, [False])
+            if k % 10 == 0:
+                controller.fmu.setInteger(sensors, [counts, count])
+                u, phi_hat, omega_hat, bias_hat = controller.fmu.getReal(estimates)
+                calibrating_now = controller.fmu.getBoolean(calibrating)[0]
+                motor.fmu.setReal(motor_u, [u])
+                tau, current = motor.fmu.getReal(motor_out)
+            body.fmu.setReal(body_tau, [tau])
+            rows.append((t, phi_B, omega_B, omega_W, tau, u, phi_hat, omega_hat, bias_hat, calibrating_now))
+            if k == steps:
+                break
+            body.fmu.doStep(t, STEP)
+            phi_B, omega_B, omega_W, omega_rel, phi_rel = body.fmu.getReal(body_out)
+            motor.fmu.setReal(motor_omega, [omega_rel])
+            motor.fmu.doStep(t, STEP)
+            tau, current = motor.fmu.getReal(motor_out)
+            gyro.fmu.setReal(gyro_in, [omega_B, 2.0 * current])
+            gyro.fmu.doStep(t, STEP)
+            counts = gyro.fmu.getInteger(gyro_out)[0]
+            encoder.fmu.setReal(encoder_in, [phi_rel])
+            encoder.fmu.doStep(t, STEP)
+            count = encoder.fmu.getInteger(encoder_out)[0]
+            if k % 10 == 0:
+                controller.fmu.doStep(t, min(10, steps - k) * STEP)
+            t = (k + 1) * STEP
+        return time.perf_counter() - started, rows
+    finally:
+        for component in components:
+            component.close()
+
+
+def write_csv(path: Path, rows: list, record: list):
+    header = ["time"] + record
     path.write_text(",".join(header) + "\n" + "".join(",".join(map(repr, row)) + "\n" for row in rows))
 
 
-def whole_processes(seconds: float, rounds: int):
+def whole_processes(seconds: float, rounds: int, closed_loop: bool):
     """Wall times of ``singletrack run`` and of a hand-loop process, interleaved."""
     import yaml
     from fmpy.util import read_csv
     times = {"master": [], "hand loop": []}
+    record = CLOSED_LOOP_RECORD if closed_loop else RECORD
     with tempfile.TemporaryDirectory(prefix="hand_loop_") as scratch:
         scratch = Path(scratch)
-        plant = scratch / "plant.yaml"
-        plant.write_text(yaml.safe_dump(scenario(seconds)))
+        plant = CLOSED_LOOP if closed_loop else scratch / "plant.yaml"
+        if not closed_loop:
+            plant.write_text(yaml.safe_dump(scenario(seconds)))
         commands = {"master": [sys.executable, "-m", "singletrack.cli", "run", str(plant), "-o", str(scratch / "master"),
-                               "--no-plots"],
+                               "--no-plots", "--stop-time", str(seconds)],
                     "hand loop": [sys.executable, __file__, "--hand-loop-into", str(scratch / "hand.csv"),
-                                  "--seconds", str(seconds)]}
+                                  "--seconds", str(seconds)] + (["--closed-loop"] if closed_loop else [])}
         for number in range(rounds + 1):  # round 0 builds and loads everything once, not counted
             for name in (("master", "hand loop") if number % 2 == 0 else ("hand loop", "master")):
                 started = time.perf_counter()
@@ -205,9 +274,10 @@ def whole_processes(seconds: float, rounds: int):
                 if number:
                     times[name].append(time.perf_counter() - started)
         ours, theirs = read_csv(str(scratch / "master" / "result.csv")), read_csv(str(scratch / "hand.csv"))
-        same = all(np.array_equal(ours[name], theirs[name]) for name in ["time"] + RECORD)
+        same = all(np.array_equal(ours[name], theirs[name]) for name in ["time"] + record)
     ratio = statistics.median(m / h for m, h in zip(times["master"], times["hand loop"]))
-    print(f"standard plant, {seconds:g} s at {STEP * 1e3:g} ms, Jacobi, whole processes writing CSVs, {rounds} rounds")
+    what = f"{CLOSED_LOOP.name}, Gauss-Seidel" if closed_loop else "standard plant, Jacobi"
+    print(f"{what}, {seconds:g} s at {STEP * 1e3:g} ms, whole processes writing CSVs, {rounds} rounds")
     print(f"  hand loop {statistics.median(times['hand loop']):.2f} s, singletrack run "
           f"{statistics.median(times['master']):.2f} s: {ratio:.2f}x; same numbers: {same}")
 
@@ -248,14 +318,18 @@ def main():
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--processes", action="store_true", help="whole processes, writing CSVs")
     parser.add_argument("--count-calls", action="store_true", help="the master's FMI calls a macro step")
+    parser.add_argument("--closed-loop", action="store_true", help=f"with --processes: {CLOSED_LOOP.name}")
     parser.add_argument("--hand-loop-into", type=Path, help=argparse.SUPPRESS)  # the hand-loop process's job
     args = parser.parse_args()
     steps = round(args.seconds / STEP)
     if args.hand_loop_into:
-        write_csv(args.hand_loop_into, hand_loop(steps)[1])
+        if args.closed_loop:
+            write_csv(args.hand_loop_into, closed_loop_hand_loop(steps)[1], CLOSED_LOOP_RECORD)
+        else:
+            write_csv(args.hand_loop_into, hand_loop(steps)[1], RECORD)
         return
     if args.processes:
-        whole_processes(args.seconds, args.rounds)
+        whole_processes(args.seconds, args.rounds, args.closed_loop)
         return
     if args.count_calls:
         count_calls(args.seconds)

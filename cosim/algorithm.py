@@ -106,7 +106,7 @@ class FixedStepAlgorithm:
         ``touched`` holds the components whose variables something outside the connections
         set since the last step. The functions resolve the point at t (``point(t)``) and step
         from it (``step(k, t)``)."""
-        program = self._program(k)
+        program = self._programs.get(k % self.phases) or self._program(k)
         if not k or touched or k == self.total_steps:  # the first, a touched or the last point
             program = (self._point_function(program[2], self._stepped - touched, last=k == self.total_steps),
                        *program[1:])

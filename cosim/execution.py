@@ -67,10 +67,7 @@ class Execution:
     def run(self, step_finished=None) -> bool:
         """Every macro step to the scenario's stop; False if ``step_finished`` ended it (see
         :meth:`step`)."""
-        while self.step_index <= self.scenario.steps:
-            if not self.step(step_finished):
-                return False
-        return True
+        return self._advance(self.scenario.steps + 1 - self.step_index, step_finished)
 
     def step(self, step_finished=None) -> bool:
         """Macro step ``step_index``: the communication point at its time t, then the step from
@@ -79,26 +76,39 @@ class Execution:
         before the step, by returning False (fmpy's callback, called at the point a step
         starts from rather than after the step; :meth:`latest` reads the point's values).
         Returns False then."""
-        if self.interrupted.is_set():
-            raise Interrupted
-        k, total = self.step_index, self.scenario.steps
-        if k > total:
+        if self.step_index > self.scenario.steps:
             raise RuntimeError(f"the run is at its stop time {self.scenario.stop:g} s already")
-        t = self.time
-        if self.timer:
-            self.timer.wait(k)
-        touched = self._manipulated(k, t) if self.manipulators or self._touched else _NOTHING
-        point, step, active = self.algorithm.program(k, touched)
-        point(t)
-        if k == total or not k % self.scenario.decimation:
-            self._record(t)
-        if k < total:
-            if step_finished is not None and not step_finished(t, self):
-                return False
-            step(k, t)
-            for observer in self.stepping_observers:
-                observer.stepped(k, t + self.scenario.step, active)
-        self.step_index += 1
+        return self._advance(1, step_finished)
+
+    def _advance(self, count: int, step_finished) -> bool:
+        """Make ``count`` macro steps (see :meth:`step`); the loop's names bound once."""
+        scenario, algorithm, timer, interrupted = self.scenario, self.algorithm, self.timer, self.interrupted
+        total, decimation, start, size = scenario.steps, scenario.decimation, scenario.start, scenario.step
+        manipulators, observers, recorders = self.manipulators, self.stepping_observers, self.recording_observers
+        record_reads, values, recorded, row_slots = self.record_reads, algorithm.values, len(self.record_keys), \
+            self._row_slots
+        for k in range(self.step_index, self.step_index + count):
+            if interrupted.is_set():
+                raise Interrupted
+            t = start + k * size
+            if timer:
+                timer.wait(k)
+            touched = self._manipulated(k, t) if manipulators or self._touched else _NOTHING
+            point, step, active = algorithm.program(k, touched)
+            point(t)
+            if k == total or not k % decimation:  # the recorded row
+                for read in record_reads:
+                    read(t)
+                row = values[:recorded] if row_slots is None else [values[s] for s in row_slots]
+                for recorder in recorders:
+                    recorder(t, row)
+            if k < total:
+                if step_finished is not None and not step_finished(t, self):
+                    return False
+                step(k, t)
+                for observer in observers:
+                    observer.stepped(k, t + size, active)
+            self.step_index = k + 1
         return True
 
     def _manipulated(self, k, t) -> set:
@@ -147,11 +157,3 @@ class Execution:
         self._row_slots = None if slots == list(range(len(slots))) else slots  # None: the first len(slots)
         self.recording_observers = [o.record for o in self.observers if hasattr(o, "record")]
         self.stepping_observers = [o for o in self.observers if hasattr(o, "stepped")]
-
-    def _record(self, t):
-        for read in self.record_reads:
-            read(t)
-        values = self.algorithm.values
-        row = values[:len(self.record_keys)] if self._row_slots is None else [values[s] for s in self._row_slots]
-        for record in self.recording_observers:
-            record(t, row)
