@@ -1,11 +1,16 @@
 """Helper processes on this machine's other cores, for work that parallelises (a sweep's
-points, a fit's Jacobian columns). They are spawned (a fresh interpreter: FMUs load anew)
-and ignore Ctrl-C, which reaches the whole process group: the parent decides, and ends them."""
+points, a fit's Jacobian columns). They are forked where the system can (ready in a tenth
+of the time a spawned interpreter takes to import what the work needs; the callers fork
+before any FMU of theirs is loaded), spawned elsewhere; each prepares its work once and
+ignores Ctrl-C, which reaches the whole process group: the parent decides, and ends them."""
 
 import multiprocessing
+import multiprocessing.util
 import os
 import signal
 from concurrent.futures import ProcessPoolExecutor
+
+START = "fork" if "fork" in multiprocessing.get_all_start_methods() else "spawn"
 
 
 def cores() -> int:
@@ -15,11 +20,12 @@ def cores() -> int:
 
 def helper_pool(helpers: int, prepare, *arguments) -> ProcessPoolExecutor:
     """A pool of ``helpers`` processes, each running ``prepare(*arguments)`` (a module-level
-    function) once when it starts."""
-    return ProcessPoolExecutor(helpers, mp_context=multiprocessing.get_context("spawn"),
+    function) once when it starts; what it returns is closed when the process ends."""
+    return ProcessPoolExecutor(helpers, mp_context=multiprocessing.get_context(START),
                                initializer=_start, initargs=(prepare, arguments))
 
 
 def _start(prepare, arguments):
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    prepare(*arguments)
+    prepared = prepare(*arguments)
+    multiprocessing.util.Finalize(None, prepared.close, exitpriority=0)  # a pool's process skips atexit

@@ -11,8 +11,8 @@ keeping every run in memory: only the figure comes back. ``serial`` runs them al
 process; a ``scheduler`` address sends them to a Dask cluster instead.
 """
 
-import atexit
 import collections
+import contextlib
 import csv
 import itertools
 import math
@@ -111,31 +111,44 @@ def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, schedu
     from cosim import prepare
     from cosim.system import start_values_with
     scenario = Path(scenario)
-    with prepare(scenario) as prepared:  # a bad scenario or point fails here, in one line
-        start_values_with(prepared.system, {tuple(k.split(".", 1)): v for k, v in points[0].items()})
-        return _sweep(prepared, scenario, points, figure, out_dir, scheduler, serial, progress)
-
-
-def _sweep(prepared, scenario, points, figure, out_dir, scheduler, serial, progress):
-    out_dir.mkdir(parents=True, exist_ok=True)
-    table = out_dir / "sweep.csv"
-    names = list(points[0])
+    table, names = out_dir / "sweep.csv", list(points[0])
     done = _read_done(table, names)
     todo = [p for p in points if _key(p, names) not in done]
-    rows = list(done.values())
-    new_file = not table.exists()
-    with table.open("a", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=names + ["figure", "status", "error"])
-        if new_file:
-            writer.writeheader()
-        bar = Progress(len(todo), progress)
-        for index, row in enumerate(_execute(prepared, str(scenario), todo, figure, scheduler, serial)):
-            writer.writerow(row)
-            handle.flush()
-            rows.append(row)
-            bar.update(index + 1, index + 1)
-        bar.close()
-    return rows
+    helpers = 0 if serial or scheduler else min(len(todo) - 1, cores() - 1)
+    with _helpers(helpers, scenario) as pool:  # they prepare while this process does
+        with prepare(scenario) as prepared:  # a bad scenario or point fails here, in one line
+            start_values_with(prepared.system, {tuple(k.split(".", 1)): v for k, v in points[0].items()})
+            out_dir.mkdir(parents=True, exist_ok=True)
+            rows = list(done.values())
+            new_file = not table.exists()
+            with table.open("a", newline="") as handle:
+                writer = csv.DictWriter(handle, fieldnames=names + ["figure", "status", "error"])
+                if new_file:
+                    writer.writeheader()
+                bar = Progress(len(todo), progress)
+                for index, row in enumerate(_execute(prepared, str(scenario), todo, figure, scheduler,
+                                                     pool, helpers)):
+                    writer.writerow(row)
+                    handle.flush()
+                    rows.append(row)
+                    bar.update(index + 1, index + 1)
+                bar.close()
+            return rows
+
+
+@contextlib.contextmanager
+def _helpers(count: int, scenario: Path):
+    """A pool of ``count`` helper processes, started at once (None for none)."""
+    if count < 1:
+        yield None
+        return
+    pool = helper_pool(count, _prepare_worker, str(scenario))
+    for _ in range(count):
+        pool.submit(int)  # a task each: the processes start (and prepare) now
+    try:
+        yield pool
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
 
 
 def plot_sweep(rows: list[dict], names: list, figure: tuple, path: Path, monte_carlo: bool):
@@ -161,37 +174,32 @@ def plot_sweep(rows: list[dict], names: list, figure: tuple, path: Path, monte_c
     plt.close(fig)
 
 
-def _execute(prepared, scenario, points, figure, scheduler, serial):
+def _execute(prepared, scenario, points, figure, scheduler, pool, helpers):
     """Yield finished rows: from the Dask cluster at ``scheduler``, or from this process
-    (``prepared``) and, unless ``serial``, helper processes on the other cores."""
+    (``prepared``) and the ``helpers`` processes of ``pool`` (if any) on the other cores."""
     if scheduler:
         yield from _on_dask(scenario, points, figure, scheduler)
         return
-    helpers = 0 if serial else min(len(points) - 1, cores() - 1)
-    if helpers < 1:
+    if pool is None:
         for point in points:
             yield figure_of(prepared, point, figure)
         return
-    queue = collections.deque(points)
-    with helper_pool(helpers, _prepare_worker, scenario) as pool:
-        running = set()
-        try:  # on Ctrl-C this process stops; the helpers, which ignore it, end with their point
-            while queue or running:
-                while queue and len(running) < 2 * helpers:  # one running and one waiting per helper
-                    running.add(pool.submit(_run_in_worker, queue.popleft(), figure))
-                if queue:  # this process takes its share meanwhile
-                    yield figure_of(prepared, queue.popleft(), figure)
-                finished = [f for f in running if f.done()] if queue else \
-                    wait(running, return_when=FIRST_COMPLETED).done
-                for future in finished:
-                    running.discard(future)
-                    yield future.result()
-        except BrokenProcessPool:
-            raise UserError("a helper process of the sweep failed or died (it could not prepare the scenario, "
-                            "ran out of memory, or an FMU crashed it); the points done are in sweep.csv, and "
-                            "a re-run with --serial does the rest") from None
-        finally:
-            pool.shutdown(wait=False, cancel_futures=True)
+    queue, running = collections.deque(points), set()
+    try:  # on Ctrl-C this process stops; the helpers, which ignore it, end with their point
+        while queue or running:
+            while queue and len(running) < 2 * helpers:  # one running and one waiting per helper
+                running.add(pool.submit(_run_in_worker, queue.popleft(), figure))
+            if queue:  # this process takes its share meanwhile
+                yield figure_of(prepared, queue.popleft(), figure)
+            finished = [f for f in running if f.done()] if queue else \
+                wait(running, return_when=FIRST_COMPLETED).done
+            for future in finished:
+                running.discard(future)
+                yield future.result()
+    except BrokenProcessPool:
+        raise UserError("a helper process of the sweep failed or died (it could not prepare the scenario, "
+                        "ran out of memory, or an FMU crashed it); the points done are in sweep.csv, and "
+                        "a re-run with --serial does the rest") from None
 
 
 _WORKER_SCENARIO = None  # in a pool's worker: the scenario prepared once
@@ -201,7 +209,7 @@ def _prepare_worker(scenario):
     from cosim import prepare
     global _WORKER_SCENARIO
     _WORKER_SCENARIO = prepare(scenario)
-    atexit.register(_WORKER_SCENARIO.close)
+    return _WORKER_SCENARIO
 
 
 def _run_in_worker(point, figure):

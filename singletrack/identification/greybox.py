@@ -17,7 +17,6 @@ mean of the hanging swing's counts, or of the first samples at rest), the tacho 
 wheel's angle relative to the body.
 """
 
-import atexit
 import math
 from dataclasses import dataclass
 
@@ -200,7 +199,7 @@ _HELPER_EXPERIMENT = None  # in a helper process: the experiment, prepared once
 def _prepare_helper(arguments, options):
     global _HELPER_EXPERIMENT
     _HELPER_EXPERIMENT = Experiment(*arguments, **options)
-    atexit.register(_HELPER_EXPERIMENT.close)
+    return _HELPER_EXPERIMENT
 
 
 def _helper_residuals(log_values):
