@@ -1,4 +1,5 @@
-"""Cost of one doStep of each FMU through fmpy, now against an earlier revision's FMUs.
+"""Cost of one doStep of each FMU through fmpy, and of its class's do_step alone, now
+against an earlier revision's.
 
     python benchmarks/fmu_step_cost.py                      # against the revision before the written-out RK4
     python benchmarks/fmu_step_cost.py --before REV --rounds 7 --steps 20000
@@ -7,9 +8,11 @@ Both revisions' FMUs are built (the earlier one from a temporary git worktree). 
 two revisions cannot share a process (they bundle modules of the same names), so each
 round measures them in two fresh processes, one after the other, alternating which goes
 first. Each process steps every FMU at 1 ms with typical inputs held and reports the
-median fmpy doStep time; the round's ratio is before / now. Printed: the medians over
-the rounds, the median ratio, and whether both revisions' FMUs ended in the same state
-(bit for bit). The Encoder has no dynamics: its figure is the call overhead alone.
+median fmpy doStep time; the round's ratio is before / now. Two more processes per round
+step each FMU's class in-process (``do_step`` called from Python, what the FMU's own code
+costs without pythonfmu's C++-to-Python crossing and fmpy's wrapper). Printed: the medians
+over the rounds, the median ratios, and whether both revisions' FMUs ended in the same
+state (bit for bit). The Encoder has no dynamics: its FMI figure is the call overhead alone.
 """
 
 import argparse
@@ -62,6 +65,34 @@ def measure(folder: Path, steps: int) -> dict:
     return results
 
 
+def measure_classes(steps: int) -> dict:
+    """{FMU: median do_step us} of the FMU classes importable here, stepped in-process."""
+    import importlib
+    from pythonfmu import Boolean, Integer, Real
+    from fmus import FMU_MODULES
+
+    results = {}
+    for name, inputs in INPUTS.items():
+        instance = getattr(importlib.import_module(FMU_MODULES[name]), name)(instance_name="bench", resources=None)
+        variables = {v.name: (reference, v) for reference, v in instance.vars.items()}
+
+        def assign(values):
+            for variable_name, value in values.items():
+                reference, variable = variables[variable_name]
+                setter = {Real: instance.set_real, Integer: instance.set_integer, Boolean: instance.set_boolean}
+                setter[type(variable)]([reference], [value])
+        assign(START.get(name, {}))
+        instance.enter_initialization_mode()
+        instance.exit_initialization_mode()
+        assign(inputs)
+        step, times = instance.do_step, [k * 1e-3 for k in range(steps)]
+        start = time.perf_counter()
+        for t in times:  # the loop timed whole: a timer per call would cost a third of a body's step
+            step(t, 1e-3)
+        results[name] = 1e6 * (time.perf_counter() - start) / steps
+    return results
+
+
 def build(source: Path, folder: Path):
     subprocess.run([sys.executable, "-c", f"from fmus.build import build_all; build_all({str(folder)!r})"],
                    cwd=source, env={**os.environ, "PYTHONPATH": str(source)}, check=True)
@@ -73,34 +104,53 @@ def in_child(folder: Path, steps: int) -> dict:
     return json.loads(done.stdout)
 
 
+def classes_in_child(source: Path, steps: int) -> dict:
+    done = subprocess.run([sys.executable, __file__, "--measure-classes", "--steps", str(steps)],
+                          cwd=source, env={**os.environ, "PYTHONPATH": str(source)}, capture_output=True,
+                          text=True, check=True)
+    return json.loads(done.stdout)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--before", default=BEFORE, help=f"the earlier revision (default {BEFORE})")
     parser.add_argument("--rounds", type=int, default=7)
     parser.add_argument("--steps", type=int, default=20000)
-    parser.add_argument("--measure", type=Path, help=argparse.SUPPRESS)  # the child process's job
+    parser.add_argument("--measure", type=Path, help=argparse.SUPPRESS)  # the child processes' jobs
+    parser.add_argument("--measure-classes", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.measure:
         print(json.dumps(measure(args.measure, args.steps)))
+        return
+    if args.measure_classes:
+        print(json.dumps(measure_classes(args.steps)))
         return
     with tempfile.TemporaryDirectory(prefix="fmu_step_cost_") as scratch:
         scratch = Path(scratch)
         with checked_out(args.before, scratch / "worktree") as old:
             build(old, scratch / "before")
-        build(ROOT, scratch / "now")
-        rounds = []
-        for number in range(args.rounds):
-            order = ("before", "now") if number % 2 == 0 else ("now", "before")
-            rounds.append({label: in_child(scratch / label, args.steps) for label in order})
-    print(f"doStep through fmpy, 1 ms step, {args.steps} calls per FMU and process, {args.rounds} rounds; "
-          f"before = {args.before}")
-    print(f"{'FMU':<20}{'before us':>10}{'now us':>8}{'speed-up':>10}  same end state")
+            rounds, classes = [], []
+            for number in range(args.rounds):
+                order = ("before", "now") if number % 2 == 0 else ("now", "before")
+                if number == 0:
+                    build(ROOT, scratch / "now")
+                rounds.append({label: in_child(scratch / label, args.steps) for label in order})
+                classes.append({label: classes_in_child(old if label == "before" else ROOT, args.steps)
+                                for label in order})
+    print(f"1 ms steps, {args.steps} per FMU and process, {args.rounds} rounds; before = {args.before}")
+    print(f"{'FMU':<20}{'doStep through fmpy: before us':>31}{'now us':>8}{'speed-up':>10}"
+          f"{'class do_step: before us':>26}{'now us':>8}{'speed-up':>10}  same end state")
     for name in INPUTS:
-        before = [r["before"][name][0] for r in rounds]
-        now = [r["now"][name][0] for r in rounds]
-        ratio = statistics.median(b / n for b, n in zip(before, now))
+        fmi = _medians([r["before"][name][0] for r in rounds], [r["now"][name][0] for r in rounds])
+        alone = _medians([c["before"][name] for c in classes], [c["now"][name] for c in classes])
         same = rounds[0]["before"][name][1] == rounds[0]["now"][name][1]
-        print(f"{name:<20}{statistics.median(before):>10.1f}{statistics.median(now):>8.1f}{ratio:>9.2f}x  {same}")
+        print(f"{name:<20}{fmi[0]:>31.1f}{fmi[1]:>8.1f}{fmi[2]:>9.2f}x{alone[0]:>26.2f}{alone[1]:>8.2f}"
+              f"{alone[2]:>9.2f}x  {same}")
+
+
+def _medians(before: list, now: list) -> tuple:
+    """(median before, median now, median of the per-round ratios before / now)."""
+    return statistics.median(before), statistics.median(now), statistics.median(b / n for b, n in zip(before, now))
 
 
 if __name__ == "__main__":

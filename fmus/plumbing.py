@@ -430,10 +430,12 @@ class SingletrackSlave(Fmi2Slave):
 
 def _first_non_finite(named_getters):
     """The name of the first getter whose value is NaN or Inf, or None (one sum when all are finite)."""
-    values = [getter() for _, getter in named_getters]
-    if math.isfinite(sum(values)):
+    total = 0.0
+    for _, getter in named_getters:
+        total += getter()
+    if math.isfinite(total):
         return None
-    return next((name for (name, _), value in zip(named_getters, values) if not math.isfinite(value)), None)
+    return next((name for name, getter in named_getters if not math.isfinite(getter())), None)
 
 
 def _unknown_reference(error, kind, accessors, vrs):

@@ -88,7 +88,10 @@ class ReactionWheelBody(SingletrackSlave):
 
     def advance(self, time, step):
         self._forcing = self._lean_forcing()
-        count = max(1, math.ceil(step / self.max_step - 1e-9))
+        if step <= self.max_step:  # the usual case: one substep
+            self._substep(step)
+            return
+        count = math.ceil(step / self.max_step - 1e-9)
         for _ in range(count):
             self._substep(step / count)
 
