@@ -10,7 +10,8 @@ microseconds per macro step from its summary.
 
 The earlier revision is checked out into a temporary git worktree and run with this venv's
 packages. Prints each command's median wall time for both, the median of the per-pair
-ratios, and whether both printed the same answer.
+ratios, and whether both printed the same answer (for the grey box: the four parameters the
+data shows, within 0.1 %).
 """
 
 import argparse
@@ -91,8 +92,17 @@ def _same(name, before, now):
         return before == now
     if name.startswith("roa"):
         return [r["max_angle_rad"] for r in json.loads(before)] == [r["max_angle_rad"] for r in json.loads(now)]
-    table = [line for line in before.splitlines() if line.startswith("| J_") or line.startswith("| k_")]
-    return table == [line for line in now.splitlines() if line.startswith("| J_") or line.startswith("| k_")]
+    # the grey box: since aae2602 k_W, which the data cannot see, keeps its start value instead
+    # of drifting to 1e-24, and the fit moves the four others by far less than their errors
+    old, new = _estimates(before), _estimates(now)
+    return "the four within 0.1 %" if all(abs(new[k] / old[k] - 1) < 1e-3 for k in ("J_B", "J_W", "k_B", "l")) \
+        else f"no: {old} against {new}"
+
+
+def _estimates(report: str) -> dict:
+    """{parameter: estimate} from a grey-box report's table."""
+    rows = (line.split("|") for line in report.splitlines() if line.startswith("| ") and "---" not in line)
+    return {cells[1].strip(): float(cells[2]) for cells in rows if cells[1].strip() in ("J_B", "J_W", "k_B", "k_W", "l")}
 
 
 if __name__ == "__main__":

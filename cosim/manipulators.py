@@ -44,5 +44,5 @@ class Signals:
     def apply(self, t: float, active: set) -> set:
         for component, write, signals in self.writers:
             if component in active:
-                write([signal(t) for signal in signals])
+                write([signal(t) for signal in signals], t)
         return _NOTHING  # inputs only: outputs without feedthrough stay as they were

@@ -54,9 +54,9 @@ class FmuSlave:
         self.name = instance_name or self.model.modelName
         self.variables = {v.name: v for v in self.model.modelVariables}
         self.log = FmuLog(self.name)
-        self.time = 0.0
-        self.call_seconds = 0.0  # wall time spent in the FMU's calls made by reader/writer/step
-        self.last_step_seconds = 0.0  # wall time of the last doStep
+        self.time = 0.0  # where step() left it (the master's compiled calls pass their time instead)
+        self.call_seconds = 0.0  # wall time in the FMU's timed calls (the writer's, step's, the master's)
+        self.last_step_seconds = 0.0  # wall time of the last timed doStep
         self.can_roll_back = bool(self.model.coSimulation.canGetAndSetFMUstate)
         self._owns_unzip_dir = unzip_dir is None
         self._unzip_dir = extract(self.path) if unzip_dir is None else str(unzip_dir)
@@ -146,38 +146,21 @@ class FmuSlave:
             self._raise(what, mark, f"{function} returned status {status} ({_STATUS.get(status, 'illegal')})")
         return fail
 
-    def reader(self, names):
-        """A function returning the values of ``names``, in order (one FMI call per type)."""
-        what = "reading " + ", ".join(names)
-        calls = [(*call, self.failing(what, call[0].__name__)) for call in self.calls(names, "Get")]
-        handle, count, clock = self.handle, len(names), time.perf_counter
-
-        def read():
-            mark, start, values = FmuLog.mark(), clock(), [None] * count
-            for function, references, buffer, positions, fail in calls:
-                status = function(handle, references, len(positions), buffer)
-                if status > fmi2Warning:
-                    fail(self.time, mark, status)
-                for position, value in zip(positions, buffer):
-                    values[position] = value
-            self.call_seconds += clock() - start
-            return values
-        return read
-
     def writer(self, names):
-        """A function setting ``names`` to the values it is given (one FMI call per type)."""
+        """A function ``write(values, t)`` setting ``names`` to ``values`` at time t (one FMI
+        call per type)."""
         what = "setting " + ", ".join(names)
         calls = [(*call, self.failing(what, call[0].__name__)) for call in self.calls(names, "Set")]
         handle, clock = self.handle, time.perf_counter
 
-        def write(values):
+        def write(values, t):
             mark, start = FmuLog.mark(), clock()
             for function, references, buffer, positions, fail in calls:
                 for slot, position in enumerate(positions):
                     buffer[slot] = values[position]
                 status = function(handle, references, len(positions), buffer)
                 if status > fmi2Warning:
-                    fail(self.time, mark, status)
+                    fail(t, mark, status)
             self.call_seconds += clock() - start
         return write
 
