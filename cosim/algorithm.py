@@ -18,6 +18,7 @@ and looks nothing up by name.
 
 import math
 import time
+from dataclasses import dataclass, field
 from typing import Protocol
 
 from .errors import LOGGED, UserError
@@ -45,6 +46,27 @@ class Component(Protocol):
     def free_state(self, snapshot): ...
 
 
+@dataclass
+class _Op:
+    """A read, write or loop of the plan as the algorithm runs it. At a point where its
+    component stepped last and is untouched since (``unchanged``), it is left out if:
+    ``redundant_after``: all of these components are unchanged (a Gauss-Seidel read or write
+    did it already); ``held_sources`` (a write): none of these multi-rate sources takes part
+    in this point, so what they gave last is what the target holds; ``refreshed`` (a read):
+    the Gauss-Seidel read after the step covered it, and no write at this point before it
+    set an input in ``depends_on``. ``overwritten``: a Gauss-Seidel write sets it again
+    before anything reads it. ``sets``: the inputs it writes."""
+
+    members: set  # the components it belongs to
+    emit: object  # emit(source) writes its lines
+    redundant_after: set | None = None
+    overwritten: bool = False
+    held_sources: set | None = None
+    refreshed: bool = False
+    depends_on: set = field(default_factory=set)
+    sets: set = field(default_factory=set)
+
+
 class FixedStepAlgorithm:
     """Jacobi or Gauss-Seidel with fixed macro steps, step multiples and loop iteration;
     ``timing`` times every FMI call (else only the steps of hardware components)."""
@@ -64,20 +86,19 @@ class FixedStepAlgorithm:
         # per component: its Gauss-Seidel (connections written before its step, outputs read after)
         self.gauss_seidel = {} if self.jacobi else self._gauss_seidel_io()
         recorded = set(system.record)
-        # (components the op belongs to, components whose last step makes it redundant, whether
-        # a Gauss-Seidel write overwrites it before anything reads what it sets, its emitter)
         self.plan = []
         for op in system.plan:
             if isinstance(op, Read):
-                self.plan.append(({op.component}, self._read_redundant_after(op), False,
-                                  lambda source, op=op: self._emit_read(source, op.component, op.variables, "t")))
+                self.plan.append(_Op({op.component}, self._read_emitter(op), redundant_after=self._read_redundant_after(op),
+                                     refreshed=self._read_refreshed(op), depends_on=self._inputs_of(op)))
             elif isinstance(op, Write):
                 overwritten = op.final and self._written_before_step(op) \
                     and not any(system.connections[n].target in recorded for n in op.connections)
-                self.plan.append(({op.component}, self._write_redundant_after(op), overwritten,
-                                  lambda source, op=op: self._emit_write(source, op.component, op.connections)))
+                self.plan.append(_Op({op.component}, self._write_emitter(op),
+                                     redundant_after=self._write_redundant_after(op), overwritten=overwritten,
+                                     held_sources=self._held_sources(op), sets=self._targets(op.connections)))
             else:
-                self.plan.append((set(op.components), None, False, self._loop_emitter(op)))
+                self.plan.append(_Op(set(op.components), self._loop_emitter(op), sets=self._targets(op.connections)))
         self._programs: dict = {}  # phase -> (point function, step function, stepping components)
         self._functions: dict = {}  # what a function does -> the compiled function
         self._stepped: set = set()  # those stepping in the last macro step handed out (stepped by the next)
@@ -145,11 +166,19 @@ class FixedStepAlgorithm:
     def _point_ops(self, active: set, unchanged: set, last: bool = False) -> list:
         """The plan's ops (emitters) a point runs: those of active components, less the reads
         and writes that ``unchanged`` (components that stepped last, untouched since) make
-        redundant and, but at the ``last`` point, the writes (of inputs nobody reads or
-        records there) that the step's Gauss-Seidel writes overwrite."""
-        return [emit for members, redundant_after, overwritten, emit in self.plan
-                if members & active and not (overwritten and not last)
-                and not (redundant_after and redundant_after <= unchanged)]
+        redundant (:class:`_Op`'s rules) and, but at the ``last`` point, the writes (of inputs
+        nobody reads or records there) that the step's Gauss-Seidel writes overwrite."""
+        ops, written = [], set()
+        for op in self.plan:
+            component = next(iter(op.members))
+            if not op.members & active or (op.overwritten and not last) \
+                    or (op.redundant_after and op.redundant_after <= unchanged) \
+                    or (op.held_sources and not op.held_sources & active and component in unchanged) \
+                    or (op.refreshed and component in unchanged and not op.depends_on & written):
+                continue
+            ops.append(op.emit)
+            written |= op.sets
+        return ops
 
     def _step_function(self, active: set):
         """The function of (k, t) stepping the ``active`` components from t, in order, each
@@ -264,12 +293,20 @@ class FixedStepAlgorithm:
 
     # --- the plan's analysis ---------------------------------------------------------------------
 
+    def _read_emitter(self, op: Read):
+        return lambda source: self._emit_read(source, op.component, op.variables, "t")
+
+    def _write_emitter(self, op: Write):
+        return lambda source: self._emit_write(source, op.component, op.connections)
+
     def _gauss_seidel_io(self):
         """Per component, in stepping order: the connections it takes from components stepped
         before it in the same macro step (written before its step), and the outputs read
         after its step: those that feed later components and all its needed outputs without
         direct feedthrough. A multi-rate component's outputs are read at its own
-        communication points only."""
+        communication points only. A component read after its step anyway is read there for
+        its other needed outputs too: at the next point they are current unless an input they
+        depend on changed."""
         system, position = self.system, {name: index for index, name in enumerate(self.order)}
         needed = system.needed_outputs()
         io = {}
@@ -282,6 +319,8 @@ class FixedStepAlgorithm:
             later = {c.source[1] for c in system.connections
                      if c.source[0] == name and position[c.target[0]] > position[name]}
             later |= {v for c, v in needed if c == name and (c, v) in system.state_outputs}
+            if later:
+                later |= {v for c, v in needed if c == name}
             io[name] = (before, sorted(later))
         return io
 
@@ -292,6 +331,28 @@ class FixedStepAlgorithm:
                 all((op.component, v) in self.system.state_outputs for v in op.variables):
             return {op.component}
         return None
+
+    def _read_refreshed(self, op: Read) -> bool:
+        """Whether the Gauss-Seidel read after the component's step covers these outputs, and
+        no signal drives an input they depend on (a signal's value changes at the point)."""
+        after = self.gauss_seidel.get(op.component, ((), ()))[1]
+        return set(op.variables) <= set(after) and not self._inputs_of(op) & {key for key, _ in self.system.signals}
+
+    def _inputs_of(self, op: Read) -> set:
+        """The inputs the outputs of a read depend on directly."""
+        return set().union(*(self.system.inputs_of[(op.component, v)] for v in op.variables))
+
+    def _held_sources(self, op: Write):
+        """The source components of a write to a component stepping every macro step, if all
+        of them have step multiples: their outputs change only at their own points."""
+        system = self.system
+        sources = {system.connections[n].source[0] for n in op.connections}
+        if self.multiples[op.component] == 1 and all(self.multiples[c] > 1 for c in sources):
+            return sources
+        return None
+
+    def _targets(self, numbers) -> set:
+        return {self.system.connections[n].target for n in numbers}
 
     def _written_before_step(self, op: Write) -> bool:
         """Whether the target's Gauss-Seidel write sets all of these inputs before its step."""

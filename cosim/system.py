@@ -47,6 +47,7 @@ class System:
     plan: list
     warnings: list = field(default_factory=list)
     state_outputs: set = field(default_factory=set)  # outputs with no direct feedthrough
+    inputs_of: dict = field(default_factory=dict)  # output -> the inputs of its component it depends on directly
 
     def needed_outputs(self):
         """Outputs the run reads: connected ones and recorded ones."""
@@ -281,6 +282,7 @@ def _plan(system):
                 [d for d in unknown.dependencies if d.causality == "input"]
             for dependency in depends:
                 feedthrough.setdefault((name, dependency.name), set()).add((name, variable.name))
+            system.inputs_of[(name, variable.name)] = {(name, dependency.name) for dependency in depends}
             if not depends:
                 system.state_outputs.add((name, variable.name))
     plan = resolution_plan([(c.source, c.target) for c in system.connections], needed, feedthrough)

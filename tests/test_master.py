@@ -110,11 +110,60 @@ def test_the_compiled_step_programs_skip_only_what_is_redundant(monkeypatch, alg
     compiled = cosim.run(scenario).data
     np.testing.assert_array_equal(compiled["body.tau"], compiled["motor.tau"])  # a recorded input is current
     monkeypatch.setattr(FixedStepAlgorithm, "_point_ops",  # every op of the active components
-                        lambda self, active, unchanged, last=False: [op for members, *_, op in self.plan if members & active])
+                        lambda self, active, unchanged, last=False: [op.emit for op in self.plan if op.members & active])
     everything = cosim.run(scenario).data
     assert compiled.dtype.names == everything.dtype.names and len(compiled) == 201
     for name in compiled.dtype.names:
         np.testing.assert_array_equal(compiled[name], everything[name], err_msg=name)
+
+
+@pytest.mark.parametrize("algorithm", ["jacobi", "gauss-seidel"])
+def test_a_multi_rate_controller_s_held_output_is_written_and_read_only_when_it_changes(monkeypatch, algorithm):
+    """balance_from_5deg's shape, shortened: a controller every 5th macro step drives the
+    motor's voltage, which the motor's torque and current depend on directly; the encoder's
+    count depends on its angle. Between the controller's points the held voltage is not
+    written again, and with Gauss-Seidel the motor and the encoder are not read again (their
+    reads after the step hold). The programs give what a point that reads and writes
+    everything gives, bit for bit, across an event on the controller and one on the body."""
+    from cosim.algorithm import FixedStepAlgorithm
+    from cosim.execution import Execution
+    from cosim.scenario import load_scenario
+    from cosim.system import build_system
+    scenario = {"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 0.05}},
+                               "motor": {"fmu": "DCMotor", "parameters": {"n_motors": 2}},
+                               "gyro": {"fmu": "GyroSensor", "parameters": {"noise_std": 0.0}},
+                               "encoder": {"fmu": "Encoder"},
+                               "controller": {"fmu": "BalanceController", "step_multiple": 5, "parameters": {
+                                   "sample_period": 0.005, "calibration_time": 0.02, "phi_B_initial": 0.05}}},
+                "connections": ["motor.tau -> body.tau", "body.omega_rel -> motor.omega", "body.omega_B -> gyro.omega",
+                                {"from": "motor.i", "to": "gyro.load", "gain": 2.0}, "body.phi_rel -> encoder.phi",
+                                "gyro.counts -> controller.gyro_counts", "encoder.count -> controller.encoder_count",
+                                "controller.U -> motor.U"],
+                "events": [{"time": 0.031, "set": {"controller.K_phi_B": -6.0}},
+                           {"time": 0.077, "set": {"body.tau_ext": 0.05}}],
+                "experiment": {"stop": 0.15, "step": 0.001}, "algorithm": algorithm,
+                "record": {"variables": ["body.phi_B", "motor.tau", "motor.i", "motor.U", "controller.U",
+                                         "encoder.count"]}}
+    execution = Execution(build_system(load_scenario(scenario))).initialize()
+    try:
+        def calls(k, component):  # the FMI calls to ``component`` at the point of macro step k
+            point = execution.algorithm._program(k)[0]
+            names = [n for n, v in point.__globals__.items() if v is execution.slaves[component].handle]
+            return sum(f"({name}," in line for name in names for line in point.source.splitlines())
+        counts = {(k, c): calls(k, c) for k in (5, 6) for c in ("motor", "encoder")}
+    finally:
+        execution.close()
+    if algorithm == "jacobi":  # the voltage, then the torque and current read again (they depend on it)
+        assert (counts[5, "motor"], counts[6, "motor"], counts[6, "encoder"]) == (3, 2, 2), counts
+    else:  # the reads after the steps hold; the voltage is written when the controller gives one
+        assert (counts[5, "motor"], counts[6, "motor"], counts[6, "encoder"]) == (2, 0, 0), counts
+    compiled = cosim.run(scenario).data
+    monkeypatch.setattr(FixedStepAlgorithm, "_point_ops",  # every op of the active components
+                        lambda self, active, unchanged, last=False: [op.emit for op in self.plan if op.members & active])
+    everything = cosim.run(scenario).data
+    for name in compiled.dtype.names:
+        np.testing.assert_array_equal(compiled[name], everything[name], err_msg=name)
+    assert len(set(compiled["controller.U"])) > 5, "the controller acted"
 
 
 def test_decimation_and_default_record(tmp_path):
