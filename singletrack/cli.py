@@ -18,7 +18,10 @@ from .shipped import scenario_argument, shipped_folder
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
-    signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM ends a run like Ctrl-C: motors stopped, log kept
+    # SIGTERM ends a run like Ctrl-C: motors stopped, log kept. Ctrl-C works even where the
+    # process was started with it ignored (a script's background job): Python then leaves it so.
+    for stop in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(stop, _interrupt)
     if not hasattr(args, "command"):
         parser.print_help()
         return 2

@@ -76,8 +76,13 @@ def balance_against_a_brick_process(scenario, link, folder):
                             set_values={"robot.server_port": port, "controller.calibration_time": 2.0,
                                         "controller.phi_B_initial": LEAN})
     finally:
-        brick.send_signal(signal.SIGINT)
-        brick.communicate(timeout=30)
+        brick.send_signal(signal.SIGINT)  # Ctrl-C, as its owner stops it
+        try:
+            brick.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            brick.kill()  # no brick outlives its test
+            brick.communicate()
+            raise
     true = np.genfromtxt(history, delimiter=",", names=True)
     assert (true["power_A"][-1], true["power_B"][-1]) == (0, 0), "the motors stopped at the end"
     return results, true[true["released"] == 1]
@@ -133,6 +138,20 @@ def test_an_error_status_stops_the_motors_in_one_clear_line_and_keeps_the_log(wa
         cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot.twin))
     assert robot.power == {0: 0, 1: 0, 2: 0}, "the adapter stopped the motors"
     assert 3.0 < read_csv(str(tmp_path / "result.csv"))["time"][-1] < 5.5
+
+
+def test_ctrl_c_stops_the_simulated_brick_even_where_it_started_ignored():
+    """A script's background job starts with SIGINT ignored, and Python leaves it so; the
+    brick, like every command, handles Ctrl-C itself."""
+    brick = subprocess.Popen([console_script("singletrack"), "twin", "--port", "0"], stdout=subprocess.PIPE, text=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        assert "127.0.0.1:" in brick.stdout.readline()
+        brick.send_signal(signal.SIGINT)
+        brick.communicate(timeout=30)
+        assert brick.returncode == 0
+    finally:
+        brick.kill()
 
 
 @pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])

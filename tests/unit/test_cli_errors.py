@@ -12,16 +12,17 @@ from singletrack.cli import main
 
 @pytest.fixture(autouse=True)
 def no_builds_and_no_side_effects(monkeypatch, tmp_path):
-    """Building an FMU fails the test; main's SIGTERM handler is undone; results/ would land in tmp."""
+    """Building an FMU fails the test; main's signal handlers are undone; results/ would land in tmp."""
     def refuse(*args, **kwargs):
         pytest.fail("an FMU was going to be built")
     for module in (fmus.build, singletrack.cli):
         monkeypatch.setattr(module, "build_all", refuse)
         monkeypatch.setattr(module, "fmu_path", refuse)
     monkeypatch.chdir(tmp_path)
-    previous = signal.getsignal(signal.SIGTERM)
+    previous = {stop: signal.getsignal(stop) for stop in (signal.SIGINT, signal.SIGTERM)}
     yield
-    signal.signal(signal.SIGTERM, previous)
+    for stop, handler in previous.items():
+        signal.signal(stop, handler)
 
 
 def refused(capsys, *argv):
