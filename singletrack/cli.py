@@ -256,9 +256,9 @@ def _twin(args) -> int:
         twin = Twin(settings).start()
     except OSError as error:
         raise UserError(str(error)) from None
-    print(f"simulated NXT brick on 127.0.0.1:{twin.port} ({settings.link}, {1000 * settings.latency:g} ms per request); "
-          f"Ctrl-C stops it", flush=True)
-    try:
+    try:  # from the line on: whoever read it may press Ctrl-C at once
+        print(f"simulated NXT brick on 127.0.0.1:{twin.port} ({settings.link}, {1000 * settings.latency:g} ms per "
+              f"request); Ctrl-C stops it", flush=True)
         while True:
             time.sleep(1.0)
     except KeyboardInterrupt:
