@@ -1,5 +1,6 @@
 """The simulated brick against the real nxt-python client over its socket backend, on the wall clock."""
 
+import math
 import struct
 import subprocess
 import time
@@ -53,8 +54,11 @@ def test_motors_turn_the_wheel_and_load_the_battery(twin):
     tacho = brick.get_output_state(nxt.motor.Port.A)[7]
     assert tacho > 45, "the wheel turned"
     assert brick.get_battery_level() < 8200, "the battery sags under load"
+    started = time.perf_counter()
     brick.reset_motor_position(nxt.motor.Port.A, False)
-    assert abs(brick.get_output_state(nxt.motor.Port.A)[7]) < 10
+    after = brick.get_output_state(nxt.motor.Port.A)[7]
+    turned = math.degrees(20.0) * (time.perf_counter() - started)  # at most: 20 rad/s is above no-load speed
+    assert abs(after) <= turned + 1, "the count starts again from zero (the wheel still turns)"
     run_motors(brick, 0)
     brick.close()
 
