@@ -278,18 +278,13 @@ class FixedStepAlgorithm:
             writes.setdefault(self.system.connections[number].target[0], []).append(number)
         for component, variable in loop.outputs:
             reads.setdefault(component, []).append(variable)
-        resolved = []  # the compiled function, made with the first point that needs it
-
-        def solve(t):
-            if not resolved:
-                source = self._source("loop", "t")
-                for component, numbers in writes.items():
-                    self._emit_write(source, component, numbers)
-                for component, variables in reads.items():
-                    self._emit_read(source, component, variables, "t")
-                resolved.append(source.compile())
-            self._solve_loop(loop, resolved[0], t)
-        return lambda source: source.add(f"{source.bind(solve, 'loop')}(t)")
+        source = self._source("loop", "t")
+        for component, numbers in writes.items():
+            self._emit_write(source, component, numbers)
+        for component, variables in reads.items():
+            self._emit_read(source, component, variables, "t")
+        resolve = source.compile()
+        return lambda source: source.add(f"{source.bind(lambda t: self._solve_loop(loop, resolve, t), 'loop')}(t)")
 
     # --- the plan's analysis ---------------------------------------------------------------------
 

@@ -55,7 +55,7 @@ class FmuSlave:
         self.variables = {v.name: v for v in self.model.modelVariables}
         self.log = FmuLog(self.name)
         self.time = 0.0  # where step() left it (the master's compiled calls pass their time instead)
-        self.call_seconds = 0.0  # wall time in the FMU's timed calls (the writer's, step's, the master's)
+        self.call_seconds = 0.0  # wall time in the FMU's timed calls (step's, the master's)
         self.last_step_seconds = 0.0  # wall time of the last timed doStep
         self.can_roll_back = bool(self.model.coSimulation.canGetAndSetFMUstate)
         self._owns_unzip_dir = unzip_dir is None
@@ -151,17 +151,16 @@ class FmuSlave:
         call per type)."""
         what = "setting " + ", ".join(names)
         calls = [(*call, self.failing(what, call[0].__name__)) for call in self.calls(names, "Set")]
-        handle, clock = self.handle, time.perf_counter
+        handle = self.handle
 
         def write(values, t):
-            mark, start = FmuLog.mark(), clock()
+            mark = FmuLog.mark()
             for function, references, buffer, positions, fail in calls:
                 for slot, position in enumerate(positions):
                     buffer[slot] = values[position]
                 status = function(handle, references, len(positions), buffer)
                 if status > fmi2Warning:
                     fail(t, mark, status)
-            self.call_seconds += clock() - start
         return write
 
     def get_state(self):

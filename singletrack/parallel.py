@@ -19,10 +19,14 @@ def cores() -> int:
 
 
 def helper_pool(helpers: int, prepare, *arguments) -> ProcessPoolExecutor:
-    """A pool of ``helpers`` processes, each running ``prepare(*arguments)`` (a module-level
-    function) once when it starts; what it returns is closed when the process ends."""
-    return ProcessPoolExecutor(helpers, mp_context=multiprocessing.get_context(START),
+    """A pool of ``helpers`` processes, started now, each running ``prepare(*arguments)`` (a
+    module-level function) once (while the caller goes on); what it returns is closed when
+    the process ends."""
+    pool = ProcessPoolExecutor(helpers, mp_context=multiprocessing.get_context(START),
                                initializer=_start, initargs=(prepare, arguments))
+    for _ in range(helpers):
+        pool.submit(int)  # a task each: the pool starts its processes with the first tasks
+    return pool
 
 
 def _start(prepare, arguments):

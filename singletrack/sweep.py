@@ -143,8 +143,6 @@ def _helpers(count: int, scenario: Path):
         yield None
         return
     pool = helper_pool(count, _prepare_worker, str(scenario))
-    for _ in range(count):
-        pool.submit(int)  # a task each: the processes start (and prepare) now
     try:
         yield pool
     finally:

@@ -60,6 +60,7 @@ class Experiment:
         counts = np.asarray(gyro_counts, float)
         self.rate = (counts - (np.mean(counts) if offset is None else offset)) / sensitivity
         self.angle = np.asarray(tacho, float) * 2 * math.pi / counts_per_revolution
+        self.spread = (np.std(self.rate) or 1.0, np.std(self.angle) or 1.0)  # the residuals' scales
         step = step or float(np.mean(np.diff(self.time)))
         stop = round(self.time[-1] / step) * step
         self.model = cosim.prepare({
@@ -135,7 +136,7 @@ def fit(experiment: Experiment, initial: dict, helpers: int | None = None) -> Gr
 
 def _residuals(experiment: Experiment, log_values) -> np.ndarray:
     """The scaled output errors of the co-simulation at exp(``log_values``)."""
-    scale = (np.std(experiment.rate) or 1.0, np.std(experiment.angle) or 1.0)
+    scale = experiment.spread
     try:
         rate, angle = experiment.simulate(dict(zip(NAMES, np.exp(log_values))))
     except cosim.RunError:  # parameters where the coupled model blows up: far from the data
@@ -154,8 +155,6 @@ class _Residuals:
         self._last = (None, None)  # (log-parameters, residuals)
         self._columns = (None, {})  # (log-parameters, {index: Jacobian column})
         self.pool = helper_pool(helpers, _prepare_helper, *experiment.recipe) if helpers else None
-        for _ in range(helpers):
-            self.pool.submit(int)  # a task each: the processes start (and prepare) now
 
     def __enter__(self):
         return self
