@@ -12,8 +12,8 @@ The algorithm sees a component only through :class:`Component`'s operations. It 
 each kind of macro step as a flat Python function (:mod:`cosim.program`): one for the
 communication point and one for the step, per phase of the step multiples (the macro
 step's index modulo their least common multiple). Values move between the FMUs through
-one list, a slot per connected or recorded variable; the step loop calls those functions
-and looks nothing up by name.
+one list, a slot per connected or recorded variable after the point's time; the step loop
+calls those functions and looks nothing up by name.
 """
 
 import math
@@ -26,6 +26,7 @@ from .graph import Loop, Read, Write
 from .program import Source
 
 MAX_PHASES = 4096  # more phases than this (step multiples without a small common multiple): not kept by phase
+TIME_SLOT = 0  # values[TIME_SLOT]: the time of the last point resolved; the recorded variables' slots follow
 
 
 class AlgorithmError(UserError):
@@ -76,7 +77,7 @@ class FixedStepAlgorithm:
         scenario = system.scenario
         self.step_size, self.jacobi = scenario.step, scenario.algorithm == "jacobi"
         self.loop_tolerance, self.max_iterations = scenario.loop_tolerance, scenario.max_iterations
-        self.values: list = []  # the latest value of each connected or recorded variable, by slot
+        self.values: list = [scenario.start]  # the point's time, then each connected or recorded variable's value
         self.slots: dict = {}  # (component, variable) -> its slot in values; the recorded ones first
         for key in system.record:
             self.slot(key)
@@ -101,7 +102,6 @@ class FixedStepAlgorithm:
                 self.plan.append(_Op(set(op.components), self._loop_emitter(op), sets=self._targets(op.connections)))
         self._programs: dict = {}  # phase -> (point function, step function, stepping components)
         self._functions: dict = {}  # what a function does -> the compiled function
-        self._stepped: set = set()  # those stepping in the last macro step handed out (stepped by the next)
 
     def slot(self, key: tuple) -> int:
         """The slot of (component, variable) in :attr:`values` (a new one starts at 0.0)."""
@@ -129,10 +129,28 @@ class FixedStepAlgorithm:
         from it (``step(k, t)``)."""
         program = self._programs.get(k % self.phases) or self._program(k)
         if not k or touched or k == self.total_steps:  # the first, a touched or the last point
-            program = (self._point_function(program[2], self._stepped - touched, last=k == self.total_steps),
+            stepped = self._taking_part(k - 1) if k else set()
+            program = (self._point_function(program[2], stepped - touched, last=k == self.total_steps),
                        *program[1:])
-        self._stepped = program[2]
         return program
+
+    def programs_by_phase(self) -> list | None:
+        """:meth:`program` of every phase, for the points that are not the first, the last or
+        touched (None if there are more than :data:`MAX_PHASES` phases)."""
+        if self.phases > MAX_PHASES:
+            return None
+        return [self._program(phase) for phase in range(self.phases)]
+
+    def write_point(self, source: Source, phase: int):
+        """Write into ``source`` what ``program``'s point function does at a point of ``phase``
+        that is not the first, the last or touched (t and k given), ``mark`` first."""
+        source.add(f"mark = {source.bind(LOGGED, 'logged')}[0]")
+        source.held.clear()
+        self._write_point(source, self._taking_part(phase), self._taking_part(phase - 1))
+
+    def write_step(self, source: Source, phase: int):
+        """Write into ``source``, after :meth:`write_point`, what the step function of ``phase`` does."""
+        self._write_step(source, self._taking_part(phase))
 
     def record_function(self, component, variables):
         """A function of t reading variables that are not outputs (states, parameters) into
@@ -158,10 +176,14 @@ class FixedStepAlgorithm:
         key = ("point", frozenset(active), frozenset(unchanged), last)
         if key not in self._functions:
             source = self._source("point", "t")
-            for emit in self._point_ops(active, unchanged, last):
-                emit(source)
+            self._write_point(source, active, unchanged, last)
             self._functions[key] = source.compile()
         return self._functions[key]
+
+    def _write_point(self, source, active: set, unchanged: set, last: bool = False):
+        source.add(f"{source.bind(self.values, 'values')}[{TIME_SLOT}] = t")
+        for emit in self._point_ops(active, unchanged, last):
+            emit(source)
 
     def _point_ops(self, active: set, unchanged: set, last: bool = False) -> list:
         """The plan's ops (emitters) a point runs: those of active components, less the reads
@@ -186,11 +208,14 @@ class FixedStepAlgorithm:
         key = ("step", frozenset(active))
         if key not in self._functions:
             source = self._source("step", "k, t")
-            for name in self.order:
-                if name in active:
-                    self._emit_step(source, name)
+            self._write_step(source, active)
             self._functions[key] = source.compile()
         return self._functions[key]
+
+    def _write_step(self, source, active: set):
+        for name in self.order:
+            if name in active:
+                self._emit_step(source, name)
 
     # --- writing the functions ------------------------------------------------------------------
     # Each FMI call: a status worse than a warning (> 1) raises the component's error, explained
@@ -228,9 +253,10 @@ class FixedStepAlgorithm:
             self._emit_call(source, component, function, f"{source.bind(references, 'references')}, "
                             f"{len(positions)}, {data}", what, at)
             names = [source.local() for _ in positions]
-            source.add(f"{', '.join(names)}, = {data}")
-            for name, position in zip(names, positions):
-                source.add(f"{values}[{self.slot((component, variables[position]))}] = {name}")
+            for index, (name, position) in enumerate(zip(names, positions)):
+                slot = self.slot((component, variables[position]))
+                source.add(f"{values}[{slot}] = {name} = {data}[{index}]")  # indexed: unpacking a ctypes array is 5x slower
+                source.held[slot] = name  # later writes in the function take the local
             if function.__name__ == "fmi2GetReal":
                 reals += names
         if check and reals:  # x - x is 0.0 for a finite x, nan for an infinite or nan one
@@ -249,7 +275,8 @@ class FixedStepAlgorithm:
             data = source.bind(buffer, "buffer")
             for index, position in enumerate(positions):
                 connection = connections[position]
-                value = f"{values}[{self.slot(connection.source)}]"
+                slot = self.slot(connection.source)
+                value = source.held.get(slot, f"{values}[{slot}]")
                 if connection.target_type == "Real" and connection.gain != 1:
                     value += f" * {float(connection.gain)!r}"
                 if connection.target_type == "Real" and connection.offset != 0:
@@ -284,7 +311,11 @@ class FixedStepAlgorithm:
         for component, variables in reads.items():
             self._emit_read(source, component, variables, "t")
         resolve = source.compile()
-        return lambda source: source.add(f"{source.bind(lambda t: self._solve_loop(loop, resolve, t), 'loop')}(t)")
+
+        def emit(source):
+            source.add(f"{source.bind(lambda t: self._solve_loop(loop, resolve, t), 'loop')}(t)")
+            source.held.clear()  # the loop sets slots behind the function's back
+        return emit
 
     # --- the plan's analysis ---------------------------------------------------------------------
 

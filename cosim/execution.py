@@ -5,13 +5,16 @@ Macro step k at time t: a real-time timer waits for t on the wall clock; the man
 (events, signals) apply; the algorithm resolves the communication point; the observers
 see the recorded row; the algorithm steps the components. :meth:`Execution.step` is one
 such step, so a caller can drive the clock itself (the twin does, from the wall clock);
-:meth:`Execution.run` makes them all.
+:meth:`Execution.run` makes them all. The loop is written out for the run when it
+initialises (:meth:`Execution._loop_function`), as the algorithm's points and steps are.
 """
 
+import contextlib
 import threading
 
-from .algorithm import FixedStepAlgorithm
+from .algorithm import TIME_SLOT, FixedStepAlgorithm
 from .manipulators import Events, Signals
+from .program import Source
 from .slave import FmuSlave
 from .system import System
 from .timer import RealTimeTimer
@@ -62,6 +65,7 @@ class Execution:
                                          Signals(self.system.signals, self.slaves)) if m]
         self._compile_record()
         self._touched = set()  # components set from outside since the last step (see set())
+        self._loop = self._loop_function()
         return self
 
     def run(self, step_finished=None) -> bool:
@@ -81,39 +85,84 @@ class Execution:
         return self._advance(1, step_finished)
 
     def _advance(self, count: int, step_finished) -> bool:
-        """Make ``count`` macro steps (see :meth:`step`); the loop's names bound once."""
-        scenario, algorithm, timer, interrupted = self.scenario, self.algorithm, self.timer, self.interrupted
-        total, decimation, start, size = scenario.steps, scenario.decimation, scenario.start, scenario.step
-        manipulators, observers, recorders = self.manipulators, self.stepping_observers, self.recording_observers
-        record_reads, values, recorded, row_slots = self.record_reads, algorithm.values, len(self.record_keys), \
-            self._row_slots
-        for k in range(self.step_index, self.step_index + count):
-            if interrupted.is_set():
-                raise Interrupted
-            t = start + k * size
-            if timer:
-                timer.wait(k)
-            touched = self._manipulated(k, t) if manipulators or self._touched else _NOTHING
-            point, step, active = algorithm.program(k, touched)
-            point(t)
-            if k == total or not k % decimation:  # the recorded row
-                for read in record_reads:
-                    read(t)
-                row = values[:recorded] if row_slots is None else [values[s] for s in row_slots]
-                for recorder in recorders:
-                    recorder(t, row)
-            if k < total:
-                if step_finished is not None and not step_finished(t, self):
-                    return False
-                step(k, t)
-                for observer in observers:
-                    observer.stepped(k, t + size, active)
-            self.step_index = k + 1
+        """Make ``count`` macro steps (see :meth:`step`)."""
+        end = self.step_index + count
+        while self.step_index < end:  # the loop returns early after a step the callback touched
+            if not self._loop(self, self.step_index, end, step_finished):
+                return False
         return True
+
+    def _loop_function(self):
+        """The step loop written out for this run (:mod:`cosim.program`), with only what the
+        run has: the real-time wait, the manipulators, the reads of recorded variables that
+        are not outputs, the observers. A point that is the first, the last or touched from
+        outside gets its program from the algorithm; the others run their phase's, written
+        into the loop if there is only one."""
+        scenario, algorithm = self.scenario, self.algorithm
+        source = Source("advance", "execution, first, end, step_finished")
+
+        def bind(value, prefix):
+            return source.bind(value, prefix)
+
+        def record():
+            with source.block(f"if k == {scenario.steps} or not k % {scenario.decimation}:") \
+                    if scenario.decimation > 1 else contextlib.nullcontext():
+                for read in self.record_reads:
+                    source.add(f"{bind(read, 'read')}(t)")
+                values = bind(algorithm.values, "values")
+                row = f"{values}[:{self._row_width}]" if self._row_slots is None \
+                    else "[" + ", ".join(f"{values}[{s}]" for s in self._row_slots) + "]"
+                source.add(f"row = {row}")
+                for recorder in self.recording_observers:
+                    source.add(f"{bind(recorder, 'record')}(row)")
+
+        def step_and_observe(step_lines, active):
+            source.add("if step_finished is not None and not step_finished(t, execution): return False")
+            step_lines()
+            for observer in self.stepping_observers:
+                source.add(f"{bind(observer, 'observer')}.stepped(k, t + {scenario.step!r}, {active})")
+            # the callback may have set variables (see set()): the next point is a touched one
+            source.add(f"if {bind(self._touched, 'touched')}: k += 1; break")
+
+        source.add("k = first")
+        with source.block("try:"):
+            with source.block("for k in range(first, end):"):
+                source.add(f"if {bind(self.interrupted.is_set, 'interrupted')}(): raise {bind(Interrupted, 'Interrupted')}")
+                source.add(f"t = {scenario.start!r} + k * {scenario.step!r}")
+                if self.timer:
+                    source.add(f"{bind(self.timer.wait, 'wait')}(k)")
+                due = "".join(f" or t >= {bind(m, 'manipulator')}.due" for m in self.manipulators)
+                source.add(f"touched = {bind(self._manipulated, 'manipulated')}(k, t) "
+                           f"if {bind(self._touched, 'touched')}{due} else {bind(_NOTHING, 'nothing')}")
+                with source.block(f"if touched or not k or k == {scenario.steps}:"):
+                    source.add(f"point, step, active = {bind(algorithm.program, 'program')}(k, touched)")
+                    source.add("point(t)")
+                    record()
+                    source.add(f"if k == {scenario.steps}: k += 1; break")
+                    step_and_observe(lambda: source.add("step(k, t)"), "active")
+                    source.add("continue")
+                programs = algorithm.programs_by_phase()
+                if programs is not None and len(programs) == 1:
+                    algorithm.write_point(source, 0)
+                    record()
+                    step_and_observe(lambda: algorithm.write_step(source, 0), bind(programs[0][2], "active"))
+                else:
+                    source.add(f"point, step, active = {bind(algorithm.program, 'program')}(k, touched)"
+                               if programs is None else f"point, step, active = {bind(programs, 'programs')}"
+                               f"[k % {len(programs)}]")
+                    source.add("point(t)")
+                    record()
+                    step_and_observe(lambda: source.add("step(k, t)"), "active")
+            source.add("else: k = end")
+        with source.block("finally:"):
+            source.add("execution.step_index = k  # the next macro step (this one, if it failed)")
+        source.add("return True")
+        return source.compile()
 
     def _manipulated(self, k, t) -> set:
         """Apply the manipulators at ``t``; the components touched since the last step."""
-        touched, self._touched = self._touched, set()
+        touched = set(self._touched)
+        self._touched.clear()
         active = self.algorithm.active(k)
         for manipulator in self.manipulators:
             hit = manipulator.apply(t, active)
@@ -153,7 +202,8 @@ class Execution:
             if system.components[component].variables[variable].causality != "output":
                 others.setdefault(component, []).append(variable)
         self.record_reads = [algorithm.record_function(c, vs) for c, vs in others.items()]
-        slots = [algorithm.slot(key) for key in self.record_keys]
+        slots = [TIME_SLOT] + [algorithm.slot(key) for key in self.record_keys]
+        self._row_width = len(slots)
         self._row_slots = None if slots == list(range(len(slots))) else slots  # None: the first len(slots)
         self.recording_observers = [o.record for o in self.observers if hasattr(o, "record")]
         self.stepping_observers = [o for o in self.observers if hasattr(o, "stepped")]

@@ -1,6 +1,9 @@
 """Manipulators (libcosim's word): what changes the components' variables from outside the
 connections, applied at the start of a macro step: scheduled events, and signals driving
-unconnected inputs."""
+unconnected inputs. ``due`` is the time from which a manipulator has something to apply
+(the step loop calls it from then on only)."""
+
+import math
 
 _NOTHING = frozenset()  # what a manipulator touched when it changed no output
 
@@ -11,6 +14,7 @@ class Events:
     def __init__(self, events: list, slaves: dict, step_size: float):
         self.pending = list(events)  # (time, {(component, variable): value}), by time
         self.slaves, self.slack = slaves, 1e-9 * step_size
+        self.due = self._next_due()
 
     def __bool__(self):
         return bool(self.pending)
@@ -25,11 +29,17 @@ class Events:
             for (component, variable), value in values.items():
                 self.slaves[component].set({variable: value})
                 touched.add(component)
+        self.due = self._next_due()
         return touched
+
+    def _next_due(self) -> float:
+        return self.pending[0][0] - self.slack if self.pending else math.inf
 
 
 class Signals:
     """Signals (functions of time) written into the inputs they drive, one FMI call a component."""
+
+    due = -math.inf  # every step
 
     def __init__(self, signals: list, slaves: dict):
         grouped = {}

@@ -3,7 +3,8 @@ change nothing. A thinned copy of the rows for the plots, the progress bar, the 
 components' step and link figures; and the JSON summary written at the end. The recorder
 of every row is :mod:`cosim.recording`'s.
 
-An observer has ``record(t, row)`` (a recorded row: the values of the recorded variables),
+An observer has ``record(row)`` (a recorded row: the time, then the recorded variables'
+values; a list it must not change),
 ``stepped(k, t, active)`` (after macro step k) and ``close()``; each is optional.
 """
 
@@ -64,14 +65,13 @@ class ThinnedHistory:
 
     def __init__(self, limit: int = 20000):
         self.limit, self.stride, self._count = limit, 1, 0
-        self.times, self.rows = [], []
+        self.rows = []  # each the time, then the recorded values
 
-    def record(self, time_point, values):
+    def record(self, row):
         if self._count % self.stride == 0:
-            self.times.append(time_point)
-            self.rows.append(values)
+            self.rows.append(row)
             if len(self.rows) >= self.limit:
-                self.times, self.rows = self.times[::2], self.rows[::2]
+                self.rows = self.rows[::2]
                 self.stride *= 2
         self._count += 1
 

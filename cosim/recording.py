@@ -1,7 +1,9 @@
 """Recording: a run's rows in binary as it goes, and the CSV made from them.
 
 The rows (time, then one column per recorded variable, typed as ``fmpy.simulate_fmu``
-types its results) are kept in blocks of :data:`ROWS_PER_BLOCK`: structured numpy arrays.
+types its results) are kept in blocks of :data:`ROWS_PER_BLOCK`: structured numpy arrays,
+each made from a flat array of doubles as it fills (a double holds any FMI 2.0 Integer or
+Boolean exactly).
 Without a result folder the blocks stay in memory. With one they are appended to
 ``result.rows`` as they fill, each written by ``numpy.save`` (``numpy.load`` reads them
 back one after the other; a record of hundreds of columns needs its ``max_header_size``)
@@ -21,6 +23,7 @@ import os
 import subprocess
 import sys
 import time
+from array import array
 from pathlib import Path
 
 import numpy as np
@@ -47,7 +50,9 @@ class Recorder:
         self.dtype = row_type(columns, types)
         self.folder, self.mat = folder, mat
         self._flushed = 0  # rows in full blocks
-        self._pending: list = []  # rows of the block being filled
+        self._width = len(self.dtype.names)
+        self._pending = array("d")  # the rows of the block being filled, one after the other
+        self._full = ROWS_PER_BLOCK * self._width
         self._blocks: list = []  # the full blocks, without a folder
         self._file = self._writer = None
         self._wants_writer = folder is not None and expected_rows >= WRITER_FROM_ROWS
@@ -58,18 +63,23 @@ class Recorder:
     @property
     def rows(self) -> int:
         """How many rows were recorded."""
-        return self._flushed + len(self._pending)
+        return self._flushed + len(self._pending) // self._width
 
-    def record(self, time_point: float, values: list):
+    def record(self, row):
+        """Keep ``row``: its time, then the recorded variables' values."""
         pending = self._pending
-        pending.append((time_point, *values))
-        if len(pending) == ROWS_PER_BLOCK:
+        pending.fromlist(row)  # a list, as the execution hands it (the fastest way into the array)
+        if len(pending) >= self._full:
             self._flush()
 
     def _flush(self):
-        block = np.array(self._pending, dtype=self.dtype)
+        table = np.frombuffer(self._pending, np.float64).reshape(-1, self._width)
+        block = np.empty(len(table), self.dtype)
+        for column, name in enumerate(self.dtype.names):
+            block[name] = table[:, column]
+        del table  # it holds the pending array's buffer, which may not shrink while held
         self._flushed += len(block)
-        self._pending.clear()
+        del self._pending[:]
         if self._file is None:
             self._blocks.append(block)
             return

@@ -52,7 +52,8 @@ def plots(system: System, history, record_keys: list, folder: Path) -> list:
         return []
     from .plotting import plot_signals  # matplotlib loads only when something is drawn
     scenario = system.scenario
-    columns = {key: [row[i] for row in history.rows] for i, key in enumerate(record_keys)}
+    times, *columns = zip(*history.rows)
+    columns = dict(zip(record_keys, columns))
     units = {f"{c}.{v}": system.unit(c, v) for c, v in record_keys}
     paths = []
     for spec in scenario.plots or [None]:
@@ -62,7 +63,7 @@ def plots(system: System, history, record_keys: list, folder: Path) -> list:
             signals, title, file, x = spec.signals, spec.title, spec.file, spec.x
         path = folder / file
         same_unit = bool(x) and len(signals) == 1 and system.unit(*x) == system.unit(*signals[0])
-        plot_signals(columns[x] if x else history.times,
+        plot_signals(columns[x] if x else times,
                      {f"{c}.{v}": columns[(c, v)] for c, v in signals}, units, path, title=title,
                      x_label=f"{x[0]}.{x[1]} [{system.unit(*x)}]" if x else "time [s]",
                      equal_aspect=same_unit)

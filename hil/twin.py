@@ -95,9 +95,9 @@ class Plant:
     def value(self, component: str, variable: str):
         return self.execution.value(component, variable)
 
-    def record(self, t, row):
+    def record(self, row):
         """The execution's recorded rows (every 10 ms): the true lean."""
-        self.history.append((t, *row))
+        self.history.append(tuple(row))
 
     def start(self):
         self._thread.start()

@@ -232,13 +232,13 @@ def _export_ssp(args) -> int:
 
 
 def _sweep(args) -> int:
-    from .sweep import grid_points, parse_figure, plot_sweep, run_sweep, sample_points
+    from .sweep import grid_points, parse_figure, run_sweep, sample_points
     figure = parse_figure(args.figure)
     points = sample_points(args.samples, args.vary, args.seed) if args.samples else grid_points(args.grid)
     folder = args.output or Path("results") / f"sweep_{args.scenario.stem}"
-    rows = run_sweep(args.scenario, points, figure, folder, args.scheduler, args.serial)
+    rows = run_sweep(args.scenario, points, figure, folder, args.scheduler, args.serial, plot=folder / "sweep.png",
+                     monte_carlo=bool(args.samples))
     names = list(points[0])
-    plot_sweep(rows, names, figure, folder / "sweep.png", monte_carlo=bool(args.samples))
     failed = [r for r in rows if r["status"] != "ok"]
     for row in failed:
         print(f"failed: {', '.join(f'{n}={row[n]}' for n in names)}: {row['error']}", file=sys.stderr)

@@ -106,8 +106,11 @@ def run_point(scenario: str, point: dict, figure: tuple) -> dict:
 
 
 def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, scheduler: str | None = None,
-              serial: bool = False, progress: bool | None = None) -> list[dict]:
-    """Run every point not yet in ``out_dir/sweep.csv``; returns all rows (earlier ones too)."""
+              serial: bool = False, progress: bool | None = None, plot: Path | None = None,
+              monte_carlo: bool = False) -> list[dict]:
+    """Run every point not yet in ``out_dir/sweep.csv``; returns all rows (earlier ones too).
+    With ``plot``, :func:`plot_sweep` draws them there: in a helper process if there is one
+    (it imported matplotlib while this process ran points)."""
     from cosim import prepare
     from cosim.system import start_values_with
     scenario = Path(scenario)
@@ -133,7 +136,13 @@ def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, schedu
                     rows.append(row)
                     bar.update(index + 1, index + 1)
                 bar.close()
-            return rows
+        if plot is not None:
+            arguments = (rows, names, figure, plot, monte_carlo)
+            if pool is None:
+                plot_sweep(*arguments)
+            else:
+                pool.submit(plot_sweep, *arguments).result()
+        return rows
 
 
 @contextlib.contextmanager
@@ -151,9 +160,7 @@ def _helpers(count: int, scenario: Path):
 
 def plot_sweep(rows: list[dict], names: list, figure: tuple, path: Path, monte_carlo: bool):
     """The figure against the first swept variable (a grid) or its histogram (Monte-Carlo)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
     values = [float(r["figure"]) for r in rows if r["status"] == "ok"]
     fig, axis = plt.subplots(figsize=(7, 4))
     label = f"{figure[0]} of {figure[1]}"
@@ -207,7 +214,15 @@ def _prepare_worker(scenario):
     from cosim import prepare
     global _WORKER_SCENARIO
     _WORKER_SCENARIO = prepare(scenario)
+    _pyplot()  # ready to draw the sweep's figure at the end
     return _WORKER_SCENARIO
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
 
 
 def _run_in_worker(point, figure):

@@ -166,6 +166,42 @@ def test_a_multi_rate_controller_s_held_output_is_written_and_read_only_when_it_
     assert len(set(compiled["controller.U"])) > 5, "the controller acted"
 
 
+def test_a_callback_that_sets_variables_runs_on_to_the_stop_as_a_caller_stepping_would():
+    """execution.set() from step_finished: the run goes on to its stop, the next point reads
+    the components anew, and the rows equal those of a caller making the steps one by one."""
+    from cosim.execution import Execution
+    from cosim.recording import Recorder
+    from cosim.scenario import load_scenario
+    from cosim.system import build_system
+    scenario = {"components": {"motor": {"fmu": "DCMotor", "start": {"U": 2.0}}, "body": {"fmu": "ReactionWheelBody"}},
+                "connections": ["motor.tau -> body.tau", "body.omega_rel -> motor.omega"],
+                "experiment": {"stop": 0.1, "step": 0.001}, "algorithm": "gauss-seidel",
+                "record": {"variables": ["motor.tau", "motor.U", "body.omega_W"]}}
+
+    def push(t, execution):
+        if round(t * 1000) in (20, 21, 60):
+            execution.set("motor", {"U": -round(t * 1000) / 10})
+        return True
+
+    called = cosim.run(scenario, step_finished=push).data
+    system = build_system(load_scenario(scenario))
+    recorder = Recorder([f"{c}.{v}" for c, v in system.record], [system.components[c].variables[v].type
+                                                                   for c, v in system.record])
+    execution = Execution(system, observers=[recorder]).initialize()
+    try:
+        while execution.step(push):
+            if execution.step_index > system.scenario.steps:
+                break
+    finally:
+        execution.close()
+        recorder.close()
+    stepped = recorder.data()
+    assert len(called) == 101 and called["time"][-1] == pytest.approx(0.1)
+    for name in called.dtype.names:
+        np.testing.assert_array_equal(called[name], stepped[name], err_msg=name)
+    assert called["motor.U"][61] == -6.0 and called["motor.tau"][61] < 0 < called["motor.tau"][19]
+
+
 def test_decimation_and_default_record(tmp_path):
     results = cosim.run({"components": {"body": {"fmu": "ReactionWheelBody"}},
                          "experiment": {"stop": 1.0, "step": 0.001},
@@ -277,9 +313,9 @@ def test_set_and_stop_time_overrides():
 def test_thinned_history_stays_bounded():
     history = ThinnedHistory(limit=100)
     for k in range(100_000):
-        history.record(k * 1e-3, [k])
+        history.record([k * 1e-3, k])
     assert len(history.rows) < 100
-    assert history.times[0] == 0.0 and history.times[-1] > 99.0
+    assert history.rows[0][0] == 0.0 and history.rows[-1][0] > 99.0
 
 
 def test_progress_bar_draws_only_on_request(capsys):
@@ -355,7 +391,7 @@ def test_a_cut_off_record_keeps_its_complete_blocks(tmp_path):
     from cosim.recording import ROWS_PER_BLOCK, Recorder, main
     recorder = Recorder(["a", "flag"], ["Real", "Boolean"], tmp_path)
     for k in range(2 * ROWS_PER_BLOCK + 10):
-        recorder.record(k * 1e-3, [k / 3, k % 2])
+        recorder.record([k * 1e-3, k / 3, k % 2])
     recorder._file.close()  # killed: no last block, no end mark, no CSV
     blocks = tmp_path / "result.rows"
     blocks.write_bytes(blocks.read_bytes()[:-100])  # the second block cut off too
@@ -373,7 +409,7 @@ def test_a_record_of_many_columns_is_written_whole(tmp_path, rows):
     columns = [f"c{i}.x" for i in range(400)]
     recorder = Recorder(columns, ["Real"] * 400, tmp_path, expected_rows=rows)
     for k in range(rows):
-        recorder.record(k * 1e-3, [float(k)] * 400)
+        recorder.record([k * 1e-3] + [float(k)] * 400)
     recorder.close()
     data = read_csv(str(tmp_path / "result.csv"))
     assert len(data) == rows and data["c399.x"][-1] == rows - 1 and len(recorder.data()) == rows
@@ -389,7 +425,7 @@ def test_the_csv_writer_process_is_out_of_ctrl_c_s_reach_and_not_needed(tmp_path
     from cosim.recording import ROWS_PER_BLOCK, WRITER_FROM_ROWS, Recorder
     recorder = Recorder(["a"], ["Real"], tmp_path, expected_rows=WRITER_FROM_ROWS)
     for k in range(3 * ROWS_PER_BLOCK + 5):
-        recorder.record(k * 1e-3, [float(k)])
+        recorder.record([k * 1e-3, float(k)])
     assert os.getpgid(recorder._writer.pid) != os.getpgid(0)
     if writer == "killed":
         recorder._writer.send_signal(signal.SIGKILL)

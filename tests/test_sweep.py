@@ -19,7 +19,9 @@ MOTOR = {"components": {"motor": {"fmu": "DCMotor", "start": {"U": 1.0, "omega":
 def test_grid_sweep_on_the_cores_matches_the_closed_form(tmp_path):
     scenario = scenario_file(tmp_path, MOTOR)
     points = grid_points(["motor.U=1,2,4", "motor.R=5,10"]) + [{"motor.U": 3.0, "motor.R": -1.0}]
-    rows = run_sweep(scenario, points, parse_figure("final:motor.tau"), tmp_path / "out")
+    rows = run_sweep(scenario, points, parse_figure("final:motor.tau"), tmp_path / "out",
+                     plot=tmp_path / "out" / "sweep.png")
+    assert (tmp_path / "out" / "sweep.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", "drawn by a helper"
     ok = [r for r in rows if r["status"] == "ok"]
     assert len(ok) == 6
     for row in ok:
