@@ -5,8 +5,8 @@
 
 Prints wall time, real-time factor, microseconds per macro step, and the time inside
 FMU calls (fmpy and the FMUs) against the master's own (everything else: ordering,
-signals, recording, the CSV). Targets: master <= 25 % of the FMU time; a one-hour run
-with resident memory under 300 MB.
+signals, recording, the CSV; with every call timed, which adds to the master's share).
+Target: a one-hour run with resident memory under 300 MB.
 """
 
 import argparse
@@ -36,7 +36,7 @@ def scenario(stop: float) -> dict:
 
 
 def measure(stop: float, folder: Path) -> dict:
-    return cosim.run(scenario(stop), folder / "out", progress=False).summary
+    return cosim.run(scenario(stop), folder / "out", progress=False, timing=True).summary
 
 
 def report(summary: dict):

@@ -21,7 +21,7 @@ from fmpy import extract
 
 from . import report
 from .algorithm import AlgorithmError
-from .errors import UserError
+from .errors import ConditionFailed, UserError
 from .execution import Execution, Interrupted
 from .observers import HardwareFigures, Progress, ThinnedHistory, write_summary
 from .recording import Recorder
@@ -33,11 +33,20 @@ from .timer import DeadlineError
 
 class RunError(UserError):
     """A run stopped; what it computed up to then is kept (``results``, and the result
-    folder if it had one)."""
+    folder if it had one). ``status`` as the summary's: ``failed`` (an error),
+    ``interrupted`` (Ctrl-C, SIGTERM) or ``failed_condition`` (a fail_if condition held, or
+    too many deadlines were missed); ``exit_status`` the command's for it."""
 
-    def __init__(self, message: str, results=None, interrupted: bool = False):
+    EXIT_STATUS = {"failed": 1, "failed_condition": 3, "interrupted": 130}
+
+    def __init__(self, message: str, results=None, status: str = "failed"):
         super().__init__(message)
-        self.results, self.interrupted = results, interrupted  # interrupted: Ctrl-C or SIGTERM
+        self.results, self.status = results, status
+        self.exit_status = self.EXIT_STATUS[status]
+
+    @property
+    def interrupted(self) -> bool:
+        return self.status == "interrupted"
 
 
 @dataclass
@@ -153,10 +162,15 @@ class Prepared:
             finally:
                 loop_seconds = time.perf_counter() - loop_started
                 gc.unfreeze()
+            if execution.timer:
+                execution.timer.check(min(execution.step_index, system.scenario.steps),
+                                      system.scenario.max_missed_deadlines)
         except (FmuError, AlgorithmError, DeadlineError) as failure:
             error = failure
+        except ConditionFailed as failure:
+            error = RunError(str(failure), status="failed_condition")
         except (Interrupted, KeyboardInterrupt):
-            error = RunError(f"interrupted at t={execution.time:g} s", interrupted=True)
+            error = RunError(f"interrupted at t={execution.time:g} s", status="interrupted")
         finally:
             execution.close()  # first: hardware stops its motors here
             _restore_signals(previous)
@@ -173,8 +187,7 @@ class Prepared:
         if error is not None:
             kept = f"the {recorder.rows} rows up to t={execution.time:g} s are kept"
             where = f" in {folder}" if folder else " in the error's results"
-            raise RunError(f"{error} ({kept}{where})", results,
-                           getattr(error, "interrupted", False)) from None
+            raise RunError(f"{error} ({kept}{where})", results, summary["status"]) from None
         return results
 
 

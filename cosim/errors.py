@@ -7,6 +7,11 @@ class UserError(Exception):
     """A problem in what the user asked for; the message is one line naming the fix."""
 
 
+class ConditionFailed(UserError):
+    """The experiment failed: a ``fail_if`` condition held, or a real-time run missed more
+    deadlines than its scenario allows."""
+
+
 _PYTHON_EXCEPTION = re.compile(r"\w+(?:Error|Exception)\((['\"])(.*)\1\)", re.S)
 _NAMED = re.compile(r"^\[([^\]]+)\] (.*)$", re.S)
 

@@ -13,6 +13,7 @@ import contextlib
 import threading
 
 from .algorithm import TIME_SLOT, FixedStepAlgorithm
+from .errors import ConditionFailed
 from .manipulators import Events, Signals
 from .program import Source
 from .slave import FmuSlave
@@ -116,6 +117,12 @@ class Execution:
                 for recorder in self.recording_observers:
                     source.add(f"{bind(recorder, 'record')}(row)")
 
+        def check():  # the fail_if conditions, at every point
+            values = bind(algorithm.values, "values")
+            for condition in self.system.fail_if:
+                holds = condition.expression(f"{values}[{algorithm.slot(condition.target)}]")
+                source.add(f"if {holds}: {bind(self._fail, 'fail')}(t, {bind(condition, 'condition')})")
+
         def step_and_observe(step_lines, active):
             source.add("if step_finished is not None and not step_finished(t, execution): return False")
             step_lines()
@@ -138,6 +145,7 @@ class Execution:
                     source.add(f"point, step, active = {bind(algorithm.program, 'program')}(k, touched)")
                     source.add("point(t)")
                     record()
+                    check()
                     source.add(f"if k == {scenario.steps}: k += 1; break")
                     step_and_observe(lambda: source.add("step(k, t)"), "active")
                     source.add("continue")
@@ -145,6 +153,7 @@ class Execution:
                 if programs is not None and len(programs) == 1:
                     algorithm.write_point(source, 0)
                     record()
+                    check()
                     step_and_observe(lambda: algorithm.write_step(source, 0), bind(programs[0][2], "active"))
                 else:
                     source.add(f"point, step, active = {bind(algorithm.program, 'program')}(k, touched)"
@@ -152,12 +161,17 @@ class Execution:
                                f"[k % {len(programs)}]")
                     source.add("point(t)")
                     record()
+                    check()
                     step_and_observe(lambda: source.add("step(k, t)"), "active")
             source.add("else: k = end")
         with source.block("finally:"):
             source.add("execution.step_index = k  # the next macro step (this one, if it failed)")
         source.add("return True")
         return source.compile()
+
+    @staticmethod
+    def _fail(t, condition):
+        raise ConditionFailed(f"t={t:g} s: {condition.reason} (fail_if {condition.text})")
 
     def _manipulated(self, k, t) -> set:
         """Apply the manipulators at ``t``; the components touched since the last step."""

@@ -8,8 +8,9 @@ from .system import System
 
 def summary(system: System, execution, *, wall: float, loop_seconds: float, rows: int, rows_written: bool,
             error, completed: bool, plots: list, hardware, set_values: dict) -> dict:
-    """The run's summary: status (completed, stopped by its step_finished, or failed), timing,
-    versions, and the scenario as it was run."""
+    """The run's summary: status (completed, stopped by its step_finished, failed, interrupted,
+    failed_condition: see :class:`cosim.api.RunError`), timing, versions, and the scenario as
+    it was run."""
     import fmpy
     import numpy as np
     import pythonfmu
@@ -23,7 +24,7 @@ def summary(system: System, execution, *, wall: float, loop_seconds: float, rows
     return {
         "scenario": str(scenario.path) if scenario.path else scenario.name,
         "description": scenario.description,
-        "status": "failed" if error else "completed" if completed else "stopped",
+        "status": getattr(error, "status", "failed") if error else "completed" if completed else "stopped",
         "error": str(error) if error else None,
         "algorithm": scenario.algorithm,
         "start": scenario.start, "stop": scenario.stop, "step": scenario.step,

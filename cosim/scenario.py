@@ -9,6 +9,8 @@ What needs the FMUs themselves (variables, causality, types, units) is checked i
 
 import copy
 import json
+import math
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -296,6 +298,24 @@ class EventSpec:
 
 
 @dataclass
+class FailCondition:
+    """``fail_if``'s condition on an output, which fails the run for ``reason`` when it holds."""
+    target: tuple
+    text: str  # as written
+    reason: str
+    where: Where
+    compare: str | None = None  # < <= > >=; None: the value itself (true, non-zero)
+    threshold: float = 0.0
+    absolute: bool = False
+
+    def expression(self, value: str) -> str:
+        """The condition as Python source, ``value`` naming the output's value."""
+        if self.compare is None:
+            return value
+        return f"{f'abs({value})' if self.absolute else value} {self.compare} {self.threshold!r}"
+
+
+@dataclass
 class PlotSpec:
     title: str
     file: str
@@ -320,12 +340,14 @@ class Scenario:
     max_iterations: int
     inputs: list
     events: list
+    fail_if: list  # FailCondition
     record: list | None  # None: every output
     decimation: int
     mat: bool  # also write result.mat
     plots: list
     document: dict  # the merged document, for the run summary
     overrun: str  # real-time runs: what a missed deadline does
+    max_missed_deadlines: float  # real-time runs: the share of steps that may miss theirs
 
     @property
     def steps(self) -> int:
@@ -382,12 +404,15 @@ def load_scenario(source, overrides: dict | None = None, folder: Path | None = N
         inputs=[SignalSpec(split_path(key), dict(value), where(document["inputs"], key, f"inputs.{key}"))
                 for key, value in document["inputs"].items()],
         events=_events(document["events"]),
+        fail_if=[_fail_condition(text, reason, where(document["fail_if"], text, f"fail_if.{text}"))
+                 for text, reason in document["fail_if"].items()],
         record=[split_path(v) for v in record["variables"]] if "variables" in record else None,
         decimation=int(record["decimation"]),
         mat=bool(record["mat"]),
         plots=_plots(document["plots"]),
         document=json.loads(json.dumps(document)),
         overrun=experiment["overrun"],
+        max_missed_deadlines=float(experiment["max_missed_deadlines"]),
     )
 
 
@@ -425,6 +450,28 @@ def _events(node):
         events.append(EventSpec(float(item["time"]), {split_path(k): v for k, v in item["set"].items()},
                                 place))
     return sorted(events, key=lambda event: event.time)
+
+
+_CONDITION = re.compile(r"^\s*(abs\(\s*)?([A-Za-z_][A-Za-z0-9_]*\.[A-Za-z_][A-Za-z0-9_.\[\]]*)\s*(\))?\s*"
+                        r"(?:(<=|>=|<|>)\s*(\S+))?\s*$")
+
+
+def _fail_condition(text: str, reason: str, place) -> FailCondition:
+    """``component.output``, or ``[abs(]component.output[)] OP number``."""
+    match = _CONDITION.match(text)
+    threshold = None
+    if match and match[4]:
+        try:
+            threshold = float(match[5])
+        except ValueError:
+            match = None
+    if not match or bool(match[1]) != bool(match[3]) or (match[1] and threshold is None) \
+            or (threshold is not None and not math.isfinite(threshold)):
+        raise ScenarioError(f"{place}: fail_if condition {text!r} is not 'component.output' or "
+                            f"'component.output > number' (< <= > >=, abs(component.output) too)")
+    if threshold is None:
+        return FailCondition(split_path(match[2]), text, reason, place)
+    return FailCondition(split_path(match[2]), text, reason, place, match[4], threshold, bool(match[1]))
 
 
 def _plots(node):

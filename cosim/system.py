@@ -45,14 +45,15 @@ class System:
     events: list  # (time, {(component, variable): value})
     record: list  # (component, variable)
     plan: list
+    fail_if: list = field(default_factory=list)  # the scenario's FailConditions, checked against the FMUs
     warnings: list = field(default_factory=list)
     state_outputs: set = field(default_factory=set)  # outputs with no direct feedthrough
     inputs_of: dict = field(default_factory=dict)  # output -> the inputs of its component it depends on directly
 
     def needed_outputs(self):
-        """Outputs the run reads: connected ones and recorded ones."""
+        """Outputs the run reads: connected ones, recorded ones and those of fail_if."""
         needed = {(c, v) for c, v in self.record if self.components[c].variables[v].causality == "output"}
-        return needed | {connection.source for connection in self.connections}
+        return needed | {connection.source for connection in self.connections} | {c.target for c in self.fail_if}
 
     def unit(self, component, variable):
         return unit_of(self.components[component].variables[variable])
@@ -95,7 +96,7 @@ def build_system(scenario: Scenario) -> System:
     record = _record(scenario, components)
     warnings = _unconnected_inputs(components, driven)
     system = System(scenario, components, connections, signals, events, record, plan=[],
-                    warnings=warnings)
+                    fail_if=_fail_conditions(scenario, components), warnings=warnings)
     system.plan = _plan(system)
     return system
 
@@ -234,6 +235,16 @@ def _event_values(event, components, driven):
                                 f"unconnected inputs and tunable parameters")
         values[(name, variable_name)] = _typed(variable, value, event.where)
     return values
+
+
+def _fail_conditions(scenario, components):
+    for condition in scenario.fail_if:
+        component = _known_component(components, condition.target[0], condition.where)
+        variable = _variable(component, condition.target[1], condition.where)
+        if variable.causality != "output" or variable.type not in NUMERIC:
+            raise ScenarioError(f"{condition.where}: {condition.text}: {'.'.join(condition.target)} is "
+                                f"{_a(variable.type)} {variable.causality}; fail_if tests numeric outputs")
+    return scenario.fail_if
 
 
 def _record(scenario, components):

@@ -3,7 +3,7 @@
 import math
 import time
 
-from .errors import UserError
+from .errors import ConditionFailed, UserError
 
 
 class DeadlineError(UserError):
@@ -44,6 +44,12 @@ class RealTimeTimer:
         if lateness < 0:
             self.waited -= lateness
             time.sleep(-lateness)
+
+    def check(self, steps: int, limit: float):
+        """Fail the run if more than ``limit`` (a share) of its ``steps`` missed their deadline."""
+        if self.missed_deadlines > limit * steps:
+            raise ConditionFailed(f"{self.missed_deadlines} of {steps} macro steps missed their deadline, more "
+                                  f"than the {100 * limit:g} % experiment.max_missed_deadlines allows")
 
     def figures(self) -> dict:
         return {"missed_deadlines": self.missed_deadlines, "skipped_slots": self.skipped_slots,

@@ -24,6 +24,8 @@ connections:
   - controller.U -> motor.U
 events:
   - {time: 5.0, set: {body.held: false}}
+fail_if:
+  controller.fallen: the robot fell
 experiment: {stop: 10.0, step: 0.001}
 record:
   variables: [body.phi_B, body.omega_B, body.omega_W, motor.tau, controller.U, controller.phi_B_hat,

@@ -25,6 +25,8 @@ events:
   - {time: 5.0, set: {body.held: false}}
   - {time: 8.0, set: {body.tau_ext: 0.3}}
   - {time: 8.2, set: {body.tau_ext: 0.0}}
+fail_if:
+  controller.fallen: the robot fell
 experiment: {stop: 14.0, step: 0.001}
 record:
   variables: [body.phi_B, body.omega_W, body.tau_ext, motor.tau, controller.phi_B_hat, controller.U]

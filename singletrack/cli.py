@@ -31,7 +31,7 @@ def main(argv=None) -> int:
         if args.debug:
             raise
         print(f"singletrack: {error}", file=sys.stderr)
-        return 1
+        return getattr(error, "exit_status", 1)  # a run's: 3 a fail_if condition held, 130 interrupted
     except KeyboardInterrupt:
         print("singletrack: interrupted", file=sys.stderr)
         return 130
@@ -270,7 +270,7 @@ def _twin(args) -> int:
 
 
 def _run(args) -> int:
-    from cosim import run
+    from cosim import prepare
     from cosim.scenario import load_scenario
     if args.scenario is None:
         print(f"Shipped scenarios ({shipped_folder()}):")
@@ -279,14 +279,17 @@ def _run(args) -> int:
         return 0
     values = dict(_assignment(text) for text in args.set)
     out_dir = args.output or Path("results") / args.scenario.stem
-    results = run(args.scenario, out_dir, set_values=values, stop_time=args.stop_time, algorithm=args.algorithm,
-                  plots=args.plots, timing=args.timing)
-    for warning in results.summary["warnings"]:
-        print(f"warning: {warning}", file=sys.stderr)
+    with prepare(args.scenario, stop_time=args.stop_time, algorithm=args.algorithm) as prepared:
+        for warning in prepared.system.warnings:  # before anything moves
+            print(f"warning: {warning}", file=sys.stderr)
+        results = prepared.run(out_dir, set_values=values, plots=args.plots, timing=args.timing)
     summary = results.summary
     print(f"{summary['rows']} rows in {results.csv}; {len(results.plots)} plots; "
           f"{summary['simulated_time_s']:g} s simulated in {summary['wall_time_s']:.2f} s "
           f"(real-time factor {summary['real_time_factor']:.1f})")
+    if summary["real_time"]:
+        print(f"{summary['real_time']['missed_deadlines']} of {summary['macro_steps']} macro steps missed their "
+              f"deadline (experiment.max_missed_deadlines: {prepared.system.scenario.max_missed_deadlines:g})")
     return 0
 
 

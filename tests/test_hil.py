@@ -1,6 +1,7 @@
 """Hardware in the loop end to end: the master, the BalanceController FMU, the NXTRobot FMU,
 nxt-python's socket backend and the simulated brick, in real time at USB and Bluetooth latency."""
 
+import json
 import os
 import re
 import signal
@@ -169,11 +170,13 @@ def test_a_signal_stops_the_motors_and_keeps_the_log(watched, tmp_path, stop_sig
     process.send_signal(stop_signal)
     _, stderr = process.communicate(timeout=30)
     stopped_at = time.time()
-    assert process.returncode == 1 and "interrupted" in stderr and len(stderr.strip().splitlines()) == 1
+    assert process.returncode == 130 and "interrupted" in stderr and len(stderr.strip().splitlines()) == 1
     while time.time() - stopped_at < 0.1:
         time.sleep(0.02)
     assert robot.power == {0: 0, 1: 0, 2: 0}, "the motors were stopped by the adapter, not the watchdog"
-    assert len(read_csv(str(tmp_path / "result.csv"))) > 10
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    assert len(read_csv(str(tmp_path / "result.csv"))) == summary["rows"] > 10
 
 
 def test_a_fall_stops_the_motors(watched, tmp_path):
@@ -208,10 +211,18 @@ def test_a_gyro_missing_from_its_port_is_one_clear_line_and_no_motor_runs(watche
 def test_the_overrun_policy_when_the_link_is_slower_than_the_step(watched, tmp_path, policy):
     # 40 ms per reply and two replies per cycle: every 50 ms step takes about 80 ms
     robot = watched(phi0=0.0, latency=0.04, jitter=0.0)
-    scenario = {"include": SCENARIO, "experiment": {"stop": 2.0, "step": 0.05, "overrun": policy}}
+    scenario = {"include": SCENARIO, "experiment": {"stop": 2.0, "step": 0.05, "overrun": policy,
+                                                    "max_missed_deadlines": 1.0}}
 
     def run():
         return cosim.run(scenario, tmp_path / "out", progress=False, set_values=values(robot.twin))
+    if policy == "warn":  # by default, a run that misses more than 5 % of its deadlines fails
+        scenario["experiment"].pop("max_missed_deadlines")
+        with pytest.raises(cosim.RunError, match=r"\d+ of 40 macro steps missed their deadline, more than the 5 %") \
+                as raised:
+            run()
+        assert raised.value.exit_status == 3 and robot.power == {0: 0, 1: 0, 2: 0}
+        scenario["experiment"]["max_missed_deadlines"] = 1.0
     if policy == "abort":
         with pytest.raises(cosim.RunError, match=r"macro step 1 \(t=0.05 s\) started \S+ ms late.*use a longer step"):
             run()

@@ -81,7 +81,7 @@ def test_an_interrupted_point_stops_the_sweep_and_a_failed_one_does_not():
 
         def run(self, **options):
             raise RunError("interrupted at t=1 s" if self.interrupted else "body: doStep failed", None,
-                           self.interrupted)
+                           "interrupted" if self.interrupted else "failed")
 
     with pytest.raises(RunError, match="interrupted"):
         figure_of(Stopping(True), {"motor.U": 1.0}, parse_figure("final:motor.tau"))

@@ -1,0 +1,83 @@
+"""How a run ends, as a person at the terminal sees it: the exit status, the summary's
+status, the rows kept when the process group gets a signal, fail_if conditions."""
+
+import json
+import os
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from fmpy.util import read_csv
+
+import cosim
+from helpers import console_script, scenario_file
+from cosim.scenario import ScenarioError
+
+LONG = {"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 3.0},
+                                "parameters": {"ground_contact": False}}},
+        "experiment": {"stop": 200.0, "step": 0.001}}  # 200 001 rows, every output
+
+
+@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_to_the_process_group_keeps_every_row_and_says_interrupted(tmp_path, stop_signal):
+    """Ctrl-C at a terminal and SIGTERM from a supervisor reach the whole process group."""
+    out = tmp_path / "out"
+    process = subprocess.Popen([console_script("singletrack"), "run", str(scenario_file(tmp_path, LONG)),
+                                "-o", str(out), "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (out / "result.rows").is_file() or \
+                (out / "result.rows").stat().st_size == 0:  # a block written: the run is under way
+            time.sleep(0.05)
+        os.killpg(process.pid, stop_signal)
+        _, stderr = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    lines = [line for line in stderr.splitlines() if not line.startswith("warning:")]
+    assert process.returncode == 130 and len(lines) == 1 and "interrupted at t=" in lines[0], stderr
+    summary = json.loads((out / "summary.json").read_text())
+    data = read_csv(str(out / "result.csv"))
+    assert summary["status"] == "interrupted" and 4096 <= len(data) == summary["rows"] < 200_001
+    # the last row is the point the last step started from
+    assert np.all(np.diff(data["time"]) > 0) and data["time"][-1] == pytest.approx(summary["simulated_time_s"] - 0.001)
+
+
+def test_a_fall_fails_the_run_in_one_line(tmp_path):
+    """The shipped balance scenario fails when its controller reports a fall (fail_if)."""
+    result = subprocess.run([console_script("singletrack"), "run", "balance_from_5deg", "--set", "body.phi_B=0.6",
+                             "--no-plots", "-o", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    lines = [line for line in result.stderr.splitlines() if not line.startswith("warning:")]
+    assert result.returncode == 3 and len(lines) == 1, result.stderr
+    assert "the robot fell" in lines[0] and "fail_if controller.fallen" in lines[0] and "t=5." in lines[0]
+
+
+def test_a_condition_on_an_output_ends_the_run_at_the_first_point_where_it_holds(tmp_path):
+    scenario = {"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 0.2}}},
+                "experiment": {"stop": 3.0, "step": 0.001}, "record": {"variables": ["body.phi_B"]},
+                "fail_if": {"abs(body.phi_B) >= 0.5": "leaned past 0.5 rad"}}
+    with pytest.raises(cosim.RunError, match=r"t=0\.\d+ s: leaned past 0.5 rad \(fail_if abs\(body.phi_B\) >= 0.5\)") \
+            as raised:
+        cosim.run(scenario, tmp_path)
+    error = raised.value
+    assert error.status == "failed_condition" and error.exit_status == 3
+    lean = error.results.data["body.phi_B"]
+    assert abs(lean[-1]) >= 0.5 > np.abs(lean[:-1]).max(), "the last row is the first past the limit"
+    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "failed_condition"
+
+
+@pytest.mark.parametrize("condition, fragment", [
+    ("body.phi_B >> 2", "is not 'component.output'"),
+    ("abs(body.phi_B > 2", "is not 'component.output'"),
+    ("body.phi_B > nan", "is not 'component.output'"),
+    ("body.J_B", "fail_if tests numeric outputs"),
+    ("body.nothing", "nothing"),
+])
+def test_a_bad_condition_is_one_line(tmp_path, condition, fragment):
+    scenario = {"components": {"body": {"fmu": "ReactionWheelBody"}}, "experiment": {"stop": 0.01, "step": 0.001},
+                "fail_if": {condition: "why"}}
+    with pytest.raises(ScenarioError, match="fail_if") as raised:
+        cosim.prepare(scenario).close()
+    assert fragment in str(raised.value) and "\n" not in str(raised.value)
