@@ -24,7 +24,7 @@ from .algorithm import AlgorithmError
 from .errors import ConditionFailed, UserError
 from .execution import Execution, Interrupted
 from .observers import HardwareFigures, Progress, ThinnedHistory, write_summary
-from .recording import Recorder
+from .recording import Recorder, RecordingError
 from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario  # noqa: F401 (ScenarioError: cosim.ScenarioError)
 from .slave import FmuError
 from .system import System, build_system, start_values_with
@@ -165,7 +165,7 @@ class Prepared:
             if execution.timer:
                 execution.timer.check(min(execution.step_index, system.scenario.steps),
                                       system.scenario.max_missed_deadlines)
-        except (FmuError, AlgorithmError, DeadlineError) as failure:
+        except (FmuError, AlgorithmError, DeadlineError, RecordingError) as failure:
             error = failure
         except ConditionFailed as failure:
             error = RunError(str(failure), status="failed_condition")
@@ -177,12 +177,21 @@ class Prepared:
             bar.close()
             recorder.close()
             wall = time.perf_counter() - started
-        drawn = report.plots(system, history, execution.record_keys, folder) if history else []
+        try:
+            drawn = report.plots(system, history, execution.record_keys, folder) if history else []
+        except OSError as failure:  # a full disk
+            drawn, error = [], error or RecordingError(f"cannot write the plots in {folder}: {failure.strerror}; "
+                                                       f"free some space or give another folder")
         summary = report.summary(system, execution, wall=wall, loop_seconds=loop_seconds, rows=recorder.rows,
                                  rows_written=folder is not None, error=error, completed=completed, plots=drawn, hardware=hardware,
                                  set_values=values)
         if folder:
-            write_summary(folder / "summary.json", summary)
+            try:
+                write_summary(folder / "summary.json", summary)
+            except OSError as failure:
+                if error is None:
+                    raise RunError(f"cannot write {folder / 'summary.json'}: {failure.strerror}; free some space "
+                                   f"or give another folder (the rows are in {folder})") from None
         results = Results(summary, folder, drawn, recorder)
         if error is not None:
             kept = f"the {recorder.rows} rows up to t={execution.time:g} s are kept"

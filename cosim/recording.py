@@ -28,12 +28,17 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import UserError
 from .fmi_types import TYPES
 
 ROWS_PER_BLOCK = 4096
 MAX_HEADER = 1 << 24  # bytes of a block's header: numpy's 10 000 hold only about 250 columns
 WRITER_FROM_ROWS = 10_000  # from this many rows on, a second process writes the CSV as the run goes
 BLOCKS, CSV, MAT = "result.rows", "result.csv", "result.mat"
+
+
+class RecordingError(UserError):
+    """The rows could not be written (a full disk, a file system gone read-only)."""
 
 
 def row_type(columns: list, types: list) -> np.dtype:
@@ -55,6 +60,7 @@ class Recorder:
         self._full = ROWS_PER_BLOCK * self._width
         self._blocks: list = []  # the full blocks, without a folder
         self._file = self._writer = None
+        self._failed = False  # writing the blocks failed: what is on disk is all there is
         self._wants_writer = folder is not None and expected_rows >= WRITER_FROM_ROWS
         if folder is not None:
             self._file = (folder / BLOCKS).open("wb")
@@ -78,19 +84,29 @@ class Recorder:
         for column, name in enumerate(self.dtype.names):
             block[name] = table[:, column]
         del table  # it holds the pending array's buffer, which may not shrink while held
-        self._flushed += len(block)
         del self._pending[:]
         if self._file is None:
             self._blocks.append(block)
+            self._flushed += len(block)
             return
-        np.save(self._file, block)
-        self._file.flush()
+        try:
+            np.save(self._file, block)
+            self._file.flush()
+        except OSError as error:
+            self._failed = True
+            raise RecordingError(f"cannot write {self.folder / BLOCKS}: {error.strerror or error}; free some "
+                                 f"space or give another folder (the {self._flushed} rows before are kept)") from None
+        self._flushed += len(block)
         if self._wants_writer and self._writer is None:  # started with the first block: a run that
             self._writer = subprocess.Popen(  # fails before it records leaves no process behind
                 [sys.executable, "-m", "cosim.recording", "--follow", str(self.folder)], start_new_session=True)
 
     def close(self):
-        """Keep the rows of the last block; with a folder, end the file and finish the CSV."""
+        """Keep the rows of the last block; with a folder, end the file and finish the CSV
+        (after a failed write: the CSV of the complete blocks, as far as it can be written)."""
+        if self._failed:
+            self._close_failed()
+            return
         try:
             if self._pending:
                 self._flush()
@@ -106,6 +122,19 @@ class Recorder:
             write_csv(self.folder)
         if self.mat:
             write_mat(self.folder / MAT, self.data())
+
+    def _close_failed(self):
+        if self._writer is not None:
+            self._writer.kill()
+            self._writer.wait()
+        try:
+            self._file.close()
+        except OSError:
+            pass  # the buffer's rest cannot be written either
+        try:
+            write_csv(self.folder)
+        except OSError:
+            pass  # the CSV ends at its last whole block
 
     def data(self) -> np.ndarray:
         """Every row, as one structured array."""
@@ -139,11 +168,18 @@ def write_header(path: Path, dtype: np.dtype):
 
 def append_csv(file, block: np.ndarray):
     """The block's rows as CSV lines: floats at full precision (``repr``), Integers and
-    Booleans as integers."""
+    Booleans as integers. If they cannot all be written, the file is cut back to where the
+    block began (it ends with a whole row)."""
     columns = [block[name].tolist() if block.dtype[name].kind == "f" else block[name].astype(np.int64).tolist()
                for name in block.dtype.names]
-    file.write("".join(",".join(map(repr, row)) + "\n" for row in zip(*columns)))
     file.flush()
+    start = file.tell()
+    try:
+        file.write("".join(",".join(map(repr, row)) + "\n" for row in zip(*columns)))
+        file.flush()
+    except OSError:
+        file.truncate(start)
+        raise
 
 
 def write_csv(folder: Path):
@@ -194,7 +230,10 @@ def follow(folder: Path, parent: int, poll: float = 0.02):
 def main(arguments=None):
     arguments = sys.argv[1:] if arguments is None else arguments
     if arguments[:1] == ["--follow"]:
-        follow(Path(arguments[1]), os.getppid())
+        try:
+            follow(Path(arguments[1]), os.getppid())
+        except OSError:  # the CSV cannot be written (a full disk): the run finds out and says so
+            return 1
         return 0
     if len(arguments) != 1 or not (Path(arguments[0]) / BLOCKS).is_file():
         print(f"usage: python -m cosim.recording FOLDER (a result folder with {BLOCKS})", file=sys.stderr)

@@ -81,3 +81,59 @@ def test_a_bad_condition_is_one_line(tmp_path, condition, fragment):
     with pytest.raises(ScenarioError, match="fail_if") as raised:
         cosim.prepare(scenario).close()
     assert fragment in str(raised.value) and "\n" not in str(raised.value)
+
+
+def test_a_full_disk_is_one_line_and_leaves_a_readable_csv(tmp_path, monkeypatch):
+    """The second block cannot be written: the run stops there, the CSV holds the first."""
+    import errno
+    from cosim import recording
+    from cosim.recording import ROWS_PER_BLOCK
+    save, blocks = recording.np.save, []
+
+    def filling_up(file, block, **options):
+        if len(block) and blocks:
+            file.write(b"\x93NUMPY")  # a block cut off where the disk filled
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        blocks.append(len(block))
+        save(file, block, **options)
+    monkeypatch.setattr(recording.np, "save", filling_up)
+    scenario = {"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 0.2}}},
+                "experiment": {"stop": 9.0, "step": 0.001}}  # 9001 rows: three blocks, written by the run itself
+    with pytest.raises(cosim.RunError, match=r"cannot write .*result.rows: No space left on device; free some space") \
+            as raised:
+        cosim.run(scenario, tmp_path, plots=False)
+    assert "\n" not in str(raised.value) and raised.value.exit_status == 1
+    data = read_csv(str(tmp_path / "result.csv"))
+    assert len(data) == ROWS_PER_BLOCK and data["time"][-1] == pytest.approx((ROWS_PER_BLOCK - 1) * 0.001)
+    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "failed"
+
+
+def test_a_csv_that_cannot_take_a_block_ends_with_the_whole_rows_before_it(tmp_path):
+    import errno
+    from cosim.recording import append_csv, row_type
+    block = np.zeros(100, row_type(["a.x"], ["Real"]))
+    block["time"] = np.arange(100) * 1e-3
+
+    class Filling:  # the disk fills in the middle of the second block
+        def __init__(self, file):
+            self.file, self.calls = file, 0
+
+        def write(self, text):
+            self.calls += 1
+            if self.calls > 1:
+                self.file.write(text[:len(text) // 2])
+                self.file.flush()
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            return self.file.write(text)
+
+        def __getattr__(self, name):
+            return getattr(self.file, name)
+
+    path = tmp_path / "result.csv"
+    with path.open("w") as file:
+        file.write("time,a.x\n")
+        filling = Filling(file)
+        append_csv(filling, block)
+        with pytest.raises(OSError):
+            append_csv(filling, block)
+    assert len(read_csv(str(path))) == 100 and path.read_text().endswith("\n")
