@@ -6,7 +6,10 @@ file's schema. Without ``out_dir`` nothing is written and the results stay in me
 with it, ``result.csv``, ``summary.json`` and the plots go there as the run goes.
 """
 
+import contextlib
+import fcntl
 import gc
+import os
 import shutil
 import signal
 import tempfile
@@ -29,6 +32,9 @@ from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario  # noqa
 from .slave import FmuError
 from .system import System, build_system, start_values_with
 from .timer import DeadlineError
+
+
+LOCK = ".running"  # in a result folder while a run writes into it: the run's process id
 
 
 class RunError(UserError):
@@ -137,10 +143,14 @@ class Prepared:
             plots: bool = True, step_finished=None, timing: bool = False) -> Results:
         """One run, with ``set_values`` (``"component.variable"`` or (component, variable) to
         value) over the scenario's start values; the rest as :func:`run`."""
-        system = self.system
         values = {_variable_key(key): value for key, value in (set_values or {}).items()}
-        start_values = start_values_with(system, values)
+        start_values = start_values_with(self.system, values)
         folder = _result_folder(out_dir)
+        with _claimed(folder):
+            return self._run(folder, values, start_values, progress, plots, step_finished, timing)
+
+    def _run(self, folder, values, start_values, progress, plots, step_finished, timing) -> Results:
+        system = self.system
         recorder = _recorder(system, folder)
         history = ThinnedHistory() if folder and plots else None
         bar = Progress(system.scenario.steps, progress)
@@ -194,10 +204,24 @@ class Prepared:
                                    f"or give another folder (the rows are in {folder})") from None
         results = Results(summary, folder, drawn, recorder)
         if error is not None:
-            kept = f"the {recorder.rows} rows up to t={execution.time:g} s are kept"
             where = f" in {folder}" if folder else " in the error's results"
-            raise RunError(f"{error} ({kept}{where})", results, summary["status"]) from None
+            kept = f" (the {recorder.rows} rows up to t={execution.time:g} s are kept{where})" if recorder.rows else ""
+            raise RunError(f"{error}{kept}", results, summary["status"]) from None
         return results
+
+    def check(self):
+        """What a run does before its first step, without the step: each FMU instantiated and
+        initialised with the scenario's start values, then freed (the FMUs' own checks of
+        their parameters). Not for a system with hardware, which would move."""
+        if self.system.real_time:
+            raise UserError("a system with hardware is not initialised to check it")
+        execution = Execution(self.system, unzip_dirs=self.unzip_dirs)
+        try:
+            execution.initialize()
+        except FmuError as error:
+            raise UserError(str(error)) from None
+        finally:
+            execution.close()
 
 
 def _variable_key(key) -> tuple:
@@ -214,6 +238,29 @@ def _recorder(system: System, folder: Path | None) -> Recorder:
     return Recorder([f"{c}.{v}" for c, v in system.record],
                     [system.components[c].variables[v].type for c, v in system.record],
                     folder, scenario.steps // scenario.decimation + 2, mat=scenario.mat)
+
+
+@contextlib.contextmanager
+def _claimed(folder: Path | None):
+    """``folder`` for this run alone (a lock file in it while the run lasts): a second run
+    into it is refused, rather than both writing one result.csv."""
+    if folder is None:
+        yield
+        return
+    path = folder / LOCK
+    with path.open("a+") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise UserError(f"{folder} is in use by another run (process {path.read_text().strip() or '?'}); "
+                            f"wait for it to end or give another folder") from None
+        lock.truncate(0)
+        lock.write(f"{os.getpid()}\n")
+        lock.flush()
+        try:
+            yield
+        finally:
+            path.unlink(missing_ok=True)  # still held: a run starting now makes a new one
 
 
 def _result_folder(out_dir) -> Path | None:

@@ -16,7 +16,7 @@ from .algorithm import TIME_SLOT, FixedStepAlgorithm
 from .errors import ConditionFailed
 from .manipulators import Events, Signals
 from .program import Source
-from .slave import FmuSlave
+from .slave import FmuError, FmuSlave
 from .system import System
 from .timer import RealTimeTimer
 
@@ -60,7 +60,12 @@ class Execution:
             slave = FmuSlave(component.path, instance_name=name, model=component.model,
                              unzip_dir=self.unzip_dirs.get(name))
             self.slaves[name] = slave
-            slave.initialize(self.scenario.start, self.start_values[name])
+            try:
+                slave.initialize(self.scenario.start, self.start_values[name])
+            except FmuError as error:  # the FMU refused the scenario's values: say where they are
+                spec = self.scenario.components.get(name)
+                error.text = f"{spec.where if spec else self.scenario.origin}: {error.text}"
+                raise
         self.algorithm = FixedStepAlgorithm(self.system, self.slaves, self.scenario.steps, self.timing)
         self.manipulators = [m for m in (Events(self.system.events, self.slaves, self.scenario.step),
                                          Signals(self.system.signals, self.slaves)) if m]

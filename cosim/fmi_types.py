@@ -43,6 +43,9 @@ def typed(variable, value, text: bool = False):
     if kind == "Integer" and isinstance(value, float) and value.is_integer():
         return int(value)
     if kind in ("Integer", "Enumeration") and isinstance(value, int) and not isinstance(value, bool):
+        if not -2 ** 31 <= value < 2 ** 31:
+            raise ValueError(f"{value} is out of an FMI Integer's range for {variable.name} "
+                             f"(-2147483648 to 2147483647)")
         return _checked_item(variable, value) if kind == "Enumeration" else value
     if kind == "Boolean" and isinstance(value, bool):
         return value

@@ -68,7 +68,10 @@ def _loader_for(path: Path):
     def mapping(loader, node):
         result = Mapping(file=path, line=node.start_mark.line + 1)
         for key_node, value_node in node.value:
-            key = loader.construct_object(key_node, deep=True)
+            key = loader.construct_object(key_node, deep=True) if isinstance(key_node, yaml.ScalarNode) else None
+            if not isinstance(key, str):
+                raise ScenarioError(f"{path}:{key_node.start_mark.line + 1}: a key must be text, not "
+                                    f"{'a list or mapping' if key is None else repr(key)}; write it in quotes")
             if key in result:
                 raise ScenarioError(f"{path}:{key_node.start_mark.line + 1}: {key}: the key is given "
                                     f"twice; keep one")
@@ -88,24 +91,70 @@ def _loader_for(path: Path):
     return Loader
 
 
+MAX_STEPS = 10 ** 9  # macro steps of a run (about nine hours at 30 us a step)
+MAX_BYTES = 10 * 2 ** 20  # a scenario file's size (tables belong in CSV files)
+MAX_DEPTH = 64  # nesting of mappings and lists
+MAX_VALUES = 100_000  # values with aliases expanded (a YAML alias bomb expands to billions)
+
+
 def read_yaml(path: Path):
-    """One YAML file as Mapping/Sequence trees; a clear error if it is missing or not YAML."""
+    """One YAML file as Mapping/Sequence trees; a clear error if it is missing, too large,
+    not UTF-8, not YAML, nested too deeply or expanding to too many values."""
     try:
-        text = path.read_text()
+        with path.open("rb") as file:
+            data = file.read(MAX_BYTES + 1)
     except OSError as error:
         raise ScenarioError(f"{path}: cannot read the scenario: {error.strerror}") from None
+    if len(data) > MAX_BYTES:
+        raise ScenarioError(f"{path}: larger than {MAX_BYTES // 2 ** 20} MB; a scenario is at most that "
+                            f"(put long tables in CSV files)")
     try:
-        document = yaml.load(text, Loader=_loader_for(path))  # noqa: S506 (a SafeLoader subclass)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte 0x{data[error.start]:02x} at offset {error.start}); "
+                            f"save the file as UTF-8") from None
+    loader = _loader_for(path)(text)
+    try:
+        node = loader.get_single_node()
+        _check_size(path, node)
+        document = loader.construct_document(node) if node is not None else None
+    except RecursionError:
+        raise ScenarioError(f"{path}: nested deeper than {MAX_DEPTH} levels; flatten it") from None
     except yaml.MarkedYAMLError as error:
         mark = error.problem_mark
         line = f":{mark.line + 1}" if mark else ""
         raise ScenarioError(f"{path}{line}: not valid YAML: {error.problem}; fix the syntax") from None
     except yaml.YAMLError as error:
         raise ScenarioError(f"{path}: not valid YAML: {error}") from None
+    finally:
+        loader.dispose()
     if not isinstance(document, Mapping):
         raise ScenarioError(f"{path}: a scenario is a YAML mapping with components and experiment; "
                             f"this file holds a {type(document).__name__}")
     return document
+
+
+def _check_size(path: Path, root):
+    """Refuse nesting beyond MAX_DEPTH and more than MAX_VALUES values with aliases expanded
+    (each node's expanded size counted once)."""
+    sizes: dict = {}
+
+    def size(node, depth):
+        if id(node) in sizes:
+            return sizes[id(node)]
+        if depth > MAX_DEPTH:
+            raise ScenarioError(f"{path}:{node.start_mark.line + 1}: nested deeper than {MAX_DEPTH} levels; "
+                                f"flatten it")
+        children = [v for pair in node.value for v in pair] if isinstance(node, yaml.MappingNode) else \
+            node.value if isinstance(node, yaml.SequenceNode) else []
+        total = 1 + sum(size(child, depth + 1) for child in children)
+        if total > MAX_VALUES:
+            raise ScenarioError(f"{path}:{node.start_mark.line + 1}: expands to more than {MAX_VALUES} values "
+                                f"(through its aliases); a scenario is smaller")
+        sizes[id(node)] = total
+        return total
+    if root is not None:
+        size(root, 0)
 
 
 def load_document(path: Path, _seen=()):
@@ -217,6 +266,9 @@ def check_structure(document):
     raise ScenarioError(f"{place}: {_explain(error)}")
 
 
+_EXPONENT_AS_TEXT = re.compile(r"^([-+]?\d+)(\.\d*)?[eE]([-+]?)(\d+)$")  # 1e-3: a string to YAML 1.1
+
+
 def _most_specific(error):
     """For anyOf/allOf failures, the deepest sub-error explains best."""
     while error.context:
@@ -238,6 +290,11 @@ def _explain(error) -> str:
         expected = error.validator_value
         if expected == "integer" and isinstance(value, float):
             return f"{value} must be a whole number"
+        number = _EXPONENT_AS_TEXT.match(value) if "number" in expected and isinstance(value, str) else None
+        if number:
+            whole, fraction, sign, exponent = number.groups()
+            return (f"'{value}' is text to YAML, which wants a dot and a sign in a number with an exponent: "
+                    f"write {whole}{fraction or '.0'}e{sign or '+'}{exponent}")
         return f"{value!r} must be {' or '.join(expected) if isinstance(expected, list) else expected}"
     if kind == "enum":
         return f"{value!r} must be one of {', '.join(map(str, error.validator_value))}"
@@ -385,10 +442,17 @@ def load_scenario(source, overrides: dict | None = None, folder: Path | None = N
     start = float(experiment["start"])
     stop = float(overrides.get("stop", experiment["stop"]))
     step = float(experiment["step"])
+    for key, value in (("start", start), ("stop", stop), ("step", step)):
+        if not math.isfinite(value):
+            raise ScenarioError(f"{where(experiment, key, f'experiment.{key}')}: {key} {value} must be a finite "
+                                f"number of seconds")
     if not stop > start:
         raise ScenarioError(f"{where(experiment, 'stop', 'experiment.stop')}: stop {stop} must be after "
                             f"start {start}")
     steps = (stop - start) / step
+    if steps > MAX_STEPS:
+        raise ScenarioError(f"{where(experiment, 'step', 'experiment.step')}: {steps:.3g} macro steps of {step} s "
+                            f"to {stop} s; a run makes at most {MAX_STEPS:.0e} (a longer step or an earlier stop)")
     if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
         raise ScenarioError(f"{where(experiment, 'step', 'experiment.step')}: {stop - start} s is not a "
                             f"whole number of {step} s steps; change stop or step")
@@ -403,7 +467,7 @@ def load_scenario(source, overrides: dict | None = None, folder: Path | None = N
         loop_tolerance=float(algorithm["loop_tolerance"]), max_iterations=int(algorithm["max_iterations"]),
         inputs=[SignalSpec(split_path(key), dict(value), where(document["inputs"], key, f"inputs.{key}"))
                 for key, value in document["inputs"].items()],
-        events=_events(document["events"]),
+        events=_events(document["events"], start, float(experiment["stop"])),  # an earlier stop_time cuts them
         fail_if=[_fail_condition(text, reason, where(document["fail_if"], text, f"fail_if.{text}"))
                  for text, reason in document["fail_if"].items()],
         record=[split_path(v) for v in record["variables"]] if "variables" in record else None,
@@ -443,12 +507,16 @@ def _connections(node):
     return connections
 
 
-def _events(node):
+def _events(node, start: float, stop: float):
+    """The events, by time; each within the scenario's own experiment."""
     events = []
     for index, item in enumerate(node):
         place = where(node, index, f"events[{index}]")
-        events.append(EventSpec(float(item["time"]), {split_path(k): v for k, v in item["set"].items()},
-                                place))
+        at = float(item["time"])
+        if not start <= at <= stop:
+            raise ScenarioError(f"{place}: time {at} is outside the experiment ({start} to {stop} s): "
+                                f"it would never happen")
+        events.append(EventSpec(at, {split_path(k): v for k, v in item["set"].items()}, place))
     return sorted(events, key=lambda event: event.time)
 
 

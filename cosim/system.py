@@ -258,7 +258,7 @@ def _record(scenario, components):
             if signal not in record:
                 record.append(signal)
     for name, variable in record:
-        component = _known_component(components, name, "record.variables")
+        component = _known_component(components, name, f"{scenario.origin}: record/plots: {name}.{variable}")
         found = _variable(component, variable, f"{scenario.origin}: record/plots: {name}.{variable}")
         if found.type not in NUMERIC:
             raise ScenarioError(f"{scenario.origin}: record: {name}.{variable} is {_a(found.type)}; "

@@ -305,11 +305,14 @@ def _validate(args) -> int:
     from cosim import prepare
     with prepare(args.scenario) as prepared:
         system = prepared.system
+        if not system.real_time:  # every check a run makes before its first step
+            prepared.check()
     for warning in system.warnings:
         print(f"warning: {warning}", file=sys.stderr)
     print(f"{args.scenario}: valid; {len(system.components)} components, {len(system.connections)} "
           f"connections, {system.scenario.steps} steps of {system.scenario.step:g} s "
-          f"({system.scenario.algorithm})")
+          f"({system.scenario.algorithm})" + ("; the hardware components are not initialised to check them"
+                                              if system.real_time else ""))
     return 0
 
 

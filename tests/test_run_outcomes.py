@@ -137,3 +137,23 @@ def test_a_csv_that_cannot_take_a_block_ends_with_the_whole_rows_before_it(tmp_p
         with pytest.raises(OSError):
             append_csv(filling, block)
     assert len(read_csv(str(path))) == 100 and path.read_text().endswith("\n")
+
+
+def test_a_second_run_into_a_folder_in_use_is_refused(tmp_path):
+    """Two runs into one folder would interleave their rows in one result.csv."""
+    out = tmp_path / "out"
+    first = subprocess.Popen([console_script("singletrack"), "run", str(scenario_file(tmp_path, LONG)), "-o", str(out),
+                              "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (out / "result.rows").is_file():
+            time.sleep(0.05)
+        second = subprocess.run([console_script("singletrack"), "run", str(scenario_file(tmp_path, LONG)), "-o",
+                                 str(out), "--no-plots"], capture_output=True, text=True, timeout=60)
+        assert first.poll() is None, "the first run is still going"
+    finally:
+        first.kill()
+        first.communicate()
+    lines = [line for line in second.stderr.splitlines() if not line.startswith("warning:")]
+    assert second.returncode == 1 and len(lines) == 1, second.stderr
+    assert f"{out} is in use by another run (process {first.pid})" in lines[0]
