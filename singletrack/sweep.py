@@ -87,15 +87,16 @@ def figure_of(prepared, point: dict, figure: tuple) -> dict:
     whether it succeeded."""
     from cosim import RunError
     kind, variable = figure
+    row = {**point, "of": ":".join(figure)}
     try:
         results = prepared.run(set_values=point, progress=False, plots=False)
-        return {**point, "figure": FIGURES[kind](results[variable]), "status": "ok", "error": ""}
+        return {**row, "figure": FIGURES[kind](results[variable]), "status": "ok", "error": ""}
     except RunError as error:
         if error.interrupted:  # Ctrl-C or SIGTERM: the sweep stops, not just this point
             raise
-        return {**point, "figure": math.nan, "status": "failed", "error": str(error)}
+        return {**row, "figure": math.nan, "status": "failed", "error": str(error)}
     except Exception as error:  # noqa: BLE001 (a failed run is reported, the sweep goes on)
-        return {**point, "figure": math.nan, "status": "failed", "error": str(error)}
+        return {**row, "figure": math.nan, "status": "failed", "error": str(error)}
 
 
 def run_point(scenario: str, point: dict, figure: tuple) -> dict:
@@ -115,7 +116,8 @@ def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, schedu
     from cosim.system import start_values_with
     scenario = Path(scenario)
     table, names = out_dir / "sweep.csv", list(points[0])
-    done = _read_done(table, names)
+    columns = names + ["of", "figure", "status", "error"]
+    done = _read_done(table, columns, ":".join(figure))
     todo = [p for p in points if _key(p, names) not in done]
     helpers = 0 if serial or scheduler else min(len(todo) - 1, cores() - 1)
     with _helpers(helpers, scenario) as pool:  # they prepare while this process does
@@ -125,7 +127,7 @@ def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, schedu
             rows = list(done.values())
             new_file = not table.exists()
             with table.open("a", newline="") as handle:
-                writer = csv.DictWriter(handle, fieldnames=names + ["figure", "status", "error"])
+                writer = csv.DictWriter(handle, fieldnames=columns)
                 if new_file:
                     writer.writeheader()
                 bar = Progress(len(todo), progress)
@@ -248,12 +250,18 @@ def _key(point, names):
     return tuple(round(float(point[n]), 12) for n in names)
 
 
-def _read_done(table: Path, names) -> dict:
+def _read_done(table: Path, columns: list, label: str) -> dict:
+    """The points of ``table`` done for the figure ``label``, by their values (a table of
+    another sweep, other columns, is refused)."""
     if not table.exists():
         return {}
-    done = {}
+    done, names = {}, columns[:-4]
     with table.open(newline="") as handle:
-        for row in csv.DictReader(handle):
-            if row.get("status") == "ok" and all(n in row for n in names):
+        reader = csv.DictReader(handle)
+        if reader.fieldnames and reader.fieldnames != columns:
+            raise UserError(f"{table} holds another sweep (columns {', '.join(reader.fieldnames)}); "
+                            f"give another folder with -o or remove it")
+        for row in reader:
+            if row["status"] == "ok" and row["of"] == label:
                 done[_key(row, names)] = row
     return done

@@ -51,6 +51,18 @@ def test_a_rerun_skips_finished_points(tmp_path):
         assert [float(r["motor.U"]) for r in csv.DictReader(handle)] == [1.0, 2.0, 3.0]
 
 
+def test_another_figure_runs_the_points_again_and_another_sweep_is_refused(tmp_path):
+    scenario = scenario_file(tmp_path, MOTOR)
+    points = grid_points(["motor.U=1,2"])
+    run_sweep(scenario, points, parse_figure("final:motor.tau"), tmp_path / "out", serial=True)
+    peaks = run_sweep(scenario, points, parse_figure("peak:motor.tau"), tmp_path / "out", serial=True)
+    assert [r["of"] for r in peaks] == ["peak:motor.tau"] * 2
+    with (tmp_path / "out" / "sweep.csv").open() as handle:
+        assert [r["of"] for r in csv.DictReader(handle)] == ["final:motor.tau"] * 2 + ["peak:motor.tau"] * 2
+    with pytest.raises(UserError, match="holds another sweep"):
+        run_sweep(scenario, grid_points(["motor.R=5"]), parse_figure("final:motor.tau"), tmp_path / "out")
+
+
 def test_monte_carlo_points_repeat_with_the_seed():
     first = sample_points(20, ["motor.R=normal:5.26,0.1", "motor.k_e=uniform:0.45,0.55"], seed=3)
     assert first == sample_points(20, ["motor.R=normal:5.26,0.1", "motor.k_e=uniform:0.45,0.55"], seed=3)

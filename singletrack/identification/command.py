@@ -22,7 +22,8 @@ INITIAL = {**{k: BODY[k] for k in ("J_B", "J_W", "k_B", "k_W")}, "l": BODY["l_1"
 def run_identify(args) -> int:
     if args.model not in MODELS:
         raise UserError(f"--model {args.model}: use one of {', '.join(MODELS)}")
-    folder = args.output_dir or Path("results") / f"identify_{Path(args.data).stem}"
+    data = Path(args.data).resolve()  # its folder named too: every run's file is result.csv
+    folder = args.output_dir or Path("results") / f"identify_{data.parent.name}_{data.stem}_{args.model}"
     folder.mkdir(parents=True, exist_ok=True)
     report = {"arx": _arx, "greybox": _greybox, "pendulum": _pendulum, "motor-stall": _stall,
               "motor-no-load": _no_load}[args.model]
