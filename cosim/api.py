@@ -6,10 +6,7 @@ file's schema. Without ``out_dir`` nothing is written and the results stay in me
 with it, ``result.csv``, ``summary.json`` and the plots go there as the run goes.
 """
 
-import contextlib
-import fcntl
 import gc
-import os
 import shutil
 import signal
 import tempfile
@@ -28,13 +25,11 @@ from .errors import ConditionFailed, UserError
 from .execution import Execution, Interrupted
 from .observers import HardwareFigures, Progress, ThinnedHistory, write_summary
 from .recording import Recorder, RecordingError
+from .result_folder import claimed
 from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario  # noqa: F401 (ScenarioError: cosim.ScenarioError)
 from .slave import FmuError
 from .system import System, build_system, start_values_with
 from .timer import DeadlineError
-
-
-LOCK = ".running"  # in a result folder while a run writes into it: the run's process id
 
 
 class RunError(UserError):
@@ -145,12 +140,12 @@ class Prepared:
         value) over the scenario's start values; the rest as :func:`run`."""
         values = {_variable_key(key): value for key, value in (set_values or {}).items()}
         start_values = start_values_with(self.system, values)
-        folder = _result_folder(out_dir)
-        with _claimed(folder):
-            return self._run(folder, values, start_values, progress, plots, step_finished, timing)
+        with claimed(out_dir) as result_folder:
+            return self._run(result_folder, values, start_values, progress, plots, step_finished, timing)
 
-    def _run(self, folder, values, start_values, progress, plots, step_finished, timing) -> Results:
+    def _run(self, result_folder, values, start_values, progress, plots, step_finished, timing) -> Results:
         system = self.system
+        folder = result_folder.work if result_folder else None
         recorder = _recorder(system, folder)
         history = ThinnedHistory() if folder and plots else None
         bar = Progress(system.scenario.steps, progress)
@@ -199,9 +194,11 @@ class Prepared:
             try:
                 write_summary(folder / "summary.json", summary)
             except OSError as failure:
-                if error is None:
-                    raise RunError(f"cannot write {folder / 'summary.json'}: {failure.strerror}; free some space "
-                                   f"or give another folder (the rows are in {folder})") from None
+                error = error or RecordingError(f"cannot write summary.json: {failure.strerror}; free some space "
+                                                f"or give another folder")
+                summary["status"] = "failed"
+            folder = recorder.folder = result_folder.publish(summary["status"])
+            drawn = [folder / path.name for path in drawn]
         results = Results(summary, folder, drawn, recorder)
         if error is not None:
             where = f" in {folder}" if folder else " in the error's results"
@@ -238,41 +235,6 @@ def _recorder(system: System, folder: Path | None) -> Recorder:
     return Recorder([f"{c}.{v}" for c, v in system.record],
                     [system.components[c].variables[v].type for c, v in system.record],
                     folder, scenario.steps // scenario.decimation + 2, mat=scenario.mat)
-
-
-@contextlib.contextmanager
-def _claimed(folder: Path | None):
-    """``folder`` for this run alone (a lock file in it while the run lasts): a second run
-    into it is refused, rather than both writing one result.csv."""
-    if folder is None:
-        yield
-        return
-    path = folder / LOCK
-    with path.open("a+") as lock:
-        try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise UserError(f"{folder} is in use by another run (process {path.read_text().strip() or '?'}); "
-                            f"wait for it to end or give another folder") from None
-        lock.truncate(0)
-        lock.write(f"{os.getpid()}\n")
-        lock.flush()
-        try:
-            yield
-        finally:
-            path.unlink(missing_ok=True)  # still held: a run starting now makes a new one
-
-
-def _result_folder(out_dir) -> Path | None:
-    if out_dir is None:
-        return None
-    folder = Path(out_dir)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise UserError(f"cannot create the result folder {folder}: {error.strerror}; "
-                        f"give a folder you can write to") from None
-    return folder
 
 
 def _stop_on_signals(event: threading.Event):

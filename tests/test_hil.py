@@ -126,8 +126,8 @@ def test_a_link_drop_stops_the_motors_reports_and_keeps_the_log(watched, tmp_pat
     robot = watched(phi0=0.0, drop_at=4.0, watchdog=0.3)
     with pytest.raises(cosim.RunError, match="lost the link to the brick") as caught:
         cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot.twin))
-    assert "kept in" in str(caught.value)
-    data = read_csv(str(tmp_path / "result.csv"))
+    assert f"kept in {tmp_path / 'failed'}" in str(caught.value)
+    data = read_csv(str(tmp_path / "failed" / "result.csv"))
     assert 3.0 < data["time"][-1] < 5.5
     time.sleep(0.5)
     assert robot.power == {0: 0, 1: 0, 2: 0}, "the brick's motors stopped"
@@ -138,7 +138,7 @@ def test_an_error_status_stops_the_motors_in_one_clear_line_and_keeps_the_log(wa
     with pytest.raises(cosim.RunError, match=r"the brick refused a request at t=\S+ s: communication bus error"):
         cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot.twin))
     assert robot.power == {0: 0, 1: 0, 2: 0}, "the adapter stopped the motors"
-    assert 3.0 < read_csv(str(tmp_path / "result.csv"))["time"][-1] < 5.5
+    assert 3.0 < read_csv(str(tmp_path / "failed" / "result.csv"))["time"][-1] < 5.5
 
 
 def test_ctrl_c_stops_the_simulated_brick_even_where_it_started_ignored():
@@ -174,9 +174,9 @@ def test_a_signal_stops_the_motors_and_keeps_the_log(watched, tmp_path, stop_sig
     while time.time() - stopped_at < 0.1:
         time.sleep(0.02)
     assert robot.power == {0: 0, 1: 0, 2: 0}, "the motors were stopped by the adapter, not the watchdog"
-    summary = json.loads((tmp_path / "summary.json").read_text())
+    summary = json.loads((tmp_path / "interrupted" / "summary.json").read_text())
     assert summary["status"] == "interrupted"
-    assert len(read_csv(str(tmp_path / "result.csv"))) == summary["rows"] > 10
+    assert len(read_csv(str(tmp_path / "interrupted" / "result.csv"))) == summary["rows"] > 10
 
 
 def test_a_fall_stops_the_motors(watched, tmp_path):

@@ -236,10 +236,10 @@ def test_a_failing_fmu_stops_the_run_and_keeps_the_rows(tmp_path):
         cosim.run(scenario, tmp_path)
     message = str(caught.value)
     assert "body: doStep failed at t=0.25 s: parameter J_B = -1.0 kg.m2 is out of range" in message
-    assert "kept in" in message
-    data = read_csv(str(tmp_path / "result.csv"))
+    assert f"kept in {tmp_path / 'failed'}" in message
+    data = read_csv(str(tmp_path / "failed" / "result.csv"))
     assert data["time"][-1] == pytest.approx(0.25) and len(data) == 251
-    summary = json.loads((tmp_path / "summary.json").read_text())
+    summary = json.loads((tmp_path / "failed" / "summary.json").read_text())
     assert summary["status"] == "failed" and "J_B" in summary["error"]
 
 
@@ -369,7 +369,7 @@ def test_long_run_failure_keeps_every_row_before_it(tmp_path):
                 "record": {"variables": ["body.phi_B", "body.on_ground"]}}
     with pytest.raises(cosim.RunError, match="t=12 s"):
         cosim.run(scenario, tmp_path)
-    data = read_csv(str(tmp_path / "result.csv"))
+    data = read_csv(str(tmp_path / "failed" / "result.csv"))
     assert len(data) == 12001 and data["time"][-1] == pytest.approx(12.0)
     assert set(data["body.on_ground"]) == {0}
 

@@ -29,8 +29,8 @@ def test_a_signal_to_the_process_group_keeps_every_row_and_says_interrupted(tmp_
                                text=True, start_new_session=True)
     try:
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not (out / "result.rows").is_file() or \
-                (out / "result.rows").stat().st_size == 0:  # a block written: the run is under way
+        rows = out / ".partial" / "result.rows"  # where the run writes until it ends
+        while time.monotonic() < deadline and not (rows.is_file() and rows.stat().st_size):  # a block written
             time.sleep(0.05)
         os.killpg(process.pid, stop_signal)
         _, stderr = process.communicate(timeout=60)
@@ -38,8 +38,9 @@ def test_a_signal_to_the_process_group_keeps_every_row_and_says_interrupted(tmp_
         process.kill()
     lines = [line for line in stderr.splitlines() if not line.startswith("warning:")]
     assert process.returncode == 130 and len(lines) == 1 and "interrupted at t=" in lines[0], stderr
-    summary = json.loads((out / "summary.json").read_text())
-    data = read_csv(str(out / "result.csv"))
+    assert not (out / "result.csv").exists(), "an unfinished run is kept apart from the folder's result"
+    summary = json.loads((out / "interrupted" / "summary.json").read_text())
+    data = read_csv(str(out / "interrupted" / "result.csv"))
     assert summary["status"] == "interrupted" and 4096 <= len(data) == summary["rows"] < 200_001
     # the last row is the point the last step started from
     assert np.all(np.diff(data["time"]) > 0) and data["time"][-1] == pytest.approx(summary["simulated_time_s"] - 0.001)
@@ -65,7 +66,8 @@ def test_a_condition_on_an_output_ends_the_run_at_the_first_point_where_it_holds
     assert error.status == "failed_condition" and error.exit_status == 3
     lean = error.results.data["body.phi_B"]
     assert abs(lean[-1]) >= 0.5 > np.abs(lean[:-1]).max(), "the last row is the first past the limit"
-    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "failed_condition"
+    assert json.loads((tmp_path / "failed_condition" / "summary.json").read_text())["status"] == "failed_condition"
+    assert error.results.folder == tmp_path / "failed_condition" and str(error.results.folder) in str(error)
 
 
 @pytest.mark.parametrize("condition, fragment", [
@@ -103,9 +105,9 @@ def test_a_full_disk_is_one_line_and_leaves_a_readable_csv(tmp_path, monkeypatch
             as raised:
         cosim.run(scenario, tmp_path, plots=False)
     assert "\n" not in str(raised.value) and raised.value.exit_status == 1
-    data = read_csv(str(tmp_path / "result.csv"))
+    data = read_csv(str(tmp_path / "failed" / "result.csv"))
     assert len(data) == ROWS_PER_BLOCK and data["time"][-1] == pytest.approx((ROWS_PER_BLOCK - 1) * 0.001)
-    assert json.loads((tmp_path / "summary.json").read_text())["status"] == "failed"
+    assert json.loads((tmp_path / "failed" / "summary.json").read_text())["status"] == "failed"
 
 
 def test_a_csv_that_cannot_take_a_block_ends_with_the_whole_rows_before_it(tmp_path):
@@ -146,7 +148,7 @@ def test_a_second_run_into_a_folder_in_use_is_refused(tmp_path):
                               "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not (out / "result.rows").is_file():
+        while time.monotonic() < deadline and not (out / ".partial" / "result.rows").is_file():
             time.sleep(0.05)
         second = subprocess.run([console_script("singletrack"), "run", str(scenario_file(tmp_path, LONG)), "-o",
                                  str(out), "--no-plots"], capture_output=True, text=True, timeout=60)
@@ -157,3 +159,21 @@ def test_a_second_run_into_a_folder_in_use_is_refused(tmp_path):
     lines = [line for line in second.stderr.splitlines() if not line.startswith("warning:")]
     assert second.returncode == 1 and len(lines) == 1, second.stderr
     assert f"{out} is in use by another run (process {first.pid})" in lines[0]
+
+
+def test_a_failed_run_leaves_the_last_good_result_as_it_was(tmp_path):
+    """The failed run's files go to failed/ (its plot too); the completed run's stay whole."""
+    scenario = {"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 0.2}}},
+                "experiment": {"stop": 0.5, "step": 0.001}, "record": {"variables": ["body.phi_B"]},
+                "plots": [{"title": "lean", "file": "lean.png", "signals": ["body.phi_B"]}]}
+    good = cosim.run(scenario, tmp_path)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    assert sorted(before) == ["lean.png", "result.csv", "result.rows", "summary.json"]
+    with pytest.raises(cosim.RunError, match="failed_condition"):
+        cosim.run({**scenario, "fail_if": {"body.phi_B > 0.21": "leaned"}}, tmp_path)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
+    assert sorted(p.name for p in (tmp_path / "failed_condition").iterdir()) == sorted(before)
+    again = cosim.run({**scenario, "plots": []}, tmp_path)  # a completed run replaces the last one whole
+    assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == ["plot.png", "result.csv", "result.rows",
+                                                                         "summary.json"]
+    assert np.array_equal(again.data, good.data) and again.csv == tmp_path / "result.csv"
