@@ -77,36 +77,48 @@ class ThinnedHistory:
 
 
 class Progress:
-    """A one-line progress bar on a terminal, shown once a run has taken two seconds."""
+    """A one-line progress bar on a terminal, shown once the work has taken two seconds and
+    drawn at 100 % when it closes: ``total`` macro steps of a run (``update(step, t)``
+    shows the simulated time) or, with ``unit``, ``total`` things such as a sweep's runs.
+    :attr:`ENABLED` (None: on a terminal) is what an instance made without ``enabled`` uses."""
 
-    def __init__(self, total_steps: int, enabled: bool | None = None, stream=sys.stderr):
-        self.total, self.stream = max(total_steps, 1), stream
+    ENABLED = None  # the command's -q/--no-progress sets it False
+
+    def __init__(self, total_steps: int, enabled: bool | None = None, stream=sys.stderr, unit: str | None = None):
+        self.total, self.stream, self.unit = max(total_steps, 1), stream, unit
+        enabled = self.ENABLED if enabled is None else enabled
         self.enabled = stream.isatty() if enabled is None else enabled
         self._started = time.perf_counter()
         self._next_draw = self._started + 2.0
         self._drawn = False
+        self._last = (0, 0.0)
 
     def stepped(self, k: int, t: float, active: set):
         self.update(k + 1, t)
 
-    def update(self, step: int, time_point: float):
+    def update(self, step: int, time_point: float = 0.0):
+        self._last = (step, time_point)
         if not self.enabled:
             return
         now = time.perf_counter()
         if now < self._next_draw:
             return
         self._next_draw = now + 0.25
-        fraction = step / self.total
+        self._draw(now, step, time_point)
+
+    def _draw(self, now: float, step: int, time_point: float):
+        fraction = min(step / self.total, 1.0)
         bar = "#" * int(30 * fraction)
-        rate = (now - self._started) / max(step, 1)
-        remaining = rate * (self.total - step)
-        self.stream.write(f"\r[{bar:<30}] {100 * fraction:5.1f}%  t = {time_point:.3f} s  "
-                          f"{remaining:5.0f} s left ")
+        remaining = (now - self._started) / max(step, 1) * (self.total - step)
+        where = f"{step} of {self.total} {self.unit}" if self.unit else f"t = {time_point:.3f} s"
+        self.stream.write(f"\r[{bar:<30}] {100 * fraction:5.1f}%  {where}  {max(remaining, 0.0):5.0f} s left ")
         self.stream.flush()
         self._drawn = True
 
     def close(self):
+        """Draw the last state (100 % when the work is done) and end the line."""
         if self._drawn:
+            self._draw(time.perf_counter(), *self._last)
             self.stream.write("\n")
             self.stream.flush()
 

@@ -40,7 +40,7 @@ def summary(system: System, execution, *, wall: float, loop_seconds: float, rows
         "warnings": system.warnings,
         "real_time": real_time,
         "files": {"csv": "result.csv" if rows_written else None, "plots": [p.name for p in plots]},
-        "versions": {"singletrack": _version(), "fmpy": fmpy.__version__,
+        "versions": {"singletrack": package_version(), "fmpy": fmpy.__version__,
                      "pythonfmu": pythonfmu.__version__, "numpy": np.__version__,
                      "python": platform.python_version()},
         "document": scenario.document,
@@ -72,7 +72,8 @@ def plots(system: System, history, record_keys: list, folder: Path) -> list:
     return paths
 
 
-def _version():
+def package_version() -> str:
+    """The installed singletrack distribution's version (cosim ships in it)."""
     from importlib.metadata import PackageNotFoundError, version
     try:
         return version("singletrack")

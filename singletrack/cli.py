@@ -18,6 +18,9 @@ from .shipped import scenario_argument, shipped_folder
 def main(argv=None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
+    if args.quiet:
+        from cosim.observers import Progress
+        Progress.ENABLED = False
     # SIGTERM ends a run like Ctrl-C: motors stopped, log kept. Ctrl-C works even where the
     # process was started with it ignored (a script's background job): Python then leaves it so.
     for stop in (signal.SIGINT, signal.SIGTERM):
@@ -39,6 +42,18 @@ def main(argv=None) -> int:
         return 0
 
 
+class _Version(argparse.Action):
+    """--version, looked up only when asked."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, help="print the version and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from cosim.report import package_version
+        print(f"singletrack {package_version()}")
+        parser.exit()
+
+
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
@@ -46,6 +61,8 @@ def _interrupt(signum, frame):
 def _parser():
     parser = argparse.ArgumentParser(prog="singletrack", description=__doc__)
     parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    parser.add_argument("-q", "--no-progress", dest="quiet", action="store_true", help="draw no progress bars")
+    parser.add_argument("--version", action=_Version)
     commands = parser.add_subparsers(metavar="COMMAND")
 
     build = commands.add_parser("build-fmus", help="build the FMUs (only those whose source changed)")

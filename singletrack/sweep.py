@@ -130,13 +130,13 @@ def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, schedu
                 writer = csv.DictWriter(handle, fieldnames=columns)
                 if new_file:
                     writer.writeheader()
-                bar = Progress(len(todo), progress)
+                bar = Progress(len(todo), progress, unit="runs")
                 for index, row in enumerate(_execute(prepared, str(scenario), todo, figure, scheduler,
                                                      pool, helpers)):
                     writer.writerow(row)
                     handle.flush()
                     rows.append(row)
-                    bar.update(index + 1, index + 1)
+                    bar.update(index + 1)
                 bar.close()
         if plot is not None:
             arguments = (rows, names, figure, plot, monte_carlo)

@@ -10,7 +10,7 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from helpers import console_script, cosim_root
+from helpers import cli, console_script, cosim_root
 from cosim.observers import Progress, ThinnedHistory
 from cosim.scenario import ScenarioError
 
@@ -329,6 +329,21 @@ def test_progress_bar_draws_only_on_request(capsys):
     silent = io.StringIO()
     Progress(100, enabled=False, stream=silent).update(50, 0.5)
     assert silent.getvalue() == ""
+    runs = io.StringIO()
+    bar = Progress(10, enabled=True, stream=runs, unit="runs")
+    bar._next_draw = 0.0
+    bar.update(3)
+    bar.update(10)  # too soon after the last to be drawn: close draws it
+    bar.close()
+    assert "3 of 10 runs" in runs.getvalue() and runs.getvalue().endswith("100.0%  10 of 10 runs      0 s left \n")
+
+
+def test_version_and_no_progress_options(monkeypatch):
+    version = subprocess.run([console_script("singletrack"), "--version"], capture_output=True, text=True, timeout=60)
+    assert version.returncode == 0 and version.stdout.startswith("singletrack ") and version.stdout.count(".") >= 2
+    monkeypatch.setattr(Progress, "ENABLED", None)  # put back after the test
+    code, _, _ = cli("-q", "fmus", "Encoder")
+    assert code == 0 and Progress.ENABLED is False
 
 
 def test_cli_run_lists_runs_and_validates(tmp_path):
