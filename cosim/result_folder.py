@@ -49,12 +49,11 @@ def claimed(out_dir):
     if out_dir is None:
         yield None
         return
-    folder = Path(out_dir)
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        raise UserError(f"cannot create the result folder {folder}: {error.strerror}; "
-                        f"give a folder you can write to") from None
+    folder = make_folder(out_dir)
+    for name in RESULT_FILES:
+        if (folder / name).is_dir():
+            raise UserError(f"{folder / name} is a folder, where the run writes a file; move it or give "
+                            f"another folder")
     lock_path = folder / LOCK
     try:
         lock = lock_path.open("a+")
@@ -80,6 +79,17 @@ def claimed(out_dir):
             if result.work.exists():  # the run ended before it could publish (a bug): keep its files
                 _replace_folder(result.work, folder / "failed")
             lock_path.unlink(missing_ok=True)  # still held: a run starting now makes a new one
+
+
+def make_folder(path) -> Path:
+    """``path`` as a folder, made if need be; one line if it cannot be."""
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise UserError(f"cannot create the result folder {folder}: {error.strerror}; "
+                        f"give a folder you can write to") from None
+    return folder
 
 
 def _replace_folder(source: Path, target: Path) -> Path:

@@ -175,6 +175,8 @@ def _with_includes(document, folder: Path, path: Path | None, seen=()):
         target = (folder / name).resolve()
         if target in seen or target == path:
             raise ScenarioError(f"{place}: {name} includes itself; remove the cycle")
+        if target.is_dir():
+            raise ScenarioError(f"{place}: {name} is a folder ({target}); include a scenario file")
         if not target.is_file():
             raise ScenarioError(f"{place}: {name} does not exist (looked for {target}); "
                                 f"fix the path, relative to {folder}")

@@ -12,6 +12,7 @@ from fmpy.util import write_csv
 from cosim.errors import FmuLog, UserError
 from cosim.fmi_types import typed
 from cosim.resolver import resolve
+from cosim.result_folder import make_folder
 
 
 @dataclass
@@ -55,13 +56,13 @@ def simulate(fmu: Path, out_dir: Path, start_values: dict, stop_time: float | No
         raise UserError(f"--output-interval {output_interval}: the interval must be positive")
     if stop_time is not None and not stop_time > 0:
         raise UserError(f"--stop-time {stop_time}: the stop time must be after the start (0 s)")
+    make_folder(out_dir)  # before the simulation: a folder that cannot be is one line, not lost work
     log = FmuLog()
     try:
         result = simulate_fmu(fmu, stop_time=stop_time, output_interval=output_interval,
                               start_values=start_values, logger=log, debug_logging=True)
     except FMICallException as error:
         raise UserError(f"{fmu.name}: {log.reason(at_least=3) or error}") from None
-    out_dir.mkdir(parents=True, exist_ok=True)
     csv, png = out_dir / "result.csv", out_dir / "result.png"
     write_csv(csv, booleans_as_integers(result))
     failure = log.reason(at_least=3)

@@ -12,7 +12,7 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from helpers import console_script, scenario_file
+from helpers import cli, console_script, scenario_file
 from cosim.scenario import ScenarioError
 
 LONG = {"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 3.0},
@@ -177,3 +177,18 @@ def test_a_failed_run_leaves_the_last_good_result_as_it_was(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir() if p.is_file()) == ["plot.png", "result.csv", "result.rows",
                                                                          "summary.json"]
     assert np.array_equal(again.data, good.data) and again.csv == tmp_path / "result.csv"
+
+
+def test_output_places_that_cannot_take_the_results_are_one_line_before_anything_runs(tmp_path):
+    scenario = scenario_file(tmp_path, {"components": {"body": {"fmu": "ReactionWheelBody"}},
+                                        "experiment": {"stop": 0.01, "step": 0.001}})
+    (tmp_path / "taken" / "result.csv").mkdir(parents=True)
+    a_file = tmp_path / "notes.txt"
+    a_file.write_text("mine\n")
+    for command, expected in ((["run", scenario, "-o", tmp_path / "taken"], "result.csv is a folder"),
+                              (["run", scenario, "-o", a_file], "cannot create the result folder"),
+                              (["simulate", "Encoder", "-o", a_file], "cannot create the result folder")):
+        code, _, err = cli(*command)
+        lines = [line for line in err.splitlines() if not line.startswith("warning:")]
+        assert code == 1 and len(lines) == 1 and expected in lines[0], err
+    assert a_file.read_text() == "mine\n"
