@@ -128,13 +128,24 @@ class Execution:
                 holds = condition.expression(f"{values}[{algorithm.slot(condition.target)}]")
                 source.add(f"if {holds}: {bind(self._fail, 'fail')}(t, {bind(condition, 'condition')})")
 
-        def step_and_observe(step_lines, active):
+        def macro_step(point, step, active: str, may_be_last: bool = False):
+            point()
+            record()
+            check()
+            if may_be_last:
+                source.add(f"if k == {scenario.steps}: k += 1; break")
             source.add("if step_finished is not None and not step_finished(t, execution): return False")
-            step_lines()
+            step()
             for observer in self.stepping_observers:
                 source.add(f"{bind(observer, 'observer')}.stepped(k, t + {scenario.step!r}, {active})")
             # the callback may have set variables (see set()): the next point is a touched one
             source.add(f"if {bind(self._touched, 'touched')}: k += 1; break")
+
+        def calls(*lines):  # what writes these lines
+            def write():
+                for line in lines:
+                    source.add(line)
+            return write
 
         source.add("k = first")
         with source.block("try:"):
@@ -146,28 +157,18 @@ class Execution:
                 due = "".join(f" or t >= {bind(m, 'manipulator')}.due" for m in self.manipulators)
                 source.add(f"touched = {bind(self._manipulated, 'manipulated')}(k, t) "
                            f"if {bind(self._touched, 'touched')}{due} else {bind(_NOTHING, 'nothing')}")
+                program = f"point, step, active = {bind(algorithm.program, 'program')}(k, touched)"
                 with source.block(f"if touched or not k or k == {scenario.steps}:"):
-                    source.add(f"point, step, active = {bind(algorithm.program, 'program')}(k, touched)")
-                    source.add("point(t)")
-                    record()
-                    check()
-                    source.add(f"if k == {scenario.steps}: k += 1; break")
-                    step_and_observe(lambda: source.add("step(k, t)"), "active")
+                    macro_step(calls(program, "point(t)"), calls("step(k, t)"), "active", may_be_last=True)
                     source.add("continue")
                 programs = algorithm.programs_by_phase()
-                if programs is not None and len(programs) == 1:
-                    algorithm.write_point(source, 0)
-                    record()
-                    check()
-                    step_and_observe(lambda: algorithm.write_step(source, 0), bind(programs[0][2], "active"))
+                if programs is not None and len(programs) == 1:  # written into the loop
+                    macro_step(lambda: algorithm.write_point(source, 0), lambda: algorithm.write_step(source, 0),
+                               bind(programs[0][2], "active"))
                 else:
-                    source.add(f"point, step, active = {bind(algorithm.program, 'program')}(k, touched)"
-                               if programs is None else f"point, step, active = {bind(programs, 'programs')}"
-                               f"[k % {len(programs)}]")
-                    source.add("point(t)")
-                    record()
-                    check()
-                    step_and_observe(lambda: source.add("step(k, t)"), "active")
+                    by_phase = program if programs is None else \
+                        f"point, step, active = {bind(programs, 'programs')}[k % {len(programs)}]"
+                    macro_step(calls(by_phase, "point(t)"), calls("step(k, t)"), "active")
             source.add("else: k = end")
         with source.block("finally:"):
             source.add("execution.step_index = k  # the next macro step (this one, if it failed)")

@@ -162,12 +162,13 @@ def test_a_signal_stops_the_motors_and_keeps_the_log(watched, tmp_path, stop_sig
     command = [console_script("singletrack"), "run", str(SCENARIO), "-o", str(tmp_path), "--stop-time", "20"]
     for name, value in settings.items():
         command += ["--set", f"{name}={value}"]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
     deadline = time.time() + 30
     while time.time() < deadline and not any(robot.power.values()):
         time.sleep(0.1)  # wait until the motors run
     assert any(robot.power.values()), "the motors never started"
-    process.send_signal(stop_signal)
+    os.killpg(process.pid, stop_signal)  # to the process group, as a terminal's Ctrl-C or a supervisor does
     _, stderr = process.communicate(timeout=30)
     stopped_at = time.time()
     assert process.returncode == 130 and "interrupted" in stderr and len(stderr.strip().splitlines()) == 1
