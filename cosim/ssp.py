@@ -171,8 +171,22 @@ def _check_schema(ssd: Path, package: Path):
     try:
         read_ssd(str(package), validate=True)
     except Exception as error:  # noqa: BLE001 (lxml raises several kinds)
-        raise ScenarioError(f"{package}: SystemStructure.ssd does not follow the SSP 1.0 schema: "
-                            f"{str(error).splitlines()[0]}") from None
+        raise ScenarioError(f"{package}: {_schema_problem(str(error))}") from None
+
+
+def _schema_problem(message: str) -> str:
+    """fmpy's validation message in one line, naming the file at fault: fmpy names the .ssd
+    when an .ssv it reads is wrong, and puts the reason on the lines after."""
+    lines = [line.strip() for line in message.splitlines() if line.strip()]
+    reasons = [line for line in lines if not line.startswith("Failed to validate")] or lines[:1]
+    text = "; ".join(reasons)
+    for namespace, prefix in ((SSD, "ssd"), (SSC, "ssc"), (SSV, "ssv")):
+        text = text.replace("{" + namespace + "}", prefix + ":")
+    named = re.search(r"\((\S+\.ss[dvm]), line \d+\)", text)
+    if named:
+        return f"{named[1]} is not well-formed XML: {text}"
+    where = "a parameter file (.ssv)" if "ssv:" in text else "SystemStructure.ssd"
+    return f"{where} does not follow the SSP 1.0 schema: {text}"
 
 
 def _scenario_from_ssd(ssd: Path, folder: Path, name: str) -> dict:

@@ -72,6 +72,25 @@ def test_a_broken_package_is_refused(tmp_path):
     assert len(result.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("damage, message", [
+    (lambda text: text.replace('value="0.0"', 'value="abc"', 1),
+     r"bad.ssp: a parameter file \(.ssv\) does not follow the SSP 1.0 schema: ERROR \(line \d+, column \d+\): "
+     r"Element 'ssv:Real', attribute 'value': 'abc' is not a valid value"),
+    (lambda text: text.replace("<ssv:Parameters>", "<ssv:Parameters><bogus", 1),
+     r"bad.ssp: body.ssv is not well-formed XML: "),
+], ids=["a value of the wrong type", "not XML"])
+def test_a_broken_parameter_file_is_named_with_its_reason(tmp_path, damage, message):
+    package = export_ssp(SCENARIOS / "identification_hanging.yaml", tmp_path / "system.ssp")
+    bad = tmp_path / "bad.ssp"
+    with zipfile.ZipFile(package) as source, zipfile.ZipFile(bad, "w") as target:
+        for item in source.infolist():
+            data = source.read(item)
+            target.writestr(item, damage(data.decode()).encode() if item.filename == "resources/body.ssv" else data)
+    with pytest.raises(ScenarioError, match=message) as raised:
+        cosim.run(bad, tmp_path / "out")
+    assert "\n" not in str(raised.value)
+
+
 def test_ecos_runs_our_package_like_our_master(tmp_path):
     """ecos (ecospy), an independent C++ engine, loads the package, hosts our pythonfmu FMUs and
     initialises them from the component-bound parameter sets named 'initial'."""
