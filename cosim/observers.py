@@ -79,13 +79,15 @@ class ThinnedHistory:
 class Progress:
     """A one-line progress bar on a terminal, shown once the work has taken two seconds and
     drawn at 100 % when it closes: ``total`` macro steps of a run (``update(step, t)``
-    shows the simulated time) or, with ``unit``, ``total`` things such as a sweep's runs.
+    shows the simulated time) or, with ``unit``, ``total`` things such as a sweep's runs;
+    with ``total`` None, a count of them (a fit's runs, whose number nobody knows before).
     :attr:`ENABLED` (None: on a terminal) is what an instance made without ``enabled`` uses."""
 
     ENABLED = None  # the command's -q/--no-progress sets it False
 
-    def __init__(self, total_steps: int, enabled: bool | None = None, stream=sys.stderr, unit: str | None = None):
-        self.total, self.stream, self.unit = max(total_steps, 1), stream, unit
+    def __init__(self, total_steps: int | None, enabled: bool | None = None, stream=sys.stderr, unit: str | None = None):
+        self.total = None if total_steps is None else max(total_steps, 1)
+        self.stream, self.unit = stream, unit
         enabled = self.ENABLED if enabled is None else enabled
         self.enabled = stream.isatty() if enabled is None else enabled
         self._started = time.perf_counter()
@@ -107,6 +109,11 @@ class Progress:
         self._draw(now, step, time_point)
 
     def _draw(self, now: float, step: int, time_point: float):
+        if self.total is None:
+            self.stream.write(f"\r{step} {self.unit}, {now - self._started:.0f} s ")
+            self.stream.flush()
+            self._drawn = True
+            return
         fraction = min(step / self.total, 1.0)
         bar = "#" * int(30 * fraction)
         remaining = (now - self._started) / max(step, 1) * (self.total - step)

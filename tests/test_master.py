@@ -336,6 +336,13 @@ def test_progress_bar_draws_only_on_request(capsys):
     bar.update(10)  # too soon after the last to be drawn: close draws it
     bar.close()
     assert "3 of 10 runs" in runs.getvalue() and runs.getvalue().endswith("100.0%  10 of 10 runs      0 s left \n")
+    counted = io.StringIO()  # a count without a total (a fit's runs)
+    bar = Progress(None, enabled=True, stream=counted, unit="runs")
+    bar._next_draw = 0.0
+    bar.update(7)
+    bar.update(31)
+    bar.close()
+    assert counted.getvalue().startswith("\r7 runs, 0 s") and counted.getvalue().endswith("\r31 runs, 0 s \n")
 
 
 def test_version_and_no_progress_options(monkeypatch):

@@ -3,7 +3,7 @@
 import json
 import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from functools import partial
 from pathlib import Path
 
@@ -12,6 +12,7 @@ import yaml
 
 import cosim
 from cosim.errors import UserError
+from cosim.observers import Progress
 from cosim.scenario import load_scenario
 from . import models
 from .lqr import DesignError, design, design_planar
@@ -172,7 +173,7 @@ def run_roa(args) -> int:
     search = partial(max_recoverable, gain, tolerance=args.tolerance, tau_max=args.tau_max, body=body)
     for saturation in saturations:  # the FMUs built here, once, before the workers need them
         cosim.prepare(closed_loop(gain, saturation, tau_max=args.tau_max, body=body)).close()
-    angles = _on_every_core(search, saturations)
+    angles = _on_every_core(search, saturations, "saturations searched")
     results = [{"max_angle_rad": angle, "max_angle_deg": float(np.degrees(angle)), "saturation": saturation,
                 "gain": [float(k) for k in gain], "tau_max": args.tau_max}
                for saturation, angle in zip(saturations, angles)]
@@ -185,13 +186,25 @@ def run_roa(args) -> int:
     return 0
 
 
-def _on_every_core(function, items: list) -> list:
-    """``function`` of each item, in worker processes (one a core) when there are several."""
+def _on_every_core(function, items: list, unit: str) -> list:
+    """``function`` of each item, in worker processes (one a core) when there are several;
+    a progress bar counts the items done (``unit``)."""
     workers = min(len(items), os.cpu_count() or 1)
-    if workers < 2:
-        return [function(item) for item in items]
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-        return list(pool.map(function, items))
+    bar = Progress(len(items), unit=unit)
+    try:
+        if workers < 2:
+            results = []
+            for item in items:
+                results.append(function(item))
+                bar.update(len(results))
+            return results
+        with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(function, item) for item in items]
+            for done, _ in enumerate(as_completed(futures), 1):
+                bar.update(done)
+            return [future.result() for future in futures]
+    finally:
+        bar.close()
 
 
 def run_study(args) -> int:
@@ -204,7 +217,9 @@ def run_study(args) -> int:
     if not step > 0 or stop < start:
         raise UserError(f"--l2 {args.l2}: the step must be positive and STOP >= START")
     values = np.arange(start, stop + step / 2, step)
-    rows = wheel_position(values)
+    bar = Progress(len(values), unit="heights")
+    rows = wheel_position(values, progress=bar.update)
+    bar.close()
     table, figure = write_wheel_position(rows, args.output)
     for row in rows:
         print(f"l_2 = {row['l_2']:+.3f} m  J_B = {row['J_B']:.4f} kg m2  peak torque {row['peak_torque']:.3f} N m")

@@ -20,8 +20,9 @@ from . import models
 from .roa import closed_loop
 
 
-def wheel_position(l2_values, angle=0.1745, Q=(0.1, 10.0, 0.001), R=1.0, horizon=3.0) -> list[dict]:
-    """One row per wheel position: l_2, J_B, the LQR gain and the peak torque (N m)."""
+def wheel_position(l2_values, angle=0.1745, Q=(0.1, 10.0, 0.001), R=1.0, horizon=3.0, progress=None) -> list[dict]:
+    """One row per wheel position: l_2, J_B, the LQR gain and the peak torque (N m);
+    ``progress(n)`` is told how many are done."""
     rows = []
     base = models.parameters()
     for l_2 in l2_values:
@@ -35,6 +36,8 @@ def wheel_position(l2_values, angle=0.1745, Q=(0.1, 10.0, 0.001), R=1.0, horizon
         rows.append({"l_2": float(l_2), "J_B": p["J_B"], "K": K.ravel().tolist(),
                      "peak_torque": float(np.abs(data["feedback.tau"]).max()),
                      "recovered": bool(abs(data["body.phi_B"][-1]) < 0.01)})
+        if progress:
+            progress(len(rows))
     return rows
 
 

@@ -25,6 +25,7 @@ from scipy.optimize import least_squares
 
 import cosim
 from cosim.errors import UserError
+from cosim.observers import Progress
 from fmus.robot import ENCODER_COUNTS, GYRO, WHEEL_MOTORS
 
 from ..parallel import cores, helper_pool
@@ -152,6 +153,7 @@ class _Residuals:
 
     def __init__(self, experiment: Experiment, helpers: int):
         self.experiment, self.helpers, self.evaluations = experiment, helpers, 0
+        self.progress = Progress(None, unit="runs")
         self._last = (None, None)  # (log-parameters, residuals)
         self._columns = (None, {})  # (log-parameters, {index: Jacobian column})
         self.pool = helper_pool(helpers, _prepare_helper, *experiment.recipe) if helpers else None
@@ -160,6 +162,7 @@ class _Residuals:
         return self
 
     def __exit__(self, *exc):
+        self.progress.close()
         if self.pool is not None:
             self.pool.shutdown(wait=False, cancel_futures=True)
 
@@ -168,6 +171,7 @@ class _Residuals:
         if self._last[0] is None or not np.array_equal(self._last[0], log_values):
             self.evaluations += 1
             self._last = (log_values.copy(), _residuals(self.experiment, log_values))
+            self.progress.update(self.evaluations)
         return self._last[1]
 
     def jacobian(self, log_values, columns) -> np.ndarray:
@@ -187,6 +191,7 @@ class _Residuals:
         elsewhere = [self.pool.submit(_helper_residuals, point) for point in points[here:]]
         results = [_residuals(self.experiment, point) for point in points[:here]] + [f.result() for f in elsewhere]
         self.evaluations += len(points)
+        self.progress.update(self.evaluations)
         for i, point, result in zip(wanted, points, results):
             made[i] = (result - centre) / (point[i] - log_values[i])  # the step as the floating-point numbers took it
         return np.column_stack([made[i] for i in columns])
