@@ -115,6 +115,9 @@ def _read_table(spec: SignalSpec, path: Path):
     except OSError as error:
         raise ScenarioError(f"{spec.where}: cannot read the table {path}: {error.strerror}; "
                             f"fix file (relative to the scenario)") from None
+    except UnicodeDecodeError as error:
+        raise ScenarioError(f"{spec.where}: the table {path} is not UTF-8 text (offset {error.start}); "
+                            f"save it as UTF-8") from None
     if len(rows) < 3:
         raise ScenarioError(f"{spec.where}: the table {path} needs a header row and at least two rows")
     header = [name.strip() for name in rows[0]]

@@ -79,6 +79,7 @@ class VariableInfo:
     minimum: float | None = None
     maximum: float | None = None
     above: float | None = None  # strict lower bound (exclusive)
+    default: float | None = None  # a Real parameter's start value, the physical one
     depends_on: tuple = field(default_factory=tuple)
     selector: Selector | None = None  # an Enumeration's type
 
@@ -116,7 +117,7 @@ class SingletrackSlave(Fmi2Slave):
                             variability=Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
                             description=description,
                             setter=lambda value: self._set_parameter(name, float(value))),
-                       VariableInfo(unit, minimum, maximum, above))
+                       VariableInfo(unit, minimum, maximum, above, default=float(start)))
 
     def integer_parameter(self, name, start, description, *, minimum=None, maximum=None):
         """An Integer parameter (a selector, a count or a seed), fixed after initialisation."""
@@ -265,8 +266,14 @@ class SingletrackSlave(Fmi2Slave):
         super().log(f"[{self.instance_name}] {msg}", status, category)
 
     def _break(self, what, error):
-        """Log an internal failure and refuse every later step; returns False."""
+        """Log an internal failure and refuse every later step; returns False. When the
+        numbers ran out of range, the parameters far from their physical values are named."""
         self._broken = f"{what} failed: {error!r}"
+        if isinstance(error, (ArithmeticError, ValueError)):
+            suspects = self._far_parameters()
+            if suspects:
+                self._broken = (f"{what} failed: {error} (the numbers ran out of range; far from their "
+                                f"physical values: {', '.join(suspects)})")
         self.log(self._broken, Fmi2Status.error)
         return False
 
@@ -330,6 +337,18 @@ class SingletrackSlave(Fmi2Slave):
         except Exception as error:  # noqa: BLE001
             return self._break(f"setting {kind.__name__} variables {list(vrs)}",
                                _unknown_reference(error, kind, setters, vrs))
+
+    def _far_parameters(self) -> list:
+        """Real parameters a million times (or more) away from their start value, as text."""
+        far = []
+        for name, info in self._info.items():
+            value = getattr(self, name, None)
+            if not info.default or not isinstance(value, float) or not value:  # zero: often physical (no friction)
+                continue
+            if not 1e-6 <= abs(value / info.default) <= 1e6:
+                unit = f" {info.unit}" if info.unit not in (None, "1") else ""
+                far.append(f"{name} = {value:g}{unit} (start value {info.default:g})")
+        return far
 
     def _check_parameters(self):
         """The first parameter outside its range, as a sentence, or None."""

@@ -170,3 +170,19 @@ def test_cli_prints_one_line_and_fails(tmp_path):
         assert len(result.stderr.strip().splitlines()) == 1 and "Traceback" not in result.stderr
         assert "unknown FMU 'DCMotr'" in result.stderr
     assert not (tmp_path / "results").exists()
+
+
+def test_a_table_that_is_not_utf8(tmp_path):
+    (tmp_path / "t.csv").write_bytes(b"time,value\n0,1\n1,\xff2\n")
+    refuse(tmp_path, "components:\n  body: {fmu: ReactionWheelBody}\ninputs:\n"
+                     "  body.tau_ext: {signal: table, file: t.csv}\nexperiment: {stop: 0.01, step: 0.001}\n",
+           "scenario.yaml:4", "t.csv is not UTF-8 text (offset 17); save it as UTF-8")
+
+
+def test_numbers_out_of_range_name_the_parameter_far_from_its_value(tmp_path):
+    """A parameter a million times off makes the step fail: the message names it."""
+    path = write_scenario(tmp_path, "components:\n  body: {fmu: ReactionWheelBody, parameters: {J_B: 1.0e-300},"
+                                    " start: {phi_B: 0.3}}\nexperiment: {stop: 1.0, step: 0.001}\n")
+    import cosim
+    with pytest.raises(cosim.RunError, match=r"far from their physical values: J_B = 1e-300 kg.m2 \(start value 0.04\)"):
+        cosim.run(path)
