@@ -121,6 +121,14 @@ def _write_repaired(built: Path, target: str) -> None:
                 except binary.BinaryError as error:
                     raise BuildError(f"cannot repair {entry.filename} from pythonfmu {PYTHONFMU_VERSION}: "
                                      f"{error}; install pythonfmu 0.7.0") from None
+                try:
+                    data, shim = binary.linked_to_libpython(data)
+                    archive.writestr(f"binaries/linux64/{binary.SHIM}", shim, zipfile.ZIP_DEFLATED)
+                except binary.NoCompiler as missing:
+                    print(f"warning: {missing}: {Path(entry.filename).stem}.fmu loads into Python hosts only "
+                          f"(fmpy, this master), not ecos or OMSimulator", file=sys.stderr)
+                except binary.BinaryError as error:
+                    raise BuildError(f"cannot link {entry.filename} to libpython: {error}") from None
             archive.writestr(entry, data, zipfile.ZIP_DEFLATED)
 
 

@@ -2,8 +2,11 @@
 original's results, and fmpy's own SSP simulator agrees with our master."""
 
 import math
+import os
+import shutil
 import subprocess
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -105,6 +108,53 @@ def test_ecos_runs_our_package_like_our_master(tmp_path):
             angles.append(simulation.get_real("body::phi_B"))
         simulation.terminate()
     np.testing.assert_allclose(angles, ours["body.phi_B"][1:1001], rtol=0, atol=1e-12)
+
+
+def ecos_program(folder) -> str:
+    """ecospy's C++ command-line program ``ecos`` (installed without its execute bit), copied
+    into ``folder`` runnable: a host with no Python in it."""
+    import ecospy
+    program = Path(folder) / "ecos"
+    shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", program)
+    program.chmod(0o755)
+    return str(program)
+
+
+def test_ecos_s_command_line_program_runs_our_fmus_with_no_python_in_the_process(tmp_path, fmu_dir):
+    """Our FMUs' binary loads libpython itself (fmus/binary.py): the process is ecos's own, no
+    LD_PRELOAD. The bare DCMotor FMU and the pendulum package agree with our master."""
+    ecos = ecos_program(tmp_path)
+    environment = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
+    motor = subprocess.run([ecos, "simulate", "--path", str(fmu_dir / "DCMotor.fmu"), "--stopTime", "0.1",
+                            "--stepSize", "0.01"], cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                           env=environment)
+    assert motor.returncode == 0, motor.stdout[-500:] + motor.stderr[-500:]
+    theirs = _ecos_csv(tmp_path / "DCMotor.csv")
+    ours = cosim.run({"components": {"motor": {"fmu": str(fmu_dir / "DCMotor.fmu")}},
+                      "experiment": {"stop": 0.1, "step": 0.01}}).data
+    for name in ("tau", "i", "U_applied"):
+        np.testing.assert_array_equal(theirs[f"instance::{name}"], ours[f"motor.{name}"], err_msg=name)
+    assert set(theirs["instance::R"]) == {5.2628}, "the FMU's own parameters, as it reports them"
+    package = export_ssp(SCENARIOS / "pendulum_swing.yaml", tmp_path / "swing.ssp")
+    swing = subprocess.run([ecos, "simulate", "--path", str(package), "--stopTime", "1", "--stepSize", "0.001",
+                            "--parameterSet", "initial"], cwd=tmp_path, capture_output=True, text=True, timeout=300,
+                           env=environment)
+    assert swing.returncode == 0, swing.stdout[-500:] + swing.stderr[-500:]
+    logged = _ecos_csv(tmp_path / "swing.csv")
+    lean = logged["body::phi_B"]
+    ours = cosim.run(package, progress=False, stop_time=1.0, algorithm="jacobi").data
+    n = len(lean)  # ecos logs the points it steps from: the last one, at the stop, is not among them
+    assert n >= 999 and np.allclose(logged["time"], ours["time"][:n], rtol=0, atol=5e-7)
+    np.testing.assert_allclose(lean, ours["body.phi_B"][:n], rtol=0, atol=5e-7)  # ecos writes six decimals
+    assert np.ptp(lean) > 0.1, "the pendulum swings (from 0.1 rad off hanging)"
+
+
+def _ecos_csv(path) -> dict:
+    """ecos's CSV: columns 'component::variable[TYPE]', by 'component::variable'."""
+    with open(path) as handle:
+        header = [name.strip() for name in handle.readline().split(",")]
+        rows = np.array([[float(v) for v in line.split(",")] for line in handle if line.strip()])
+    return {name.split("[")[0]: rows[:, i] for i, name in enumerate(header)}
 
 
 @pytest.mark.parametrize("name", ["ReactionWheelBody", "DCMotor", "GyroSensor", "PlanarKinematics"])
