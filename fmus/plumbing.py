@@ -23,6 +23,19 @@ from xml.etree.ElementTree import Element, SubElement
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
+
+def _version() -> str:
+    """The singletrack version that builds the FMU (written into its modelDescription then;
+    a host without the package installed gets "unknown", which nothing reads)."""
+    try:
+        from importlib.metadata import version
+        return version("singletrack")
+    except Exception:  # noqa: BLE001 (any host, any Python: never fail here)
+        return "unknown"
+
+
+VERSION = _version()
+
 #: SI base-unit exponents of every unit the FMUs use (FMI 2.0 BaseUnit attributes).
 UNITS = {
     "1": {},
@@ -98,6 +111,8 @@ class SingletrackSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self.author = "singletrack"
         self.license = "MIT"
+        self.version = VERSION
+        self.copyright = "Copyright (c) the singletrack authors; MIT licence"
         self._info: dict[str, VariableInfo] = {}
         self._parameters_changed = False
         self._parameter_problem: str | None = None  # the first parameter out of range

@@ -63,6 +63,8 @@ def test_units_descriptions_and_dependencies(fmu_dir, name):
     assert set(declared) == outputs
     assert declared == {o: FEEDTHROUGH[name].get(o, set()) for o in outputs}
     assert model.coSimulation.canGetAndSetFMUstate == (name != "NXTRobot"), "hardware cannot roll back"
+    from importlib.metadata import version
+    assert model.version == version("singletrack") and "MIT" in model.copyright and model.license == "MIT"
 
 
 @pytest.mark.parametrize("name", FMU_NAMES)
