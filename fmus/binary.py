@@ -25,6 +25,7 @@ The static destructor alone does the whole job on Linux, so ``finalizePythonInte
 is made to return at once: after its ``endbr64`` (kept for CET hosts), a ``ret``.
 """
 
+import functools
 import os
 import shutil
 import struct
@@ -111,8 +112,6 @@ def linked_to_libpython(elf: bytes) -> tuple[bytes, bytes]:
     """(the binary needing libpython and the shim, the shim's binary); idempotent."""
     soname, folder = libpython()
     with tempfile.TemporaryDirectory() as scratch:
-        shim = Path(scratch) / SHIM
-        _compile_shim(soname, shim)
         path = Path(scratch) / "fmu.so"
         path.write_bytes(elf)
         needed = _patchelf("--print-needed", path).split()
@@ -123,19 +122,23 @@ def linked_to_libpython(elf: bytes) -> tuple[bytes, bytes]:
         for place in ("$ORIGIN", folder):
             if place and place not in search:
                 _patchelf("--add-rpath", place, path)
-        return path.read_bytes(), shim.read_bytes()
+        return path.read_bytes(), _shim(soname)
 
 
-def _compile_shim(soname: str, target: Path):
+@functools.lru_cache(maxsize=None)
+def _shim(soname: str) -> bytes:
+    """:data:`SHIM_SOURCE` compiled for ``soname`` (once a process: every FMU ships the same)."""
     compiler = (sysconfig.get_config_var("CC") or "cc").split()[0]
     if shutil.which(compiler) is None:
         raise NoCompiler(f"no C compiler ({compiler})")
-    source = target.with_suffix(".c")
-    source.write_text(SHIM_SOURCE)
-    result = subprocess.run([compiler, "-shared", "-fPIC", "-O2", f'-DLIBPYTHON="{soname}"', "-o", str(target),
-                             str(source), "-ldl"], capture_output=True, text=True)
-    if result.returncode != 0:
-        raise BinaryError(f"compiling {SHIM} failed: {result.stderr.strip().splitlines()[-1:]}")
+    with tempfile.TemporaryDirectory() as scratch:
+        source, target = Path(scratch) / "shim.c", Path(scratch) / SHIM
+        source.write_text(SHIM_SOURCE)
+        result = subprocess.run([compiler, "-shared", "-fPIC", "-O2", f'-DLIBPYTHON="{soname}"', "-o", str(target),
+                                 str(source), "-ldl"], capture_output=True, text=True)
+        if result.returncode != 0:
+            raise BinaryError(f"compiling {SHIM} failed: {result.stderr.strip().splitlines()[-1:]}")
+        return target.read_bytes()
 
 
 def _patchelf(*arguments) -> str:

@@ -24,12 +24,14 @@ import numpy as np
 
 from cosim.errors import UserError
 from cosim.observers import Progress
+from cosim.result_folder import make_folder
 
 from .parallel import cores, helper_pool
 
 FIGURES = {"peak": lambda x: float(np.max(np.abs(x))), "max": lambda x: float(np.max(x)),
            "min": lambda x: float(np.min(x)), "final": lambda x: float(x[-1]),
            "rms": lambda x: float(np.sqrt(np.mean(np.square(x))))}
+OUTCOME = ["of", "figure", "status", "error"]  # sweep.csv's columns after the point's: a row of figure_of
 
 
 def grid_points(specs: list[str]) -> list[dict]:
@@ -116,18 +118,17 @@ def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, schedu
     from cosim.system import start_values_with
     scenario = Path(scenario)
     table, names = out_dir / "sweep.csv", list(points[0])
-    columns = names + ["of", "figure", "status", "error"]
-    done = _read_done(table, columns, ":".join(figure))
+    done = _read_done(table, names, ":".join(figure))
     todo = [p for p in points if _key(p, names) not in done]
     helpers = 0 if serial or scheduler else min(len(todo) - 1, cores() - 1)
     with _helpers(helpers, scenario) as pool:  # they prepare while this process does
         with prepare(scenario) as prepared:  # a bad scenario or point fails here, in one line
             start_values_with(prepared.system, {tuple(k.split(".", 1)): v for k, v in points[0].items()})
-            out_dir.mkdir(parents=True, exist_ok=True)
+            make_folder(out_dir)
             rows = list(done.values())
             new_file = not table.exists()
             with table.open("a", newline="") as handle:
-                writer = csv.DictWriter(handle, fieldnames=columns)
+                writer = csv.DictWriter(handle, fieldnames=names + OUTCOME)
                 if new_file:
                     writer.writeheader()
                 bar = Progress(len(todo), progress, unit="runs")
@@ -250,15 +251,15 @@ def _key(point, names):
     return tuple(round(float(point[n]), 12) for n in names)
 
 
-def _read_done(table: Path, columns: list, label: str) -> dict:
+def _read_done(table: Path, names: list, label: str) -> dict:
     """The points of ``table`` done for the figure ``label``, by their values (a table of
     another sweep, other columns, is refused)."""
     if not table.exists():
         return {}
-    done, names = {}, columns[:-4]
+    done = {}
     with table.open(newline="") as handle:
         reader = csv.DictReader(handle)
-        if reader.fieldnames and reader.fieldnames != columns:
+        if reader.fieldnames and reader.fieldnames != names + OUTCOME:
             raise UserError(f"{table} holds another sweep (columns {', '.join(reader.fieldnames)}); "
                             f"give another folder with -o or remove it")
         for row in reader:

@@ -187,7 +187,11 @@ def test_output_places_that_cannot_take_the_results_are_one_line_before_anything
     a_file.write_text("mine\n")
     for command, expected in ((["run", scenario, "-o", tmp_path / "taken"], "result.csv is a folder"),
                               (["run", scenario, "-o", a_file], "cannot create the result folder"),
-                              (["simulate", "Encoder", "-o", a_file], "cannot create the result folder")):
+                              (["simulate", "Encoder", "-o", a_file], "cannot create the result folder"),
+                              (["sweep", scenario, "--grid", "body.J_B=0.04", "--figure", "final:body.phi_B", "-o",
+                                a_file], "cannot create the result folder"),
+                              (["identify", a_file, "--model", "pendulum", "-o", a_file],
+                               "cannot create the result folder")):
         code, _, err = cli(*command)
         lines = [line for line in err.splitlines() if not line.startswith("warning:")]
         assert code == 1 and len(lines) == 1 and expected in lines[0], err

@@ -15,6 +15,7 @@ import numpy as np
 
 import cosim
 from cosim.plotting import plot_signals
+from cosim.result_folder import make_folder
 
 from . import models
 from .roa import closed_loop
@@ -43,7 +44,7 @@ def wheel_position(l2_values, angle=0.1745, Q=(0.1, 10.0, 0.001), R=1.0, horizon
 
 def write_wheel_position(rows, folder: Path) -> tuple[Path, Path]:
     """The study as ``wheel_position.csv`` and ``wheel_position.png`` in ``folder``."""
-    folder.mkdir(parents=True, exist_ok=True)
+    make_folder(folder)
     table = folder / "wheel_position.csv"
     with table.open("w", newline="") as handle:
         writer = csv.writer(handle)

@@ -8,6 +8,7 @@ import yaml
 
 from cosim.errors import UserError
 from cosim.plotting import plot_comparison
+from cosim.result_folder import make_folder
 from fmus.robot import BODY
 
 from . import arx, physical
@@ -24,7 +25,7 @@ def run_identify(args) -> int:
         raise UserError(f"--model {args.model}: use one of {', '.join(MODELS)}")
     data = Path(args.data).resolve()  # its folder named too: every run's file is result.csv
     folder = args.output_dir or Path("results") / f"identify_{data.parent.name}_{data.stem}_{args.model}"
-    folder.mkdir(parents=True, exist_ok=True)
+    make_folder(folder)
     report = {"arx": _arx, "greybox": _greybox, "pendulum": _pendulum, "motor-stall": _stall,
               "motor-no-load": _no_load}[args.model]
     text = report(args, folder)
