@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 from .errors import LOGGED, UserError
+from .fmi_types import kind_of
 from .graph import Loop, Read, Write
 from .program import Source
 
@@ -37,7 +38,9 @@ class Component(Protocol):
     """What the algorithm needs of a component (:class:`cosim.slave.FmuSlave` provides it)."""
 
     handle: object  # the instance, as the FMI functions take it
-    do_step: object  # the FMI doStep function
+    do_step: object  # do_step(handle, t, h, no_set_prior) -> status (fmi2DoStep, or FMI 3.0's in a wrapper)
+    value_counts: bool  # whether get/set calls take the number of values after the buffer (FMI 3.0)
+    variables: dict  # name -> fmpy's model variable
     call_seconds: float  # time in its FMI calls, added to by the compiled functions
     last_step_seconds: float  # the last doStep's, kept for hardware components
     def calls(self, names: list, direction: str) -> list: ...  # FMI get/set calls, see FmuSlave.calls
@@ -250,15 +253,15 @@ class FixedStepAlgorithm:
         what, reals = "reading " + ", ".join(variables), []
         for function, references, buffer, positions in slave.calls(variables, "Get"):
             data = source.bind(buffer, "buffer")
-            self._emit_call(source, component, function, f"{source.bind(references, 'references')}, "
-                            f"{len(positions)}, {data}", what, at)
+            self._emit_call(source, component, function, _value_arguments(source, slave, references, buffer,
+                                                                         len(positions)), what, at)
             names = [source.local() for _ in positions]
             for index, (name, position) in enumerate(zip(names, positions)):
                 slot = self.slot((component, variables[position]))
                 source.add(f"{values}[{slot}] = {name} = {data}[{index}]")  # indexed: unpacking a ctypes array is 5x slower
                 source.held[slot] = name  # later writes in the function take the local
-            if function.__name__ == "fmi2GetReal":
-                reals += names
+                if kind_of(slave.variables[variables[position]]) == "Real":
+                    reals.append(name)
         if check and reals:  # x - x is 0.0 for a finite x, nan for an infinite or nan one
             keys = [(component, v) for v in variables]
             slots = [self.slots[key] for key in keys]
@@ -282,8 +285,8 @@ class FixedStepAlgorithm:
                 if connection.target_type == "Real" and connection.offset != 0:
                     value += f" + {float(connection.offset)!r}"
                 source.add(f"{data}[{index}] = {value}")
-            self._emit_call(source, component, function, f"{source.bind(references, 'references')}, "
-                            f"{len(positions)}, {data}", "setting " + ", ".join(targets), at)
+            self._emit_call(source, component, function, _value_arguments(source, slave, references, buffer,
+                                                                         len(positions)), "setting " + ", ".join(targets), at)
 
     def _emit_step(self, source, name):
         """Step ``name`` from t: min(multiple, steps left) macro steps; Gauss-Seidel writes
@@ -411,6 +414,13 @@ class FixedStepAlgorithm:
         finally:
             for member, snapshot in zip(members, snapshots):
                 member.free_state(snapshot)
+
+
+def _value_arguments(source, slave, references, buffer, count: int) -> str:
+    """A get or set call's arguments after the instance: references, count, buffer (and the
+    count of values again in FMI 3.0)."""
+    arguments = f"{source.bind(references, 'references')}, {count}, {source.bind(buffer, 'buffer')}"
+    return arguments + f", {count}" if slave.value_counts else arguments
 
 
 def _non_finite(keys, values, t):

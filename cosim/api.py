@@ -27,7 +27,7 @@ from .observers import HardwareFigures, Progress, ThinnedHistory, write_summary
 from .recording import Recorder, RecordingError
 from .result_folder import claimed
 from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario  # noqa: F401 (ScenarioError: cosim.ScenarioError)
-from .slave import FmuError
+from .slave import FmuError, FmuTerminated
 from .system import System, build_system, start_values_with
 from .timer import DeadlineError
 
@@ -153,7 +153,7 @@ class Prepared:
         hardware = HardwareFigures(execution.slaves, {n: c for n, c in system.components.items() if c.real_time})
         execution.observers = [o for o in (recorder, history, bar if bar.enabled else None,
                                            hardware if system.real_time else None) if o is not None]
-        error, loop_seconds, completed = None, 0.0, True
+        error, loop_seconds, completed, terminated = None, 0.0, True, None
         started = time.perf_counter()
         previous = _stop_on_signals(execution.interrupted)
         try:
@@ -164,6 +164,8 @@ class Prepared:
                 gc.freeze()
             try:
                 completed = execution.run(step_finished)
+            except FmuTerminated as request:  # the run's end, as the FMU asks
+                terminated = request
             finally:
                 loop_seconds = time.perf_counter() - loop_started
                 gc.unfreeze()
@@ -189,7 +191,7 @@ class Prepared:
                                                        f"free some space or give another folder")
         summary = report.summary(system, execution, wall=wall, loop_seconds=loop_seconds, rows=recorder.rows,
                                  rows_written=folder is not None, error=error, completed=completed, plots=drawn, hardware=hardware,
-                                 set_values=values)
+                                 set_values=values, terminated=terminated)
         if folder:
             try:
                 write_summary(folder / "summary.json", summary)

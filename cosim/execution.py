@@ -16,7 +16,7 @@ from .algorithm import TIME_SLOT, FixedStepAlgorithm
 from .errors import ConditionFailed
 from .manipulators import Events, Signals
 from .program import Source
-from .slave import FmuError, FmuSlave
+from .slave import FmuError, open_slave
 from .system import System
 from .timer import RealTimeTimer
 
@@ -57,12 +57,11 @@ class Execution:
     def initialize(self):
         """Instantiate and initialise every FMU; compile the algorithm and the manipulators."""
         for name, component in self.system.components.items():
-            slave = FmuSlave(component.path, instance_name=name, model=component.model,
-                             unzip_dir=self.unzip_dirs.get(name))
-            self.slaves[name] = slave
             try:
-                slave.initialize(self.scenario.start, self.start_values[name])
-            except FmuError as error:  # the FMU refused the scenario's values: say where they are
+                self.slaves[name] = open_slave(component.path, instance_name=name, model=component.model,
+                                               unzip_dir=self.unzip_dirs.get(name))
+                self.slaves[name].initialize(self.scenario.start, self.start_values[name])
+            except FmuError as error:  # did not load, or refused the scenario's values: say where
                 spec = self.scenario.components.get(name)
                 error.text = f"{spec.where if spec else self.scenario.origin}: {error.text}"
                 raise

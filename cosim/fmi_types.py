@@ -1,8 +1,10 @@
-"""The FMI 2.0 scalar types, once: fmpy's accessor suffix and C type for each, the numpy
-type of a result column, the SSP connector type, and how a value from a scenario, Python
-or a command line becomes one.
+"""The FMI scalar types, once: for FMI 2.0 and 3.0, fmpy's accessor suffix and the C type
+of each, the kind the master treats it as (Real, Integer, Enumeration, Boolean, String),
+the numpy type of a result column, the SSP connector type; and how a value from a
+scenario, Python or a command line becomes one.
 """
 
+import ctypes
 from dataclasses import dataclass
 
 import numpy as np
@@ -11,27 +13,59 @@ from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real
 
 @dataclass(frozen=True)
 class FmiType:
-    accessor: str  # fmpy's get/set suffix: getReal, fmi2GetInteger, ...
-    c_type: object  # the ctypes type of a value buffer (None: not buffered)
+    accessor: str  # fmpy's get/set suffix: getReal, fmi2GetInteger, fmi3GetFloat64, ...
+    c_type: object  # the ctypes type of a value buffer
     numpy: object  # the type of a result column, as fmpy.simulate_fmu's (None: not recorded)
     ssp: str  # the SSP 1.0 connector and parameter element
+    kind: str  # what the master treats it as: Real, Integer, Enumeration, Boolean or String
 
 
+#: FMI 2.0's types.
 TYPES = {
-    "Real": FmiType("Real", fmi2Real, np.float64, "Real"),
-    "Integer": FmiType("Integer", fmi2Integer, np.int32, "Integer"),
-    "Enumeration": FmiType("Integer", fmi2Integer, np.int32, "Integer"),
-    "Boolean": FmiType("Boolean", fmi2Boolean, np.bool_, "Boolean"),
-    "String": FmiType("String", None, None, "String"),
+    "Real": FmiType("Real", fmi2Real, np.float64, "Real", "Real"),
+    "Integer": FmiType("Integer", fmi2Integer, np.int32, "Integer", "Integer"),
+    "Enumeration": FmiType("Integer", fmi2Integer, np.int32, "Integer", "Enumeration"),
+    "Boolean": FmiType("Boolean", fmi2Boolean, np.bool_, "Boolean", "Boolean"),
+    "String": FmiType("String", ctypes.c_char_p, None, "String", "String"),
 }
-NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")  # what can be connected and recorded
+
+#: FMI 3.0's scalar types (not Binary and Clock); enumerations travel as Int64.
+TYPES3 = {
+    "Float64": FmiType("Float64", ctypes.c_double, np.float64, "Real", "Real"),
+    "Float32": FmiType("Float32", ctypes.c_float, np.float32, "Real", "Real"),
+    **{f"{sign}Int{bits}": FmiType(f"{sign}Int{bits}", getattr(ctypes, f"c_{sign.lower()}int{bits}"),
+                                  getattr(np, f"{sign.lower()}int{bits}"), "Integer", "Integer")
+       for sign in ("", "U") for bits in (8, 16, 32, 64)},
+    "Enumeration": FmiType("Int64", ctypes.c_int64, np.int64, "Enumeration", "Enumeration"),
+    "Boolean": FmiType("Boolean", ctypes.c_bool, np.bool_, "Boolean", "Boolean"),
+    "String": FmiType("String", ctypes.c_char_p, None, "String", "String"),
+}
+
+NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")  # the kinds that can be connected and recorded
+
+
+def types_of(fmi_version: str) -> dict:
+    """The type table of an FMU of ``fmi_version`` ("2.0", "3.0")."""
+    return TYPES3 if fmi_version.startswith("3") else TYPES
+
+
+def fmi_type(name: str) -> FmiType:
+    """The type of this name, for its kind, column and connector (the name tells FMI 2.0's and
+    3.0's apart, but for Boolean, String and Enumeration, which are the same in both in these)."""
+    return TYPES.get(name) or TYPES3[name]
+
+
+def kind_of(variable) -> str:
+    """What the master treats a model variable as: Real, Integer, Enumeration, Boolean, String."""
+    found = TYPES.get(variable.type) or TYPES3.get(variable.type)
+    return found.kind if found else variable.type  # Binary, Clock: not handled
 
 
 def typed(variable, value, text: bool = False):
     """``value`` as ``variable``'s type: an Enumeration also by its item's name, a whole float
     as an Integer; with ``text`` (a command line's values) text is parsed as the type. Raises
     ValueError with a message that names the variable and the expected kind of value."""
-    kind = variable.type
+    kind = kind_of(variable)
     if getattr(value, "ndim", None) == 0:  # a numpy scalar
         value = value.item()
     if isinstance(value, str) and kind == "Enumeration":
@@ -39,19 +73,37 @@ def typed(variable, value, text: bool = False):
     elif isinstance(value, str) and kind != "String" and text:
         value = _parse(kind, value.strip())
     if kind == "Real" and isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value)
+        return _within_range(variable, float(value))
     if kind == "Integer" and isinstance(value, float) and value.is_integer():
-        return int(value)
+        value = int(value)
     if kind in ("Integer", "Enumeration") and isinstance(value, int) and not isinstance(value, bool):
-        if not -2 ** 31 <= value < 2 ** 31:
-            raise ValueError(f"{value} is out of an FMI Integer's range for {variable.name} "
-                             f"(-2147483648 to 2147483647)")
-        return _checked_item(variable, value) if kind == "Enumeration" else value
+        limits = np.iinfo(fmi_type(variable.type).numpy)
+        if not limits.min <= value <= limits.max:
+            raise ValueError(f"{value} is out of the range of {variable.name}'s type {variable.type} "
+                             f"({limits.min} to {limits.max})")
+        return _checked_item(variable, value) if kind == "Enumeration" else _within_range(variable, value)
     if kind == "Boolean" and isinstance(value, bool):
         return value
     if kind == "String" and isinstance(value, str):
         return value
     raise ValueError(f"{value!r} is not {'an' if kind[0] in 'EI' else 'a'} {kind} value for {variable.name}")
+
+
+def _within_range(variable, value):
+    """``value`` if it lies within the variable's min and max (its declared type's if it has none)."""
+    declared = getattr(variable, "declaredType", None)
+    low, high = (_bound(variable, bound) if _bound(variable, bound) is not None else _bound(declared, bound)
+                 for bound in ("min", "max"))
+    if (low is not None and value < float(low)) or (high is not None and value > float(high)):
+        low, high = (float(b) if b is not None else None for b in (low, high))
+        rule = f"lie in [{low:g}, {high:g}]" if low is not None and high is not None else \
+            f"be >= {low:g}" if low is not None else f"be <= {high:g}"
+        raise ValueError(f"{value:g} is out of {variable.name}'s range: it must {rule} (its min and max)")
+    return value
+
+
+def _bound(holder, name):
+    return getattr(holder, name, None) if holder is not None else None
 
 
 def _items(variable) -> dict:

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import UserError
-from .fmi_types import TYPES
+from .fmi_types import fmi_type
 
 ROWS_PER_BLOCK = 4096
 MAX_HEADER = 1 << 24  # bytes of a block's header: numpy's 10 000 hold only about 250 columns
@@ -43,7 +43,7 @@ class RecordingError(UserError):
 
 def row_type(columns: list, types: list) -> np.dtype:
     """The structured type of a row: ``time`` and the columns, by their FMI types."""
-    return np.dtype([("time", np.float64)] + [(name, TYPES[kind].numpy) for name, kind in zip(columns, types)])
+    return np.dtype([("time", np.float64)] + [(name, fmi_type(kind).numpy) for name, kind in zip(columns, types)])
 
 
 class Recorder:

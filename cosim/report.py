@@ -7,10 +7,11 @@ from .system import System
 
 
 def summary(system: System, execution, *, wall: float, loop_seconds: float, rows: int, rows_written: bool,
-            error, completed: bool, plots: list, hardware, set_values: dict) -> dict:
-    """The run's summary: status (completed, stopped by its step_finished, failed, interrupted,
-    failed_condition: see :class:`cosim.api.RunError`), timing, versions, and the scenario as
-    it was run."""
+            error, completed: bool, plots: list, hardware, set_values: dict, terminated=None) -> dict:
+    """The run's summary: status (completed, stopped by its step_finished, terminated by an FMU
+    that asked to end (``terminated``, a :class:`cosim.slave.FmuTerminated`), failed,
+    interrupted, failed_condition: see :class:`cosim.api.RunError`), timing, versions, and the
+    scenario as it was run."""
     import fmpy
     import numpy as np
     import pythonfmu
@@ -24,8 +25,11 @@ def summary(system: System, execution, *, wall: float, loop_seconds: float, rows
     return {
         "scenario": str(scenario.path) if scenario.path else scenario.name,
         "description": scenario.description,
-        "status": getattr(error, "status", "failed") if error else "completed" if completed else "stopped",
+        "status": getattr(error, "status", "failed") if error else "terminated" if terminated
+        else "completed" if completed else "stopped",
         "error": str(error) if error else None,
+        "terminated_by": {"component": terminated.component, "time": terminated.time, "reached": terminated.reached,
+                          "message": str(terminated)} if terminated else None,
         "algorithm": scenario.algorithm,
         "start": scenario.start, "stop": scenario.stop, "step": scenario.step,
         "simulated_time_s": simulated,

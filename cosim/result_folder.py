@@ -3,9 +3,10 @@ one is complete.
 
 While a run lasts, the folder holds ``.running`` (locked, with the run's process id): a
 second run into it is refused. The run writes into ``.partial/`` inside it. When it ends,
-a completed (or stopped) run's files replace the last result's in the folder; any other
-run's move to a subfolder named after its status (``interrupted/``, ``failed/``,
-``failed_condition/``), replacing that subfolder, and the last good result stays as it was.
+the files of a run completed, stopped or terminated (by an FMU asking to end) replace the
+last result's in the folder; any other run's move to a subfolder named after its status
+(``interrupted/``, ``failed/``, ``failed_condition/``), replacing that subfolder, and the
+last good result stays as it was.
 A ``.partial/`` left by a killed run becomes ``killed/`` when the next run starts.
 """
 
@@ -20,7 +21,7 @@ from .errors import UserError
 
 LOCK, PARTIAL = ".running", ".partial"
 RESULT_FILES = ("result.csv", "result.rows", "result.mat", "summary.json")  # and the plots the summary names
-GOOD = ("completed", "stopped")  # statuses whose files become the folder's result
+GOOD = ("completed", "stopped", "terminated")  # statuses whose files become the folder's result
 
 
 class ResultFolder:

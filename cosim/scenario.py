@@ -340,6 +340,8 @@ class ConnectionSpec:
     gain: float
     offset: float
     where: Where
+    transformed: bool = False  # gain or offset given: the user's conversion, taken as it is
+    convert_units: bool = False  # convert by the FMUs' unit definitions
 
 
 @dataclass
@@ -501,11 +503,13 @@ def _connections(node):
         place = where(node, index, f"connections[{index}]")
         if isinstance(item, str):
             source, _, target = item.partition("->")
-            gain, offset = 1.0, 0.0
+            item = {}
         else:
             source, target = item["from"], item["to"]
-            gain, offset = float(item["gain"]), float(item["offset"])
-        connections.append(ConnectionSpec(split_path(source), split_path(target), gain, offset, place))
+        connections.append(ConnectionSpec(split_path(source), split_path(target), float(item.get("gain", 1.0)),
+                                          float(item.get("offset", 0.0)), place,
+                                          transformed="gain" in item or "offset" in item,
+                                          convert_units=item.get("convert_units", False)))
     return connections
 
 

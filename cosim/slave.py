@@ -1,10 +1,18 @@
-"""One FMI 2.0 co-simulation FMU, driven through fmpy, with variables by name.
+"""One co-simulation FMU (FMI 2.0: :class:`FmuSlave`, FMI 3.0: :class:`Fmu3Slave`; :func:`open_slave`
+picks), driven through fmpy, with variables by name.
 
 The call sequence, as in libcosim's slave: :meth:`FmuSlave.initialize` (start values,
 setup, initialisation mode), then :meth:`set` / :meth:`step` / :meth:`get` as often as
 needed, then :meth:`close`. :meth:`get_state` and :meth:`set_state` roll back.
+
+An FMU may ask to end the simulation (FMI 2.0: fmi2Discard from doStep, then
+fmi2Terminated true; FMI 3.0: doStep's terminateSimulation): the step then raises
+:class:`FmuTerminated`, which is the run's end, not a failure (as in fmpy), unless the FMU
+logged an error in that step. (pythonfmu's FMUs answer every refused step so: cppfmu takes
+a step that returns False for a request to end.)
 """
 
+import os
 import shutil
 import time
 from pathlib import Path
@@ -15,13 +23,22 @@ from ctypes import byref
 
 from fmpy import calloc, free
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2True, fmi2ValueReference, fmi2Warning)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2LastSuccessfulTime,
+                       fmi2Terminated, fmi2True, fmi2ValueReference, fmi2Warning)
+from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
 
 from .errors import FmuLog
-from .fmi_types import TYPES
+from .fmi_types import types_of
 
-#: FMI 2.0 statuses worse than a warning, as fmpy names them.
+#: FMI statuses worse than a warning, as fmpy names them.
 _STATUS = {2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
+
+def open_slave(path, instance_name: str | None = None, model=None, unzip_dir: Path | None = None):
+    """The slave of the FMU at ``path``, for its FMI version (see :class:`FmuSlave`)."""
+    model = model or read_model_description(path)
+    kind = Fmu3Slave if model.fmiVersion.startswith("3") else FmuSlave
+    return kind(path, instance_name, model, unzip_dir)
 
 
 class FmuError(Exception):
@@ -41,8 +58,21 @@ class FmuError(Exception):
         return f"{self.text}: {self.log.reason(since=self.since) or self.fallback}"
 
 
+class FmuTerminated(Exception):
+    """The FMU asked to end the simulation in its step from ``time`` (it reached
+    ``reached``): the run ends at ``time``, its last communication point."""
+
+    def __init__(self, component: str, time: float, reached: float | None):
+        short = reached is not None and abs(reached - time) > 1e-9 * max(1.0, abs(time))
+        at = f" (it reached t={reached:g} s)" if short else ""
+        super().__init__(f"{component} asked to end the simulation in its step from t={time:g} s{at}")
+        self.component, self.time, self.reached = component, time, reached
+
+
 class FmuSlave:
-    """An instance of a co-simulation FMU."""
+    """An instance of an FMI 2.0 co-simulation FMU."""
+
+    value_counts = False  # whether get/set calls take the number of values after the buffer (FMI 3.0)
 
     def __init__(self, path, instance_name: str | None = None, model=None, unzip_dir: Path | None = None):
         """``model`` (fmpy's ModelDescription) and ``unzip_dir`` (the FMU extracted there) spare
@@ -53,6 +83,7 @@ class FmuSlave:
             raise FmuError(f"{self.path.name} is not a co-simulation FMU")
         self.name = instance_name or self.model.modelName
         self.variables = {v.name: v for v in self.model.modelVariables}
+        self.types = types_of(self.model.fmiVersion)
         self.log = FmuLog(self.name)
         self.time = 0.0  # where step() left it (the master's compiled calls pass their time instead)
         self.call_seconds = 0.0  # wall time in the FMU's timed calls (step's, the master's)
@@ -60,10 +91,18 @@ class FmuSlave:
         self.can_roll_back = bool(self.model.coSimulation.canGetAndSetFMUstate)
         self._owns_unzip_dir = unzip_dir is None
         self._unzip_dir = extract(self.path) if unzip_dir is None else str(unzip_dir)
-        self._fmu = self._instantiate()
+        mark, folder = FmuLog.mark(), os.getcwd()
+        try:
+            self._fmu = self._instantiate()
+        except Exception as error:  # noqa: BLE001 (fmpy's for a binary that is missing, does not load, or refuses)
+            os.chdir(folder)  # fmpy leaves the process in the binary's folder when the binary does not load
+            if self._owns_unzip_dir:
+                shutil.rmtree(self._unzip_dir, ignore_errors=True)
+            reason = self.log.reason(since=mark) or str(error).replace(str(self._unzip_dir), "")
+            raise FmuError(f"{self.name}: {self.path.name} cannot be instantiated: {reason}") from None
         # The step loop calls the library's functions directly (fmpy's wrappers add two Python
         # calls to each); statuses worse than a warning raise FmuError as fmpy's would.
-        self.handle, self.do_step = self._fmu.component, self._fmu.dll.fmi2DoStep
+        self.handle, self.do_step = self._fmu.component, self._step_function()
 
     def _instantiate(self):
         """An FMU2Slave with our instance name and our logger (fmpy's helper names it after the model)."""
@@ -79,6 +118,28 @@ class FmuSlave:
         fmu.instantiate(callbacks=callbacks, loggingOn=True)
         return fmu
 
+    def _step_function(self):
+        """``do_step(handle, t, h, no_set_prior) -> status``: fmi2DoStep itself."""
+        return self._fmu.dll.fmi2DoStep
+
+    def _initialize(self, start_time):
+        self._fmu.setupExperiment(startTime=start_time)
+        self._fmu.enterInitializationMode()
+        self._fmu.exitInitializationMode()
+
+    def asked_to_end(self) -> tuple[bool, float | None]:
+        """After a doStep returned fmi2Discard: (whether the FMU asked to end the simulation, the
+        time it reached). An FMU that cannot tell has not asked."""
+        try:
+            terminated = self._fmu.getBooleanStatus(fmi2Terminated)
+        except FMICallException:
+            terminated = False
+        try:
+            reached = self._fmu.getRealStatus(fmi2LastSuccessfulTime)
+        except FMICallException:
+            reached = None
+        return bool(terminated), reached
+
     def initialize(self, start_time: float = 0.0, start_values: dict | None = None):
         """Apply start values and run the FMU's initialisation.
 
@@ -87,9 +148,7 @@ class FmuSlave:
         self.time = start_time
         first_message = FmuLog.mark()
         self._call("setting start values", self.set, start_values or {})
-        self._call("setupExperiment", self._fmu.setupExperiment, startTime=start_time)
-        self._call("enterInitializationMode", self._fmu.enterInitializationMode)
-        self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+        self._call("initialization", self._initialize, start_time)
         error = self.log.reason(since=first_message, at_least=3)
         if error:
             raise FmuError(f"{self.name}: initialization failed: {error}")
@@ -99,12 +158,13 @@ class FmuSlave:
         """Set variables by name."""
         for name, value in values.items():
             variable = self.variables[name]
-            getattr(self._fmu, "set" + TYPES[variable.type].accessor)([variable.valueReference], [value])
+            getattr(self._fmu, "set" + self.types[variable.type].accessor)([variable.valueReference], [value])
 
     def get(self, name: str):
         """The present value of one variable."""
         variable = self.variables[name]
-        return getattr(self._fmu, "get" + TYPES[variable.type].accessor)([variable.valueReference])[0]
+        value = getattr(self._fmu, "get" + self.types[variable.type].accessor)([variable.valueReference])[0]
+        return value.decode() if isinstance(value, bytes) else value  # fmpy gives an FMI 2.0 String as bytes
 
     def get_many(self, names) -> list:
         return [self.get(name) for name in names]
@@ -124,18 +184,19 @@ class FmuSlave:
     def calls(self, names, direction: str) -> list:
         """The raw FMI calls that get (``direction`` "Get") or set ("Set") ``names``: one per
         type, as (function, value-reference array, value buffer, positions in ``names``).
-        A call is ``function(handle, references, len(positions), buffer)``; the buffers are
-        made here, once."""
+        A call is ``function(handle, references, len(positions), buffer)`` (and the count again
+        after the buffer if :attr:`value_counts`); the buffers are made here, once."""
         groups = {}
         for position, name in enumerate(names):
             variable = self.variables[name]
             groups.setdefault(variable.type, []).append((position, variable.valueReference))
         calls = []
+        prefix = "fmi3" if self.value_counts else "fmi2"
         for kind, members in groups.items():
-            accessor = TYPES[kind].accessor
+            accessor = self.types[kind].accessor
             references = (fmi2ValueReference * len(members))(*[r for _, r in members])
-            calls.append((getattr(self._fmu.dll, f"fmi2{direction}{accessor}"), references,
-                          (TYPES[kind].c_type * len(members))(), [p for p, _ in members]))
+            calls.append((getattr(self._fmu.dll, f"{prefix}{direction}{accessor}"), references,
+                          (self.types[kind].c_type * len(members))(), [p for p, _ in members]))
         return calls
 
     def failing(self, what: str, function: str):
@@ -143,6 +204,13 @@ class FmuSlave:
         at t with ``status``, explained by the messages logged from ``mark`` on."""
         def fail(t, mark, status):
             self.time = t
+            if what == "doStep" and status == fmi2Discard:
+                asked, reached = self.asked_to_end()
+                if asked and self.log.reason(since=mark, at_least=3) is None:  # one that logs an error failed
+                    raise FmuTerminated(self.name, t, reached) from None
+                if reached is not None:
+                    self._raise(what, mark, f"it discarded the step and reached only t={reached:g} s; the master's "
+                                            f"steps are fixed and cannot be shortened: use a smaller step")
             self._raise(what, mark, f"{function} returned status {status} ({_STATUS.get(status, 'illegal')})")
         return fail
 
@@ -151,14 +219,16 @@ class FmuSlave:
         call per type)."""
         what = "setting " + ", ".join(names)
         calls = [(*call, self.failing(what, call[0].__name__)) for call in self.calls(names, "Set")]
-        handle = self.handle
+        handle, counts = self.handle, self.value_counts
 
         def write(values, t):
             mark = FmuLog.mark()
             for function, references, buffer, positions, fail in calls:
                 for slot, position in enumerate(positions):
-                    buffer[slot] = values[position]
-                status = function(handle, references, len(positions), buffer)
+                    value = values[position]
+                    buffer[slot] = value.encode() if isinstance(value, str) else value  # a String's as UTF-8
+                status = function(handle, references, len(positions), buffer, len(positions)) if counts \
+                    else function(handle, references, len(positions), buffer)
                 if status > fmi2Warning:
                     fail(t, mark, status)
         return write
@@ -202,3 +272,48 @@ class FmuSlave:
 
     def _raise(self, what, since, fallback):
         raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s", self.log, since, fallback) from None
+
+
+class Fmu3Slave(FmuSlave):
+    """An instance of an FMI 3.0 co-simulation FMU, without event mode or early return."""
+
+    value_counts = True
+    _ASKED_TO_END = fmi2Discard  # what do_step returns when the FMU set terminateSimulation
+
+    def _instantiate(self):
+        fmu = FMU3Slave(guid=self.model.guid, unzipDirectory=self._unzip_dir,
+                        modelIdentifier=self.model.coSimulation.modelIdentifier, instanceName=self.name)
+        log = self.log
+        fmu.instantiate(loggingOn=True, logMessage=lambda environment, status, category, message:
+                        log(environment, None, status, category, message))
+        return fmu
+
+    def _step_function(self):
+        """fmi3DoStep with its out-arguments kept here: a step whose FMU asks to end the
+        simulation returns fmi2Discard's 2 (then :meth:`asked_to_end` says so)."""
+        call = self._fmu.dll.fmi3DoStep
+        event, terminate, early, reached = fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64()
+        out = byref(event), byref(terminate), byref(early), byref(reached)
+        self._terminate, self._reached = terminate, reached
+
+        def do_step(handle, t, h, no_set_prior):
+            status = call(handle, t, h, no_set_prior, *out)
+            return self._ASKED_TO_END if terminate.value and status <= fmi2Warning else status
+        return do_step
+
+    def _initialize(self, start_time):
+        self._fmu.enterInitializationMode(startTime=start_time)
+        self._fmu.exitInitializationMode()
+
+    def asked_to_end(self) -> tuple[bool, float | None]:
+        return bool(self._terminate.value), self._reached.value if self._terminate.value else None
+
+    def get_state(self):
+        return self._fmu.getFMUState(), self.time
+
+    def set_state(self, snapshot):
+        state, self.time = snapshot
+        self._fmu.setFMUState(state)
+
+    def free_state(self, snapshot):
+        self._fmu.freeFMUState(snapshot[0])

@@ -21,7 +21,7 @@ from xml.etree import ElementTree as ET
 import yaml
 
 from .errors import UserError
-from .fmi_types import TYPES
+from .fmi_types import fmi_type, kind_of
 from .scenario import ScenarioError, load_scenario
 from .system import build_system, unit_of
 
@@ -55,8 +55,8 @@ def export_ssp(scenario_path, target: Path) -> Path:
             connector = ET.SubElement(connectors, f"{{{SSD}}}Connector",
                                       {"name": variable.name, "kind": variable.causality})
             unit = unit_of(variable)
-            typed = ET.SubElement(connector, f"{{{SSC}}}{TYPES[variable.type].ssp}")
-            if unit and variable.type == "Real":
+            typed = ET.SubElement(connector, f"{{{SSC}}}{fmi_type(variable.type).ssp}")
+            if unit and kind_of(variable) == "Real":
                 typed.set("unit", unit)
                 units.add(unit)
         if component.start_values:
@@ -115,9 +115,9 @@ def _parameter_set(component) -> bytes:
     root = ET.Element(f"{{{SSV}}}ParameterSet", {"version": "1.0", "name": "initial"})
     parameters = ET.SubElement(root, f"{{{SSV}}}Parameters")
     for variable, value in component.start_values.items():
-        kind = component.variables[variable].type
+        kind = kind_of(component.variables[variable])
         parameter = ET.SubElement(parameters, f"{{{SSV}}}Parameter", {"name": variable})
-        tag = TYPES[kind].ssp
+        tag = fmi_type(component.variables[variable].type).ssp
         text = str(value).lower() if kind == "Boolean" else repr(value)
         ET.SubElement(parameter, f"{{{SSV}}}{tag}", {"value": text})
     return ET.tostring(root, xml_declaration=True, encoding="UTF-8")

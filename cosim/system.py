@@ -9,7 +9,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from .errors import UserError
-from .fmi_types import NUMERIC, typed
+from .fmi_types import NUMERIC, kind_of, typed
 from .graph import Loop, resolution_plan
 from .resolver import resolve
 from .scenario import Scenario, ScenarioError
@@ -33,7 +33,7 @@ class Connection:
     target: tuple
     gain: float
     offset: float
-    target_type: str
+    target_type: str  # the input's kind (cosim.fmi_types.kind_of)
 
 
 @dataclass
@@ -75,9 +75,28 @@ def unit_of(variable):
     return getattr(declared, "unit", None) if declared else None
 
 
+def unit_conversion(source: Component, source_variable, target: Component, target_variable):
+    """How a value in the source's unit becomes one in the target's, by the FMUs' unit
+    definitions: (gain, offset); None if the units are not comparable (no definitions);
+    ValueError naming the two if their dimensions differ."""
+    names = unit_of(source_variable), unit_of(target_variable)
+    if names[0] == names[1]:
+        return 1.0, 0.0
+    bases = [next((u.baseUnit for u in c.model.unitDefinitions if u.name == name), None) if name else None
+             for c, name in ((source, names[0]), (target, names[1]))]
+    if None in bases:
+        return None
+    exponents = [tuple(getattr(b, e) for e in ("kg", "m", "s", "A", "K", "mol", "cd", "rad")) for b in bases]
+    if exponents[0] != exponents[1]:
+        raise ValueError(f"units of different dimensions ({names[0]} -> {names[1]})")
+    (f_source, o_source), (f_target, o_target) = ((b.factor, b.offset) for b in bases)
+    return f_source / f_target, (o_source - o_target) / f_target  # through SI: factor * value + offset
+
+
 def build_system(scenario: Scenario) -> System:
     """Check ``scenario`` against its FMUs."""
     components = {name: _component(spec, scenario) for name, spec in scenario.components.items()}
+    _check_once_per_process(scenario, components)
     connections = _connections(scenario, components)
     fed = {c.target for c in connections}
     signals = []
@@ -90,11 +109,14 @@ def build_system(scenario: Scenario) -> System:
         if spec.target in fed:
             raise ScenarioError(f"{spec.where}: {'.'.join(spec.target)} is connected already; "
                                 f"remove the signal or the connection")
+        if kind_of(variable) != "Real":
+            raise ScenarioError(f"{spec.where}: {'.'.join(spec.target)} is {_a(kind_of(variable))} input; "
+                                f"signals drive Real inputs: set it under start or with events")
         signals.append((spec.target, make_signal(spec, scenario.folder)))
     driven = fed | {target for target, _ in signals}
     events = [(event.time, _event_values(event, components, driven)) for event in scenario.events]
-    record = _record(scenario, components)
     warnings = _unconnected_inputs(components, driven)
+    record = _record(scenario, components, warnings)
     system = System(scenario, components, connections, signals, events, record, plan=[],
                     fail_if=_fail_conditions(scenario, components), warnings=warnings)
     system.plan = _plan(system)
@@ -127,7 +149,9 @@ def _component(spec, scenario):
         raise ScenarioError(f"{spec.where}.fmu: {path.name} is not a readable FMU: {error}") from None
     if model.coSimulation is None:
         raise ScenarioError(f"{spec.where}.fmu: {path.name} has no co-simulation interface; "
-                            f"the master runs FMI 2.0 co-simulation FMUs")
+                            f"the master runs FMI 2.0 and 3.0 co-simulation FMUs")
+    _check_binary(path, model, f"{spec.where}.fmu")
+    _check_step_size(model, spec, scenario)
     component = Component(spec.name, path, model, {v.name: v for v in model.modelVariables},
                           spec.step_multiple, {}, _declares_real_time(path))
     for name, value in spec.parameters.items():
@@ -145,6 +169,44 @@ def _component(spec, scenario):
                                 f"(causality {variable.causality}, initial {variable.initial})")
         component.start_values[name] = _typed(variable, value, spec.value_lines[name])
     return component
+
+
+def _check_binary(path: Path, model, where: str):
+    """The FMU has a binary for this platform (fmpy's platform names: linux64, x86_64-linux)."""
+    import zipfile
+    from fmpy import platform, platform_tuple, sharedLibraryExtension
+    folder = platform_tuple if model.fmiVersion.startswith("3") else platform
+    wanted = f"binaries/{folder}/{model.coSimulation.modelIdentifier}{sharedLibraryExtension}"
+    with zipfile.ZipFile(path) as archive:
+        names = archive.namelist()
+    if wanted not in names:
+        offered = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") > 1})
+        raise ScenarioError(f"{where}: {path.name} has no binary for this platform ({wanted} is missing; it has "
+                            f"{', '.join(offered) or 'no binaries'}); get a build of it for {folder}")
+
+
+def _check_once_per_process(scenario, components):
+    """An FMU that can be instantiated only once per process is one component at most."""
+    users = {}
+    for name, component in components.items():
+        if component.model.coSimulation.canBeInstantiatedOnlyOncePerProcess:
+            users.setdefault(component.model.guid, []).append(name)
+    for names in users.values():
+        if len(names) > 1:
+            first = components[names[0]]
+            raise ScenarioError(f"{scenario.components[names[1]].where}.fmu: {first.path.name} can be instantiated "
+                                f"only once per process, and components {', '.join(names)} all use it; keep one")
+
+
+def _check_step_size(model, spec, scenario):
+    """An FMU that cannot handle a variable communication step gets the same step every time:
+    with a step multiple, the run's last step must not be a shorter one."""
+    multiple = spec.step_multiple
+    if not model.coSimulation.canHandleVariableCommunicationStepSize and scenario.steps % multiple:
+        raise ScenarioError(f"{spec.where}: {model.modelName} cannot handle a variable communication step "
+                            f"size, and with step_multiple {multiple} its last step would be shorter "
+                            f"({scenario.steps % multiple} of {multiple} macro steps); make the run a whole "
+                            f"number of its steps")
 
 
 def _declares_real_time(path: Path) -> bool:
@@ -199,21 +261,43 @@ def _connections(scenario, components):
         if spec.target in fed:
             raise ScenarioError(f"{spec.where}: {text}: {'.'.join(spec.target)} is fed already by "
                                 f"{fed[spec.target]}; an input takes one connection")
-        if target.type != "Real" and source.type != target.type:
-            raise ScenarioError(f"{spec.where}: {text}: {_a(source.type)} output cannot feed "
-                                f"{_a(target.type)} input; types must match (or feed a Real input)")
-        if source.type not in NUMERIC:
-            raise ScenarioError(f"{spec.where}: {text}: {source.type} variables cannot be connected")
-        source_unit, target_unit = unit_of(source), unit_of(target)
-        transformed = spec.gain != 1.0 or spec.offset != 0.0
-        if source_unit and target_unit and source_unit != target_unit and not transformed:
-            raise ScenarioError(f"{spec.where}: {text}: units differ ({source_unit} -> {target_unit}); "
-                                f"give the conversion as gain/offset or connect matching variables")
-        if target.type != "Real" and transformed:
-            raise ScenarioError(f"{spec.where}: {text}: gain and offset apply to Real inputs only")
+        source_kind, target_kind = kind_of(source), kind_of(target)
+        if target_kind != "Real" and source_kind != target_kind:
+            raise ScenarioError(f"{spec.where}: {text}: {_a(source_kind)} output cannot feed "
+                                f"{_a(target_kind)} input; kinds must match (or feed a Real input)")
+        if source_kind not in NUMERIC:
+            raise ScenarioError(f"{spec.where}: {text}: {source_kind} variables cannot be connected")
+        gain, offset = spec.gain, spec.offset
+        if target_kind != "Real" and (spec.transformed or spec.convert_units):
+            raise ScenarioError(f"{spec.where}: {text}: gain, offset and convert_units apply to Real inputs only")
+        if not spec.transformed:
+            gain, offset = _unit_conversion(spec, text, source_component, source, target_component, target)
         fed[spec.target] = ".".join(spec.source)
-        connections.append(Connection(spec.source, spec.target, spec.gain, spec.offset, target.type))
+        connections.append(Connection(spec.source, spec.target, gain, offset, target_kind))
     return connections
+
+
+def _unit_conversion(spec, text, source_component, source, target_component, target) -> tuple:
+    """(gain, offset) of a connection given none: 1, 0 for the same unit; the conversion
+    between the units' definitions if the scenario asks for it (``convert_units``)."""
+    names = unit_of(source), unit_of(target)
+    if kind_of(target) != "Real" or None in names:
+        return 1.0, 0.0
+    try:
+        conversion = unit_conversion(source_component, source, target_component, target)
+    except ValueError as error:
+        raise ScenarioError(f"{spec.where}: {text}: {error}; connect matching variables, or give gain/offset "
+                            f"if you mean it") from None
+    if conversion is None:
+        raise ScenarioError(f"{spec.where}: {text}: units differ ({names[0]} -> {names[1]}) and the FMUs "
+                            f"define neither; give the conversion as gain/offset (gain: 1.0 if they are the same)")
+    if abs(conversion[0] - 1.0) <= 1e-12 and abs(conversion[1]) <= 1e-12:
+        return 1.0, 0.0  # the same unit by its definition (N*m, N.m)
+    if not spec.convert_units:
+        raise ScenarioError(f"{spec.where}: {text}: units differ ({names[0]} -> {names[1]}: gain "
+                            f"{conversion[0]:.6g}, offset {conversion[1]:.6g}); add convert_units: true "
+                            f"to convert by the FMUs' unit definitions, or give gain/offset")
+    return conversion
 
 
 def _event_values(event, components, driven):
@@ -241,16 +325,22 @@ def _fail_conditions(scenario, components):
     for condition in scenario.fail_if:
         component = _known_component(components, condition.target[0], condition.where)
         variable = _variable(component, condition.target[1], condition.where)
-        if variable.causality != "output" or variable.type not in NUMERIC:
+        if variable.causality != "output" or kind_of(variable) not in NUMERIC:
             raise ScenarioError(f"{condition.where}: {condition.text}: {'.'.join(condition.target)} is "
-                                f"{_a(variable.type)} {variable.causality}; fail_if tests numeric outputs")
+                                f"{_a(kind_of(variable))} {variable.causality}; fail_if tests numeric outputs")
     return scenario.fail_if
 
 
-def _record(scenario, components):
+def _record(scenario, components, warnings: list):
+    """What is recorded: the scenario's list, or every numeric output (the others named in
+    ``warnings``); what is plotted is recorded too."""
     if scenario.record is None:
-        record = [(name, v.name) for name, c in components.items()
-                  for v in c.model.modelVariables if v.causality == "output"]
+        outputs = [(name, v) for name, c in components.items() for v in c.model.modelVariables
+                   if v.causality == "output"]
+        record = [(name, v.name) for name, v in outputs if kind_of(v) in NUMERIC]
+        skipped = [f"{name}.{v.name} ({kind_of(v)})" for name, v in outputs if kind_of(v) not in NUMERIC]
+        if skipped:
+            warnings.append(f"not recorded: {', '.join(skipped)}; result columns hold numbers and Booleans")
     else:
         record = list(scenario.record)
     for plot in scenario.plots:  # what is plotted is recorded
@@ -260,8 +350,8 @@ def _record(scenario, components):
     for name, variable in record:
         component = _known_component(components, name, f"{scenario.origin}: record/plots: {name}.{variable}")
         found = _variable(component, variable, f"{scenario.origin}: record/plots: {name}.{variable}")
-        if found.type not in NUMERIC:
-            raise ScenarioError(f"{scenario.origin}: record: {name}.{variable} is {_a(found.type)}; "
+        if kind_of(found) not in NUMERIC:
+            raise ScenarioError(f"{scenario.origin}: record: {name}.{variable} is {_a(kind_of(found))}; "
                                 f"only numbers and Booleans are recorded")
     return record
 

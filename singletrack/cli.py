@@ -301,6 +301,8 @@ def _run(args) -> int:
             print(f"warning: {warning}", file=sys.stderr)
         results = prepared.run(out_dir, set_values=values, plots=args.plots, timing=args.timing)
     summary = results.summary
+    if summary["terminated_by"]:
+        print(f"{summary['terminated_by']['message']}: the run ends there, as the FMU asks")
     print(f"{summary['rows']} rows in {results.csv}; {len(results.plots)} plots; "
           f"{summary['simulated_time_s']:g} s simulated in {summary['wall_time_s']:.2f} s "
           f"(real-time factor {summary['real_time_factor']:.1f})")

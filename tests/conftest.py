@@ -33,8 +33,21 @@ def load(fmu_dir):
 
 
 @pytest.fixture(scope="session")
-def lowpass_fmu(tmp_path_factory):
+def lowpass_fmu(foreign_fmu):
     """The C test FMU, compiled with gcc against fmpy's FMI 2.0 headers."""
+    return foreign_fmu("lowpass")
+
+
+@pytest.fixture(scope="session")
+def foreign_fmu(tmp_path_factory):
+    """``foreign_fmu(name)``: the C test FMU ``tests/foreign/<name>.c``, compiled once a session
+    with gcc against the FMI 2.0 and 3.0 headers fmpy ships."""
     sys.path.insert(0, str(Path(__file__).parent / "foreign"))
-    from build import build_lowpass
-    return build_lowpass(tmp_path_factory.mktemp("lowpass"))
+    from build import build_fmu
+    folder, built = tmp_path_factory.mktemp("foreign"), {}
+
+    def _build(name):
+        if name not in built:
+            built[name] = build_fmu(name, folder)
+        return built[name]
+    return _build

@@ -80,7 +80,7 @@ def test_run_without_plots_writes_the_results_and_imports_no_matplotlib(tmp_path
 
 def test_negative_inertia_is_refused():
     assert_one_line_error(singletrack("simulate", "ReactionWheelBody", "--set", "J_W=-1"),
-                          "parameter J_W = -1.0 kg.m2 is out of range")
+                          "--set J_W=-1: -1 is out of J_W's range: it must be >= 0 (its min and max)")
 
 
 def test_fmu_is_rebuilt_only_when_its_source_changes(tmp_path, monkeypatch):

@@ -230,12 +230,12 @@ def test_summary_and_plots(tmp_path):
 
 def test_a_failing_fmu_stops_the_run_and_keeps_the_rows(tmp_path):
     scenario = {"components": {"body": {"fmu": "ReactionWheelBody", "start": {"phi_B": 0.05}}},
-                "events": [{"time": 0.25, "set": {"body.J_B": -1.0}}],
+                "events": [{"time": 0.25, "set": {"body.J_B": math.nan}}],
                 "experiment": {"stop": 1.0, "step": 0.001}}
     with pytest.raises(cosim.RunError) as caught:
         cosim.run(scenario, tmp_path)
     message = str(caught.value)
-    assert "body: doStep failed at t=0.25 s: parameter J_B = -1.0 kg.m2 is out of range" in message
+    assert "body: doStep failed at t=0.25 s: parameter J_B = nan kg.m2 is not finite" in message
     assert f"kept in {tmp_path / 'failed'}" in message
     data = read_csv(str(tmp_path / "failed" / "result.csv"))
     assert data["time"][-1] == pytest.approx(0.25) and len(data) == 251

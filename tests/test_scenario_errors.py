@@ -85,7 +85,7 @@ def test_input_fed_twice(tmp_path):
 
 def test_unit_mismatch(tmp_path):
     refuse(tmp_path, BASE.replace("- motor.tau -> body.tau", "- motor.i -> body.tau"),
-           "units differ (A -> N.m)", "gain/offset")
+           "units of different dimensions (A -> N.m)", "gain/offset")
 
 
 def test_start_value_of_the_wrong_type(tmp_path):

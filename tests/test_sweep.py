@@ -27,7 +27,7 @@ def test_grid_sweep_on_the_cores_matches_the_closed_form(tmp_path):
     for row in ok:
         assert row["figure"] == pytest.approx(0.4952 * row["motor.U"] / row["motor.R"], rel=1e-12)
     failed = [r for r in rows if r["status"] == "failed"]
-    assert len(failed) == 1 and "parameter R = -1.0 Ohm is out of range" in failed[0]["error"]
+    assert len(failed) == 1 and "set motor.R: -1 is out of R's range: it must be >= 0" in failed[0]["error"]
     with (tmp_path / "out" / "sweep.csv").open() as handle:
         assert len(list(csv.DictReader(handle))) == 7
 

@@ -71,7 +71,7 @@ def test_the_type_table():
     assert {name: TYPES[name].ssp for name in TYPES} == {"Real": "Real", "Integer": "Integer",
                                                          "Enumeration": "Integer", "Boolean": "Boolean",
                                                          "String": "String"}
-    assert "String" not in NUMERIC and TYPES["String"].c_type is None
+    assert "String" not in NUMERIC and TYPES["String"].numpy is None, "Strings are not recorded"
 
 
 @pytest.fixture
