@@ -8,8 +8,9 @@ needed, then :meth:`close`. :meth:`get_state` and :meth:`set_state` roll back.
 An FMU may ask to end the simulation (FMI 2.0: fmi2Discard from doStep, then
 fmi2Terminated true; FMI 3.0: doStep's terminateSimulation): the step then raises
 :class:`FmuTerminated`, which is the run's end, not a failure (as in fmpy), unless the FMU
-logged an error in that step. (pythonfmu's FMUs answer every refused step so: cppfmu takes
-a step that returns False for a request to end.)
+logged an error in that step. (pythonfmu's FMUs answer every refused step so, cppfmu
+taking a step that returns False for a request to end; ours answer fmi2Error, see
+fmus/front.c.)
 """
 
 import os
@@ -263,12 +264,12 @@ class FmuSlave:
         self.close()
 
     def _call(self, what, function, *args, **kwargs):
+        """A call before the run's first step (``what`` it does)."""
         first_message = FmuLog.mark()
         try:
             return function(*args, **kwargs)
         except FMICallException as error:
-            raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s", self.log, first_message,
-                           str(error)) from None
+            raise FmuError(f"{self.name}: {what} failed", self.log, first_message, str(error)) from None
 
     def _raise(self, what, since, fallback):
         raise FmuError(f"{self.name}: {what} failed at t={self.time:g} s", self.log, since, fallback) from None

@@ -1,15 +1,18 @@
-"""Repair of pythonfmu 0.7.0's Linux binary, applied to every FMU we build: its exit, and
-its link to libpython.
+"""Repair of pythonfmu 0.7.0's Linux binary, applied to every FMU we build: its link to
+libpython, its statuses, and its exit.
 
-**Its link to libpython.** The binary calls the Python C API but does not name libpython
-among the libraries it needs: it loads only into a process that has libpython already (a
-Python program, fmpy), and a host that is not one (ecos, OMSimulator, a C program) crashes
-at its first call. :func:`linked_to_libpython` makes it need the libpython of the Python
-that builds it (found where that Python keeps it, else on the system's library path) and a
-small library of ours (:data:`SHIM_SOURCE`, compiled with the system's C compiler, put beside
-it) whose constructor makes libpython's symbols global: the host loads the FMU with its
-symbols local, and the extension modules Python loads later (math, _struct) need them.
-A host machine then needs that Python installed (libpython and its standard library).
+**Its link to libpython and its statuses.** The binary calls the Python C API but does not
+name libpython among the libraries it needs: it loads only into a process that has
+libpython already (a Python program, fmpy), and a host that is not one (ecos, OMSimulator,
+a C program) crashes at its first call. And it answers a refused step with fmi2Discard and
+fmi2Terminated (to a host: "end the run here", not "I failed"), and a failed initialisation
+with fmi2OK. :func:`fronted` makes it the FMU's *core* (``<id>_core.so``), needing the
+libpython of the Python that builds it (found where that Python keeps it, else on the
+system's library path), and puts in front of it, as the FMU's binary ``<id>.so``, a small
+library of ours (``front.c``, compiled with the system's C compiler) that makes libpython's
+symbols global (the extension modules Python loads later need them) and returns fmi2Error
+for both failures. A host machine then needs that Python installed (libpython and its
+standard library).
 
 **Its exit.**
 
@@ -25,7 +28,6 @@ The static destructor alone does the whole job on Linux, so ``finalizePythonInte
 is made to return at once: after its ``endbr64`` (kept for CET hosts), a ``ret``.
 """
 
-import functools
 import os
 import shutil
 import struct
@@ -35,21 +37,15 @@ import sysconfig
 import tempfile
 from pathlib import Path
 
+import fmpy
+
 PATCHED_FUNCTION = "finalizePythonInterpreter"
 PROLOGUE = bytes.fromhex("f30f1efa55")  # endbr64; push %rbp (pythonfmu 0.7.0, linux64)
 RET = b"\xc3"
 SHT_DYNSYM = 11
 
 
-SHIM = "libsingletrack_libpython.so"  # beside the FMU's binary
-SHIM_SOURCE = r"""
-#define _GNU_SOURCE
-#include <dlfcn.h>
-/* Run before the FMU's code: libpython (loaded as the FMU's dependency) made global. */
-__attribute__((constructor)) static void global_libpython(void) {
-    dlopen(LIBPYTHON, RTLD_NOW | RTLD_NOLOAD | RTLD_GLOBAL);
-}
-"""
+FRONT_SOURCE = Path(__file__).with_name("front.c")
 
 
 class BinaryError(Exception):
@@ -57,7 +53,7 @@ class BinaryError(Exception):
 
 
 class NoCompiler(BinaryError):
-    """No C compiler for the shim: the FMU then loads into Python hosts only."""
+    """No C compiler for the front: the FMU then loads into Python hosts only."""
 
 
 def function_offset(elf: bytes, name: str) -> int:
@@ -108,37 +104,30 @@ def libpython() -> tuple[str, str | None]:
     return f"libpython{sys.version_info.major}.{sys.version_info.minor}.so.1.0", None
 
 
-def linked_to_libpython(elf: bytes) -> tuple[bytes, bytes]:
-    """(the binary needing libpython and the shim, the shim's binary); idempotent."""
+def fronted(elf: bytes, identifier: str) -> dict:
+    """The FMU's Linux binaries for pythonfmu's ``elf`` (repaired): {file name: content}, the
+    front as ``<identifier>.so`` and pythonfmu's as its core, needing libpython."""
     soname, folder = libpython()
-    with tempfile.TemporaryDirectory() as scratch:
-        path = Path(scratch) / "fmu.so"
-        path.write_bytes(elf)
-        needed = _patchelf("--print-needed", path).split()
-        for library in (soname, SHIM):
-            if library not in needed:
-                _patchelf("--add-needed", library, path)
-        search = _patchelf("--print-rpath", path).strip().split(":")
-        for place in ("$ORIGIN", folder):
-            if place and place not in search:
-                _patchelf("--add-rpath", place, path)
-        return path.read_bytes(), _shim(soname)
-
-
-@functools.lru_cache(maxsize=None)
-def _shim(soname: str) -> bytes:
-    """:data:`SHIM_SOURCE` compiled for ``soname`` (once a process: every FMU ships the same)."""
+    core = f"{identifier}_core.so"
     compiler = (sysconfig.get_config_var("CC") or "cc").split()[0]
     if shutil.which(compiler) is None:
         raise NoCompiler(f"no C compiler ({compiler})")
     with tempfile.TemporaryDirectory() as scratch:
-        source, target = Path(scratch) / "shim.c", Path(scratch) / SHIM
-        source.write_text(SHIM_SOURCE)
-        result = subprocess.run([compiler, "-shared", "-fPIC", "-O2", f'-DLIBPYTHON="{soname}"', "-o", str(target),
-                                 str(source), "-ldl"], capture_output=True, text=True)
+        core_path, front_path = Path(scratch) / core, Path(scratch) / f"{identifier}.so"
+        core_path.write_bytes(elf)
+        _patchelf("--set-soname", core, core_path)
+        if soname not in _patchelf("--print-needed", core_path).split():
+            _patchelf("--add-needed", soname, core_path)
+        if folder and folder not in _patchelf("--print-rpath", core_path).strip().split(":"):
+            _patchelf("--add-rpath", folder, core_path)
+        headers = Path(fmpy.__file__).parent / "c-code"  # the FMI 2.0 headers fmpy ships
+        result = subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-Wall", f"-I{headers}",
+                                 f'-DLIBPYTHON="{soname}"', f'-DCORE="{core}"', "-o", str(front_path),
+                                 str(FRONT_SOURCE), f"-L{scratch}", "-Wl,--no-as-needed", f"-l:{core}", "-Wl,-rpath,$ORIGIN",
+                                 "-ldl", "-lpthread"], capture_output=True, text=True)
         if result.returncode != 0:
-            raise BinaryError(f"compiling {SHIM} failed: {result.stderr.strip().splitlines()[-1:]}")
-        return target.read_bytes()
+            raise BinaryError(f"compiling {FRONT_SOURCE.name} failed: {result.stderr.strip().splitlines()[-1:]}")
+        return {front_path.name: front_path.read_bytes(), core: core_path.read_bytes()}
 
 
 def _patchelf(*arguments) -> str:

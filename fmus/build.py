@@ -56,6 +56,7 @@ def source_hash(name: str) -> str:
     digest = hashlib.sha256(PYTHONFMU_VERSION.encode())
     digest.update(ENTRY_SCRIPT.encode())
     digest.update(Path(binary.__file__).read_bytes())
+    digest.update(binary.FRONT_SOURCE.read_bytes())
     for path in _bundled(name) + [source_file(name)]:
         digest.update(path.read_bytes())
     return digest.hexdigest()
@@ -121,14 +122,17 @@ def _write_repaired(built: Path, target: str) -> None:
                 except binary.BinaryError as error:
                     raise BuildError(f"cannot repair {entry.filename} from pythonfmu {PYTHONFMU_VERSION}: "
                                      f"{error}; install pythonfmu 0.7.0") from None
+                identifier = Path(entry.filename).stem
                 try:
-                    data, shim = binary.linked_to_libpython(data)
-                    archive.writestr(f"binaries/linux64/{binary.SHIM}", shim, zipfile.ZIP_DEFLATED)
+                    for name, content in binary.fronted(data, identifier).items():
+                        archive.writestr(f"binaries/linux64/{name}", content, zipfile.ZIP_DEFLATED)
+                    continue
                 except binary.NoCompiler as missing:
-                    print(f"warning: {missing}: {Path(entry.filename).stem}.fmu loads into Python hosts only "
-                          f"(fmpy, this master), not ecos or OMSimulator", file=sys.stderr)
+                    print(f"warning: {missing}: {identifier}.fmu loads into Python hosts only (fmpy, this "
+                          f"master), not ecos or OMSimulator, and reports a failure as a request to stop",
+                          file=sys.stderr)
                 except binary.BinaryError as error:
-                    raise BuildError(f"cannot link {entry.filename} to libpython: {error}") from None
+                    raise BuildError(f"cannot put our front before {entry.filename}: {error}") from None
             archive.writestr(entry, data, zipfile.ZIP_DEFLATED)
 
 

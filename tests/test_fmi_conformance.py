@@ -206,3 +206,59 @@ def test_exit_touches_no_freed_memory_under_valgrind(fmu_dir, tmp_path):
                        if "finalizePythonInterpreter" in error])
     repaired_faults, unrepaired_faults = faults
     assert repaired_faults == [] and unrepaired_faults, faults
+
+
+def _instance(fmu_dir, name, instance, logging, messages):
+    """fmpy's FMU2Slave of our FMU ``name``, instantiated, its messages (status, text) appended
+    to ``messages`` (a host of its own: no master)."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+    path = fmu_dir / f"{name}.fmu"
+    model = read_model_description(path)
+    fmu = FMU2Slave(guid=model.guid, unzipDirectory=extract(path), modelIdentifier=name, instanceName=instance)
+    fmu.callbacks_kept = _collecting(messages)
+    fmu.instantiate(loggingOn=logging, callbacks=fmu.callbacks_kept)
+    return fmu, {v.name: v.valueReference for v in model.modelVariables}
+
+
+def _collecting(messages):
+    from ctypes import byref
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                           fmi2CallbackLoggerTYPE)
+    from fmpy.logging import addLoggerProxy
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(lambda env, name, status, category, text: messages.append(
+        (status, text.decode())))
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(byref(callbacks))
+    return callbacks
+
+
+@pytest.mark.parametrize("logging", [True, False])
+def test_failures_are_fmi2_error_for_any_host(fmu_dir, logging):
+    """pythonfmu answers a refused step with fmi2Discard and fmi2Terminated (to fmpy's
+    simulate_fmu, ecos: "end the run here") and a failed initialisation with fmi2OK; our FMUs'
+    front (fmus/front.c) makes both fmi2Error, and the host gets the reason even with logging
+    off. Two instances: the first's failure is its own, though pythonfmu may hand its message
+    to the logger of the one instantiated after it."""
+    messages = []
+    motor, motor_refs = _instance(fmu_dir, "DCMotor", "motor", logging, messages)
+    body, body_refs = _instance(fmu_dir, "ReactionWheelBody", "body", logging, messages)
+    try:
+        motor.setReal([motor_refs["R"]], [float("nan")])
+        for fmu in (motor, body):
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+        assert motor.dll.fmi2ExitInitializationMode(motor.component) == 3
+        assert body.dll.fmi2ExitInitializationMode(body.component) == 0
+        assert body.dll.fmi2DoStep(body.component, 0.0, 1e-3, 1) == 0
+        body.setReal([body_refs["J_B"]], [float("nan")])
+        assert body.dll.fmi2DoStep(body.component, 1e-3, 1e-3, 1) == 3
+        texts = [text for status, text in messages if status == 3]
+        assert any("[motor] parameter R = nan Ohm is not finite" in t for t in texts), texts
+        assert any("[body] parameter J_B = nan kg.m2 is not finite" in t for t in texts), texts
+    finally:
+        for fmu in (body, motor):
+            fmu.freeInstance()

@@ -3,54 +3,22 @@
  *     omega' = (torque + 0.001 torque_mNm) / J - b omega   (exact for inputs held over the step)
  * and a temperature in degC (offset 273.15) passed through in K: temperature_K = temperature + 273.15. */
 #include <math.h>
-#include <stdlib.h>
-#include <string.h>
-#include "fmi2Functions.h"
+#include "fmi2_common.h"
 
 enum { VR_TORQUE, VR_TORQUE_MNM, VR_TEMPERATURE, VR_OMEGA, VR_TEMPERATURE_K, VR_J, VR_B };
 
 typedef struct {
-    fmi2CallbackFunctions callbacks;
-    char *name;
+    Fmi2Base base;
     double torque, torque_mNm, temperature, omega, J, b;
 } Load;
 
-static fmi2Status refuse(Load *l, const char *message) {
-    l->callbacks.logger(l->callbacks.componentEnvironment, l->name, fmi2Error, "logStatusError", message);
-    return fmi2Error;
-}
+static fmi2Component new_instance(void) { return calloc(1, sizeof(Load)); }
 
-static void set_defaults(Load *l) {
+static void set_defaults(fmi2Component c) {
+    Load *l = c;
     l->torque = 0; l->torque_mNm = 0; l->temperature = 20;
     l->omega = 0; l->J = 0.01; l->b = 1;
 }
-
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]) { return fmi2OK; }
-
-fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
-                              const fmi2CallbackFunctions *callbacks, fmi2Boolean visible, fmi2Boolean logging) {
-    if (type != fmi2CoSimulation) return NULL;
-    Load *l = calloc(1, sizeof(Load));
-    l->callbacks = *callbacks;
-    l->name = strdup(name ? name : "load");
-    set_defaults(l);
-    return l;
-}
-
-void fmi2FreeInstance(fmi2Component c) {
-    Load *l = c;
-    if (l) free(l->name);
-    free(l);
-}
-
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real start,
-                               fmi2Boolean stopDef, fmi2Real stop) { return fmi2OK; }
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return fmi2OK; }
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return fmi2OK; }
-fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
-fmi2Status fmi2Reset(fmi2Component c) { set_defaults(c); return fmi2OK; }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
     Load *l = c;
@@ -91,13 +59,6 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     return fmi2OK;
 }
 
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) { return n ? refuse(c, "no Integer variables") : fmi2OK; }
-fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) { return n ? refuse(c, "no Integer variables") : fmi2OK; }
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) { return n ? refuse(c, "no Boolean variables") : fmi2OK; }
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) { return n ? refuse(c, "no Boolean variables") : fmi2OK; }
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) { return n ? refuse(c, "no String variables") : fmi2OK; }
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) { return n ? refuse(c, "no String variables") : fmi2OK; }
-
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
     Load *l = c;
     if (!(h > 0)) return refuse(l, "the step must be positive");
@@ -106,22 +67,3 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     l->omega = l->omega * exp(-l->b * h) + accel * gain;
     return fmi2OK;
 }
-
-fmi2Status fmi2CancelStep(fmi2Component c) { return refuse(c, "fmi2CancelStep: doStep is synchronous"); }
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *st) { return refuse(c, "canGetAndSetFMUstate is false"); }
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate st) { return refuse(c, "canGetAndSetFMUstate is false"); }
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *st) { return refuse(c, "canGetAndSetFMUstate is false"); }
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate st, size_t *n) { return refuse(c, "canSerializeFMUstate is false"); }
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate st, fmi2Byte b[], size_t n) { return refuse(c, "canSerializeFMUstate is false"); }
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *st) { return refuse(c, "canSerializeFMUstate is false"); }
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
-                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[]) { return refuse(c, "no directional derivatives"); }
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                       const fmi2Integer order[], const fmi2Real value[]) { return refuse(c, "cannot interpolate inputs"); }
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                        const fmi2Integer order[], fmi2Real value[]) { return refuse(c, "no output derivatives"); }
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status *v) { return refuse(c, "no status: doStep is synchronous"); }
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) { return refuse(c, "no status: doStep is synchronous"); }
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v) { return refuse(c, "no status: doStep is synchronous"); }
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v) { return refuse(c, "no status: doStep is synchronous"); }
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *v) { return refuse(c, "no status: doStep is synchronous"); }

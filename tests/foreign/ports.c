@@ -4,18 +4,20 @@
  * The outputs are recomputed whenever an input is set and at every doStep. It declares
  * canBeInstantiatedOnlyOncePerProcess="true": a second fmi2Instantiate while one instance
  * lives logs "only one instance per process" and returns NULL. */
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include "fmi2Functions.h"
+#define OWN_fmi2Instantiate
+#define OWN_fmi2FreeInstance
+#define OWN_fmi2ExitInitializationMode
+#define HAS_INTEGER
+#define HAS_BOOLEAN
+#define HAS_STRING
+#include "fmi2_common.h"
 
 enum { VR_N_IN, VR_N_OUT, VR_ON_IN, VR_ON_OUT, VR_MODE_IN, VR_MODE_OUT, VR_LABEL_IN, VR_LABEL_OUT, VR_SPEED, VR_SCALE };
 enum { MODE_OFF = 1, MODE_SLOW, MODE_FAST };
 #define LABEL_SIZE 256
 
 typedef struct {
-    fmi2CallbackFunctions callbacks;
-    char *name;
+    Fmi2Base base;
     int initialized;
     int n_in, n_out, on_in, on_out, mode_in, mode_out;
     char label_in[LABEL_SIZE], label_out[LABEL_SIZE + 1];  /* owned by the FMU: label_out + "!" */
@@ -23,11 +25,6 @@ typedef struct {
 } Ports;
 
 static Ports *the_instance;  /* the one instance this process may have */
-
-static fmi2Status refuse(Ports *p, const char *message) {
-    p->callbacks.logger(p->callbacks.componentEnvironment, p->name, fmi2Error, "logStatusError", message);
-    return fmi2Error;
-}
 
 static void compute(Ports *p) {
     p->n_out = 2 * p->n_in;
@@ -37,45 +34,33 @@ static void compute(Ports *p) {
     p->speed = p->scale * (p->on_in ? p->mode_in * p->n_in : 0);
 }
 
-static void set_defaults(Ports *p) {
+static fmi2Component new_instance(void) { return calloc(1, sizeof(Ports)); }
+
+static void set_defaults(fmi2Component c) {
+    Ports *p = c;
     p->initialized = 0;
     p->n_in = 1; p->on_in = 1; p->mode_in = MODE_SLOW; strcpy(p->label_in, "a");
     p->scale = 1;
     compute(p);
 }
 
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]) { return fmi2OK; }
-
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
                               const fmi2CallbackFunctions *callbacks, fmi2Boolean visible, fmi2Boolean logging) {
     if (type != fmi2CoSimulation) return NULL;
     if (the_instance) {
-        callbacks->logger(callbacks->componentEnvironment, name, fmi2Error, "logStatusError", "only one instance per process");
+        fmi2_log(callbacks, name, fmi2Error, "logStatusError", "only one instance per process");
         return NULL;
     }
-    Ports *p = calloc(1, sizeof(Ports));
-    p->callbacks = *callbacks;
-    p->name = strdup(name ? name : "ports");
-    set_defaults(p);
-    the_instance = p;
-    return p;
+    the_instance = fmi2_new(type, name, callbacks);
+    return the_instance;
 }
 
 void fmi2FreeInstance(fmi2Component c) {
-    Ports *p = c;
-    if (p == the_instance) the_instance = NULL;
-    if (p) free(p->name);
-    free(p);
+    if (c == the_instance) the_instance = NULL;
+    fmi2_free(c);
 }
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real start,
-                               fmi2Boolean stopDef, fmi2Real stop) { return fmi2OK; }
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return fmi2OK; }
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) { ((Ports *)c)->initialized = 1; return fmi2OK; }
-fmi2Status fmi2Terminate(fmi2Component c) { return fmi2OK; }
-fmi2Status fmi2Reset(fmi2Component c) { set_defaults(c); return fmi2OK; }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real value[]) {
     Ports *p = c;
@@ -187,22 +172,3 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSet
     compute(p);
     return fmi2OK;
 }
-
-fmi2Status fmi2CancelStep(fmi2Component c) { return refuse(c, "fmi2CancelStep: doStep is synchronous"); }
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *st) { return refuse(c, "canGetAndSetFMUstate is false"); }
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate st) { return refuse(c, "canGetAndSetFMUstate is false"); }
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *st) { return refuse(c, "canGetAndSetFMUstate is false"); }
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate st, size_t *n) { return refuse(c, "canSerializeFMUstate is false"); }
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate st, fmi2Byte b[], size_t n) { return refuse(c, "canSerializeFMUstate is false"); }
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *st) { return refuse(c, "canSerializeFMUstate is false"); }
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
-                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[]) { return refuse(c, "no directional derivatives"); }
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                       const fmi2Integer order[], const fmi2Real value[]) { return refuse(c, "cannot interpolate inputs"); }
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
-                                        const fmi2Integer order[], fmi2Real value[]) { return refuse(c, "no output derivatives"); }
-fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Status *v) { return refuse(c, "no status: doStep is synchronous"); }
-fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real *v) { return refuse(c, "no status: doStep is synchronous"); }
-fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer *v) { return refuse(c, "no status: doStep is synchronous"); }
-fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v) { return refuse(c, "no status: doStep is synchronous"); }
-fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String *v) { return refuse(c, "no status: doStep is synchronous"); }
