@@ -1,6 +1,6 @@
 """The FMI scalar types, once: for FMI 2.0 and 3.0, fmpy's accessor suffix and the C type
-of each, the kind the master treats it as (Real, Integer, Enumeration, Boolean, String),
-the numpy type of a result column, the SSP connector type; and how a value from a
+of each, the kind the master treats it as (Real, Integer, Enumeration, Boolean, String; an
+SSP connector's type too) and the numpy type of a result column; and how a value from a
 scenario, Python or a command line becomes one.
 """
 
@@ -16,29 +16,28 @@ class FmiType:
     accessor: str  # fmpy's get/set suffix: getReal, fmi2GetInteger, fmi3GetFloat64, ...
     c_type: object  # the ctypes type of a value buffer
     numpy: object  # the type of a result column, as fmpy.simulate_fmu's (None: not recorded)
-    ssp: str  # the SSP 1.0 connector and parameter element
     kind: str  # what the master treats it as: Real, Integer, Enumeration, Boolean or String
 
 
 #: FMI 2.0's types.
 TYPES = {
-    "Real": FmiType("Real", fmi2Real, np.float64, "Real", "Real"),
-    "Integer": FmiType("Integer", fmi2Integer, np.int32, "Integer", "Integer"),
-    "Enumeration": FmiType("Integer", fmi2Integer, np.int32, "Integer", "Enumeration"),
-    "Boolean": FmiType("Boolean", fmi2Boolean, np.bool_, "Boolean", "Boolean"),
-    "String": FmiType("String", ctypes.c_char_p, None, "String", "String"),
+    "Real": FmiType("Real", fmi2Real, np.float64, "Real"),
+    "Integer": FmiType("Integer", fmi2Integer, np.int32, "Integer"),
+    "Enumeration": FmiType("Integer", fmi2Integer, np.int32, "Enumeration"),
+    "Boolean": FmiType("Boolean", fmi2Boolean, np.bool_, "Boolean"),
+    "String": FmiType("String", ctypes.c_char_p, None, "String"),
 }
 
 #: FMI 3.0's scalar types (not Binary and Clock); enumerations travel as Int64.
 TYPES3 = {
-    "Float64": FmiType("Float64", ctypes.c_double, np.float64, "Real", "Real"),
-    "Float32": FmiType("Float32", ctypes.c_float, np.float32, "Real", "Real"),
+    "Float64": FmiType("Float64", ctypes.c_double, np.float64, "Real"),
+    "Float32": FmiType("Float32", ctypes.c_float, np.float32, "Real"),
     **{f"{sign}Int{bits}": FmiType(f"{sign}Int{bits}", getattr(ctypes, f"c_{sign.lower()}int{bits}"),
-                                  getattr(np, f"{sign.lower()}int{bits}"), "Integer", "Integer")
+                                  getattr(np, f"{sign.lower()}int{bits}"), "Integer")
        for sign in ("", "U") for bits in (8, 16, 32, 64)},
-    "Enumeration": FmiType("Int64", ctypes.c_int64, np.int64, "Enumeration", "Enumeration"),
-    "Boolean": FmiType("Boolean", ctypes.c_bool, np.bool_, "Boolean", "Boolean"),
-    "String": FmiType("String", ctypes.c_char_p, None, "String", "String"),
+    "Enumeration": FmiType("Int64", ctypes.c_int64, np.int64, "Enumeration"),
+    "Boolean": FmiType("Boolean", ctypes.c_bool, np.bool_, "Boolean"),
+    "String": FmiType("String", ctypes.c_char_p, None, "String"),
 }
 
 NUMERIC = ("Real", "Integer", "Enumeration", "Boolean")  # the kinds that can be connected and recorded
@@ -50,7 +49,7 @@ def types_of(fmi_version: str) -> dict:
 
 
 def fmi_type(name: str) -> FmiType:
-    """The type of this name, for its kind, column and connector (the name tells FMI 2.0's and
+    """The type of this name, for its kind and column (the name tells FMI 2.0's and
     3.0's apart, but for Boolean, String and Enumeration, which are the same in both in these)."""
     return TYPES.get(name) or TYPES3[name]
 

@@ -77,10 +77,10 @@ def test_a_broken_package_is_refused(tmp_path):
 
 @pytest.mark.parametrize("damage, message", [
     (lambda text: text.replace('value="0.0"', 'value="abc"', 1),
-     r"bad.ssp: a parameter file \(.ssv\) does not follow the SSP 1.0 schema: ERROR \(line \d+, column \d+\): "
+     r"bad.ssp: resources/body.ssv does not follow the SSP 1.0 schema: ERROR \(line \d+, column \d+\): "
      r"Element 'ssv:Real', attribute 'value': 'abc' is not a valid value"),
     (lambda text: text.replace("<ssv:Parameters>", "<ssv:Parameters><bogus", 1),
-     r"bad.ssp: body.ssv is not well-formed XML: "),
+     r"bad.ssp: resources/body.ssv is not well-formed XML: "),
 ], ids=["a value of the wrong type", "not XML"])
 def test_a_broken_parameter_file_is_named_with_its_reason(tmp_path, damage, message):
     package = export_ssp(SCENARIOS / "identification_hanging.yaml", tmp_path / "system.ssp")

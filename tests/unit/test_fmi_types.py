@@ -6,7 +6,7 @@ import pytest
 
 import cosim.resolver
 from cosim.errors import UserError
-from cosim.fmi_types import NUMERIC, TYPES, typed
+from cosim.fmi_types import NUMERIC, TYPES, TYPES3, typed
 from cosim.resolver import Resolver, register, resolve
 
 
@@ -68,9 +68,8 @@ def test_an_enumeration_by_item_name_within_what_the_variable_admits():
 
 def test_the_type_table():
     assert TYPES["Enumeration"].accessor == "Integer", "enumerations travel as integers"
-    assert {name: TYPES[name].ssp for name in TYPES} == {"Real": "Real", "Integer": "Integer",
-                                                         "Enumeration": "Integer", "Boolean": "Boolean",
-                                                         "String": "String"}
+    assert {name: TYPES[name].kind for name in TYPES} == {name: name for name in TYPES}, "FMI 2.0's names are the kinds"
+    assert {TYPES3[name].kind for name in ("Float32", "Float64")} == {"Real"} and TYPES3["Enumeration"].accessor == "Int64"
     assert "String" not in NUMERIC and TYPES["String"].numpy is None, "Strings are not recorded"
 
 
