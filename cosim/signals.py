@@ -1,108 +1,38 @@
 """Input signals for unconnected inputs: constant, step, ramp, sine, chirp, PRBS, table.
 
 Each signal is a function of time (s); :func:`make_signal` builds one from a scenario's
-``inputs`` entry.
+``inputs`` entry, its shape defined in :mod:`cosim.waveforms`.
 """
 
-import bisect
 import csv
-import math
 from pathlib import Path
 
 from .scenario import ScenarioError, SignalSpec
-
-# Feedback taps of maximal-length Fibonacci LFSRs (x^n + ... + 1), by register length.
-_LFSR_TAPS = {3: (3, 2), 4: (4, 3), 5: (5, 3), 6: (6, 5), 7: (7, 6), 8: (8, 6, 5, 4), 9: (9, 5),
-              10: (10, 7), 11: (11, 9), 12: (12, 11, 10, 4), 13: (13, 12, 11, 8), 14: (14, 13, 12, 2),
-              15: (15, 14), 16: (16, 15, 13, 4)}
+from .waveforms import waveform
 
 
 def make_signal(spec: SignalSpec, base_dir: Path):
     """The signal ``spec`` describes, as a callable of time."""
-    options = spec.options
-    kind = options["signal"]
-    offset = float(options.get("offset", 0.0))
-    if kind == "constant":
-        value = float(options["value"])
-        return lambda t: value
-    if kind == "step":
-        switch, before, after = float(options["time"]), float(options["before"]), float(options["after"])
-        return lambda t: after if t >= switch - 1e-12 else before
-    if kind == "ramp":
-        slope, begin = float(options["slope"]), float(options["start_time"])
-        end = float(options.get("end_time", math.inf))
-        return lambda t: offset + slope * (min(max(t, begin), end) - begin)
-    if kind == "sine":
-        amplitude, frequency = float(options["amplitude"]), float(options["frequency"])
-        phase = float(options["phase"])
-        return lambda t: offset + amplitude * math.sin(2 * math.pi * frequency * t + phase)
-    if kind == "chirp":
-        return _chirp(float(options["amplitude"]), float(options["f0"]), float(options["f1"]),
-                      float(options["duration"]), offset)
-    if kind == "prbs":
-        return _prbs(float(options["amplitude"]), float(options["bit_time"]), int(options["order"]),
-                     int(options["seed"]), offset, spec)
-    return _table(spec, base_dir)
+    return waveform(shape(spec, base_dir))
 
 
-def _chirp(amplitude, f0, f1, duration, offset):
-    """Linear frequency sweep from f0 to f1 Hz over ``duration`` s, at f1 afterwards."""
-    rate = (f1 - f0) / duration
-
-    def chirp(t):
-        if t <= duration:
-            phase = 2 * math.pi * (f0 * t + 0.5 * rate * t * t)
-        else:
-            phase = 2 * math.pi * (f0 * duration + 0.5 * rate * duration ** 2 + f1 * (t - duration))
-        return offset + amplitude * math.sin(phase)
-    return chirp
-
-
-def _prbs(amplitude, bit_time, order, seed, offset, spec):
-    """Maximal-length pseudo-random binary sequence (period 2^order - 1 bits), +-amplitude."""
-    if seed >= 2 ** order:
-        raise ScenarioError(f"{spec.where}: seed {seed} must be below 2^order = {2 ** order}")
-    taps = _LFSR_TAPS[order]
-    bits, register = [], seed
-    for _ in range(2 ** order - 1):
-        bits.append(register & 1)
-        feedback = 0
-        for tap in taps:
-            feedback ^= (register >> (order - tap)) & 1
-        register = (register >> 1) | (feedback << (order - 1))
-
-    def prbs(t):
-        index = int(math.floor(t / bit_time + 1e-9)) % len(bits)
-        return offset + (amplitude if bits[index] else -amplitude)
-    return prbs
-
-
-def _table(spec: SignalSpec, base_dir: Path):
-    """Values given inline (``times``, ``values``) or by a CSV file with a header row,
-    interpolated in time."""
-    options = spec.options
-    if "file" in options:
-        times, values = _read_table(spec, (base_dir / options["file"]).resolve())
-    else:
-        times, values = [float(t) for t in options["times"]], [float(v) for v in options["values"]]
-        if len(times) != len(values):
-            raise ScenarioError(f"{spec.where}: {len(times)} times but {len(values)} values; give one "
-                                f"value per time")
+def shape(spec: SignalSpec, base_dir: Path) -> dict:
+    """The plain description of the signal ``spec`` (:mod:`cosim.waveforms`): its options, a
+    table's values read, checked."""
+    options = dict(spec.options)
+    if options["signal"] == "prbs" and int(options["seed"]) >= 2 ** int(options["order"]):
+        limit = 2 ** int(options["order"])
+        raise ScenarioError(f"{spec.where}: seed {options['seed']} must be below 2^order = {limit}")
+    if options["signal"] == "table":
+        if "file" in options:
+            options["times"], options["values"] = _read_table(spec, (base_dir / options.pop("file")).resolve())
+        elif len(options["times"]) != len(options["values"]):
+            raise ScenarioError(f"{spec.where}: {len(options['times'])} times but {len(options['values'])} values; "
+                                f"give one value per time")
+        times = [float(t) for t in options["times"]]
         if any(b <= a for a, b in zip(times, times[1:])):
             raise ScenarioError(f"{spec.where}: the times must increase strictly")
-    previous_only = options["interpolation"] == "previous"
-
-    def table(t):
-        if t <= times[0]:
-            return values[0]
-        if t >= times[-1]:
-            return values[-1]
-        k = bisect.bisect_right(times, t) - 1
-        if previous_only:
-            return values[k]
-        fraction = (t - times[k]) / (times[k + 1] - times[k])
-        return values[k] + fraction * (values[k + 1] - values[k])
-    return table
+    return options
 
 
 def _read_table(spec: SignalSpec, path: Path):

@@ -36,8 +36,9 @@ from xml.etree import ElementTree as ET
 import yaml
 
 from .errors import UserError
-from .fmi_types import NUMERIC, kind_of
+from .fmi_types import NUMERIC, kind_of, typed
 from .scenario import ScenarioError, load_scenario
+from .signals import shape as signal_shape
 from .system import _a, build_system, unit_conversion, unit_of
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -51,24 +52,134 @@ for prefix, uri in NS.items():
 EXPONENTS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
-def export_ssp(scenario_path, target: Path) -> Path:
+def export_ssp(scenario_path, target: Path, inputs_builder=None) -> Path:
     """Write the scenario (checked against its FMUs first) as an SSP 1.0 package, through a
-    temporary file beside ``target``: a failed export leaves what was there."""
+    temporary file beside ``target``: a failed export leaves what was there.
+
+    With ``inputs_builder(program, path)``, which builds an FMU playing a program of
+    :mod:`cosim.waveforms` shapes (singletrack's :func:`fmus.build.build_scenario_source`),
+    the package carries the whole experiment in the standard (:func:`as_played`). What it
+    still cannot say is named in one warning."""
     scenario = load_scenario(scenario_path)
+    target = Path(target)
+    with tempfile.TemporaryDirectory(prefix="singletrack_export_") as scratch:
+        if inputs_builder is not None:
+            scenario, left = as_played(scenario, lambda program: inputs_builder(program, Path(scratch) / f"{INPUTS}.fmu"))
+        else:
+            left = [f"its {what} (in our annotation only)" for what, present in
+                    (("signals", scenario.inputs), ("events", scenario.events)) if present]
+        system = build_system(scenario)
+        _check_types(scenario, system)
+        if left:
+            warnings.warn(f"{target.name}: other tools will not see: {'; '.join(left)}", UserWarning, stacklevel=2)
+        _write_package(scenario, system, target)
+    return target
+
+
+#: The component of a package that plays the scenario's signals and events (see :func:`as_played`).
+INPUTS = "scenario_inputs"
+
+
+def as_played(scenario, build_inputs) -> tuple:
+    """The scenario as other tools can run it, and what that still leaves out (a list of
+    phrases). Its signals, and its events on inputs, become the outputs of one component,
+    ``scenario_inputs``, last in the order, connected to the inputs they drove: the FMU that
+    ``build_inputs(program)`` returns plays them (:mod:`cosim.waveforms`). A component that
+    samples itself at its step multiple (a ``sample_period`` parameter of that length) loses
+    the multiple, which changes nothing. Left out: events on parameters, other step
+    multiples, a Gauss-Seidel order (other tools choose theirs), fail_if conditions."""
     system = build_system(scenario)
-    _check_types(scenario, system)
+    document = copy.deepcopy(dict(scenario.document))
+    document["name"] = scenario.name
+    outputs, connections, left = [], [], []
+    for spec in scenario.inputs:
+        outputs.append(_played_output(system, spec.target, "signal", signal_shape(spec, scenario.folder)))
+        connections.append(f"{INPUTS}.{outputs[-1]['name']} -> {'.'.join(spec.target)}")
+    document.pop("inputs", None)
+    on_parameters = []
+    for target, changes in _event_changes(system).items():
+        component = system.components[target[0]]
+        variable = component.variables[target[1]]
+        if variable.causality != "input" or kind_of(variable) not in ("Real", "Integer", "Boolean"):
+            on_parameters += [{"time": t, "set": {".".join(target): value}} for t, value in changes]
+            continue
+        start = component.start_values.get(target[1], typed(variable, variable.start, text=True)
+                                           if variable.start is not None else 0)
+        shape = {"signal": "events", "start": start, "times": [t for t, _ in changes],
+                 "values": [value for _, value in changes], "slack": 1e-9 * scenario.step}
+        outputs.append(_played_output(system, target, "events", shape))
+        connections.append(f"{INPUTS}.{outputs[-1]['name']} -> {'.'.join(target)}")
+    document["events"] = on_parameters
+    if on_parameters:
+        left.append("events on " + ", ".join(sorted({k for e in on_parameters for k in e["set"]})))
+    for name, spec in document["components"].items():
+        multiple = spec.get("step_multiple", 1)
+        if multiple != 1 and _samples_itself(system.components[name], multiple * scenario.step):
+            spec.pop("step_multiple")
+        elif multiple != 1:
+            left.append(f"step_multiple {multiple} of {name}")
+    if outputs:
+        if INPUTS in document["components"]:
+            raise ScenarioError(f"{scenario.origin}: a component is named {INPUTS}, the name the package gives "
+                                f"the scenario's inputs; rename it to export")
+        document["components"][INPUTS] = {"fmu": str(build_inputs({"outputs": outputs}))}
+        document["connections"] = list(document.get("connections", [])) + connections
+    if scenario.algorithm != "jacobi":
+        left.append(f"the {scenario.algorithm} order (other tools choose their own)")
+    if scenario.fail_if:
+        left.append("fail_if conditions")
+    return load_scenario(document, folder=scenario.folder), left
+
+
+def _event_changes(system) -> dict:
+    """Per (component, variable): the (time, value) pairs the events set, in time order."""
+    changes = {}
+    for time, values in system.events:
+        for target, value in values.items():
+            changes.setdefault(target, []).append((time, value))
+    return changes
+
+
+def _played_output(system, target, what: str, shape: dict) -> dict:
+    """An output of the ScenarioSource program, driving ``target`` with ``shape``."""
+    component = system.components[target[0]]
+    variable = component.variables[target[1]]
+    output = {"name": re.sub(r"\W", "_", "_".join(target)), "kind": kind_of(variable) if what == "events" else "Real",
+              "description": f"drives {'.'.join(target)}: the scenario's {what}", "shape": shape}
+    base = _unit_definition(component, variable)
+    if base is not None and output["kind"] == "Real":
+        output["unit"] = unit_of(variable)
+        output["base_unit"] = {k: getattr(base, k) for k in EXPONENTS + ("factor", "offset")
+                               if getattr(base, k) != (1.0 if k == "factor" else 0)}
+    return output
+
+
+def _samples_itself(component, period: float) -> bool:
+    """Whether the component samples at ``period`` by its own ``sample_period`` parameter."""
+    variable = component.variables.get("sample_period")
+    if variable is None or variable.causality != "parameter":
+        return False
+    value = component.start_values.get("sample_period", float(variable.start or 0.0))
+    return abs(value - period) <= 1e-9 * period
+
+
+def _write_package(scenario, system, target: Path):
+    """The package of ``system`` at ``target``, through a temporary file beside it."""
     rest, tables = _rest_of(scenario)
     root = _description(scenario, system, rest)
-    target = Path(target)
     partial = target.with_name(f".{target.name}.{os.getpid()}.part")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as archive:
             archive.writestr("SystemStructure.ssd", _xml(root))
             for name, component in system.components.items():
-                archive.write(component.path, f"resources/{name}.fmu")
-                if component.start_values:
-                    archive.writestr(f"resources/{name}.ssv", _parameter_set(component))
+                in_fmu, in_set = _start_values_split(component)
+                if in_fmu:
+                    archive.writestr(f"resources/{name}.fmu", _fmu_starting_at(component.path, in_fmu))
+                else:
+                    archive.write(component.path, f"resources/{name}.fmu")
+                if in_set:
+                    archive.writestr(f"resources/{name}.ssv", _parameter_set(component, in_set))
             for name, table in tables.items():
                 archive.write(table, name)
         os.replace(partial, target)
@@ -76,7 +187,6 @@ def export_ssp(scenario_path, target: Path) -> Path:
         raise UserError(f"cannot write {target}: {error.strerror}; pick a folder you can write to") from None
     finally:
         partial.unlink(missing_ok=True)
-    return target
 
 
 def _check_types(scenario, system):
@@ -92,9 +202,9 @@ def _check_types(scenario, system):
 
 def _description(scenario, system, rest: dict) -> ET.Element:
     """The SystemStructure.ssd of ``system``, with ``rest`` in our annotation."""
-    root = ET.Element(f"{{{SSD}}}SystemStructureDescription", {"version": "1.0", "name": scenario.path.stem})
-    top = ET.SubElement(root, f"{{{SSD}}}System", {"name": scenario.path.stem,
-                                                    "description": scenario.description or scenario.path.stem})
+    root = ET.Element(f"{{{SSD}}}SystemStructureDescription", {"version": "1.0", "name": scenario.name})
+    top = ET.SubElement(root, f"{{{SSD}}}System", {"name": scenario.name,
+                                                    "description": scenario.description or scenario.name})
     elements = ET.SubElement(top, f"{{{SSD}}}Elements")
     units, enumerations = {}, {}
     connected = {c.target for c in system.connections}
@@ -114,7 +224,7 @@ def _description(scenario, system, rest: dict) -> ET.Element:
                 units.setdefault(unit_of(variable), _unit_definition(component, variable))
             if kind == "Enumeration":
                 typed.set("name", _enumeration_name(enumerations, name, variable.declaredType))
-        if component.start_values:
+        if _start_values_split(component)[1]:
             bindings = ET.SubElement(element, f"{{{SSD}}}ParameterBindings")
             ET.SubElement(bindings, f"{{{SSD}}}ParameterBinding", {"type": "application/x-ssp-parameter-set",
                                                                   "source": f"resources/{name}.ssv"})
@@ -173,12 +283,42 @@ def _real(value: float) -> str:
     return "NaN" if math.isnan(value) else ("INF" if value > 0 else "-INF") if math.isinf(value) else repr(value)
 
 
-def _parameter_set(component) -> bytes:
-    """One component's parameters and start values, named relative to it (an Enumeration's by
-    its item's name)."""
+def _start_values_split(component) -> tuple:
+    """A component's start values as (those the package writes into its copy of the FMU's
+    modelDescription, those its parameter set carries). In the FMU, if it starts from its
+    modelDescription (ours do): outputs' (libcosim takes parameter sets for parameters and
+    inputs only) and Enumerations' (ecos has no Enumeration variables, and refuses an
+    ``ssv:Enumeration``)."""
+    in_fmu = {name: value for name, value in component.start_values.items() if component.honours_declared_starts
+              and (component.variables[name].causality == "output" or kind_of(component.variables[name]) == "Enumeration")}
+    return in_fmu, {name: value for name, value in component.start_values.items() if name not in in_fmu}
+
+
+def _fmu_starting_at(path: Path, values: dict) -> bytes:
+    """The FMU at ``path`` with ``values`` as its variables' start values in its modelDescription."""
+    import io
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(path) as source, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as copy_:
+        for entry in source.infolist():
+            data = source.read(entry)
+            if entry.filename == "modelDescription.xml":
+                root = ET.fromstring(data)
+                for element in root.find("ModelVariables"):
+                    if element.get("name") in values:  # FMI 3.0: the variable; FMI 2.0: its typed child
+                        typed_element = element if element.tag != "ScalarVariable" else element[0]
+                        value = values[element.get("name")]
+                        typed_element.set("start", str(value).lower() if isinstance(value, bool) else
+                                          _real(value) if isinstance(value, float) else str(value))
+                data = ET.tostring(root, xml_declaration=True, encoding="UTF-8")
+            copy_.writestr(entry, data)
+    return buffer.getvalue()
+
+
+def _parameter_set(component, values: dict) -> bytes:
+    """Start values of one component, named relative to it (an Enumeration's by its item's name)."""
     root = ET.Element(f"{{{SSV}}}ParameterSet", {"version": "1.0", "name": "initial"})
     parameters = ET.SubElement(root, f"{{{SSV}}}Parameters")
-    for name, value in component.start_values.items():
+    for name, value in values.items():
         variable = component.variables[name]
         kind = kind_of(variable)
         if kind == "Enumeration":

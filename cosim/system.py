@@ -25,6 +25,7 @@ class Component:
     step_multiple: int
     start_values: dict
     real_time: bool = False  # drives hardware: the run is paced to the wall clock
+    honours_declared_starts: bool = False  # starts from its modelDescription's start values (ours do)
 
 
 @dataclass
@@ -146,14 +147,16 @@ def _component(spec, scenario):
     try:
         model = read_model_description(path)
     except Exception as error:  # noqa: BLE001 (fmpy raises many kinds for a broken FMU)
-        raise ScenarioError(f"{spec.where}.fmu: {path.name} is not a readable FMU: {error}") from None
+        reason = "; ".join(line.strip(" -") for line in str(error).splitlines() if line.strip())
+        raise ScenarioError(f"{spec.where}.fmu: {path.name} is not a readable FMU: {reason}") from None
     if model.coSimulation is None:
         raise ScenarioError(f"{spec.where}.fmu: {path.name} has no co-simulation interface; "
                             f"the master runs FMI 2.0 and 3.0 co-simulation FMUs")
     _check_binary(path, model, f"{spec.where}.fmu")
     _check_step_size(model, spec, scenario)
     component = Component(spec.name, path, model, {v.name: v for v in model.modelVariables},
-                          spec.step_multiple, {}, _declares_real_time(path))
+                          spec.step_multiple, {}, *(_our_annotation(path).get(flag) == "true"
+                                                    for flag in ("realTime", "honoursDeclaredStarts")))
     for name, value in spec.parameters.items():
         variable = _variable(component, name, spec.value_lines[name])
         if variable.causality != "parameter":
@@ -209,14 +212,16 @@ def _check_step_size(model, spec, scenario):
                             f"number of its steps")
 
 
-def _declares_real_time(path: Path) -> bool:
-    """True if the FMU's VendorAnnotations ask for a wall-clock run (our NXTRobot does)."""
+def _our_annotation(path: Path) -> dict:
+    """The attributes of the FMU's ``org.singletrack`` VendorAnnotation: ``realTime`` asks for
+    a wall-clock run (our NXTRobot), ``honoursDeclaredStarts`` says that the FMU starts from
+    its modelDescription's start values (all of ours)."""
     import zipfile
     from xml.etree import ElementTree
     with zipfile.ZipFile(path) as archive:
         root = ElementTree.fromstring(archive.read("modelDescription.xml"))
-    return any(tool.get("name") == "org.singletrack" and tool.find("RealTime") is not None
-               for tool in root.iterfind("VendorAnnotations/Tool"))
+    found = root.find("VendorAnnotations/Tool[@name='org.singletrack']/FMU")
+    return dict(found.attrib) if found is not None else {}
 
 
 def _known_component(components, name, where):

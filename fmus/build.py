@@ -109,6 +109,21 @@ def build_fmu(name: str, out_dir: Path, force: bool = False) -> Path:
     return target
 
 
+def build_scenario_source(program: dict, target: Path) -> Path:
+    """The ScenarioSource FMU (:mod:`fmus.scenario_source`) running ``program``, at ``target``."""
+    import json
+    from . import scenario_source
+    text = json.dumps(program, indent=1)
+    source = Path(scenario_source.__file__)
+    bundled = [SOURCE_DIR / "plumbing.py", _module_file("cosim.waveforms")]
+    digest = hashlib.sha256(b"".join(p.read_bytes() for p in bundled + [source]) + text.encode()).hexdigest()
+    with tempfile.TemporaryDirectory(prefix="singletrack_source_") as staging:
+        staging = Path(staging)
+        entry = _stage_sources("ScenarioSource", staging, digest, source, bundled, {scenario_source.PROGRAM: text})
+        _write_repaired(_run_pythonfmu(entry, staging, True), str(target))
+    return Path(target)
+
+
 def _write_repaired(built: Path, target: str) -> None:
     """Copy pythonfmu's archive to ``target``, compressed, its Linux binary repaired (fmus.binary)."""
     with zipfile.ZipFile(built) as source, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as archive:
@@ -162,18 +177,23 @@ def _stored_hash(fmu: Path) -> str | None:
         return None
 
 
-def _stage_sources(name: str, staging: Path, digest: str) -> Path:
-    """Lay out the entry script, the model package and the hash file; return the entry script."""
+def _stage_sources(name: str, staging: Path, digest: str, source: Path | None = None,
+                   bundled: list | None = None, resources: dict | None = None) -> Path:
+    """Lay out the entry script, the model package (``source``, the class's module, and the
+    ``bundled`` modules: by default the FMU ``name``'s), the hash file and ``resources`` (file
+    name -> text, for the FMU's resources folder); return the entry script."""
     lower = name.lower()
     package = f"singletrack_{lower}_model"
-    source = source_file(name)
+    source = source or source_file(name)
     module = source.stem
     package_dir = staging / "project" / package
     package_dir.mkdir(parents=True)
     (package_dir / "__init__.py").write_text(f'"""Model of the singletrack {name} FMU."""\n')
-    for path in _bundled(name) + [source]:
+    for path in (_bundled(name) if bundled is None else bundled) + [source]:
         shutil.copyfile(path, package_dir / path.name)
     (staging / "project" / HASH_FILE).write_text(digest + "\n")
+    for file_name, text in (resources or {}).items():
+        (staging / "project" / file_name).write_text(text)
     entry = staging / "project" / f"singletrack_{lower}.py"
     entry.write_text(ENTRY_SCRIPT.format(name=name, package=package, module=module))
     return entry
@@ -193,7 +213,7 @@ def _run_pythonfmu(entry: Path, staging: Path, can_roll_back: bool) -> Path:
         project = entry.parent
         return FmuBuilder.build_FMU(
             entry, dest=staging / "out",
-            project_files=[project / HASH_FILE] + [p for p in project.iterdir() if p.is_dir()],
+            project_files=[p for p in project.iterdir() if p.is_dir() or p.suffix in (".json", ".sha256")],
             canGetAndSetFMUstate=can_roll_back,
         )
     finally:

@@ -26,6 +26,8 @@ def describe(fmu: Path) -> tuple[str, list[VariableRow]]:
 
 def _row(v) -> VariableRow:
     start = "" if v.start is None else str(v.start)
+    if v.type == "Real" and start.endswith(".0"):
+        start = start[:-2]  # a whole number as one
     if v.type != "Enumeration" or v.declaredType is None:
         return VariableRow(v.name, v.causality, v.variability, v.type, v.unit or "", start, v.description or "")
     low = int(float(v.min)) if v.min is not None else -2 ** 31

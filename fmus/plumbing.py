@@ -106,6 +106,8 @@ class SingletrackSlave(Fmi2Slave):
     real_time: bool = False
     #: False for an FMU whose state cannot be saved and restored (hardware).
     can_roll_back: bool = True
+    #: The units its variables may use: name -> SI base-unit exponents.
+    unit_definitions: dict = UNITS
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -121,6 +123,7 @@ class SingletrackSlave(Fmi2Slave):
         self._real_input_names: dict = {}  # vr -> name
         self._non_finite_inputs: dict = {}  # names of Real inputs last set to NaN or Inf (ordered)
         self._real_outputs: list = []  # (name, getter) pairs checked for NaN/Inf after every step
+        self._declared_starts = _declared_start_values(self.resources)
 
     # --- declaring variables -------------------------------------------------
 
@@ -204,6 +207,8 @@ class SingletrackSlave(Fmi2Slave):
         read and written by ``partial(getattr/setattr)``: C calls, where pythonfmu's default
         accessors are Python lambdas, and every get and set of the master goes through them."""
         name = variable.name
+        if name in self._declared_starts and hasattr(self, name):  # the modelDescription's start is the FMU's
+            setattr(self, name, _parsed(type(getattr(self, name)), self._declared_starts[name]))
         if variable.getter is None:
             variable.getter = partial(getattr, self, name)
         if variable.setter is None and hasattr(self, name) and variable.variability != Fmi2Variability.constant:
@@ -414,6 +419,8 @@ class SingletrackSlave(Fmi2Slave):
         for element in root.find("ModelVariables"):
             info = self._info[element.get("name")]
             typed = element[0]
+            if typed.tag == "Real" and typed.get("start") is not None:  # pythonfmu's 16 digits do not round-trip
+                typed.set("start", _number(float(getattr(self, element.get("name")))))
             if info.selector is not None:
                 typed.tag = "Enumeration"
                 typed.set("declaredType", info.selector.name)
@@ -428,13 +435,15 @@ class SingletrackSlave(Fmi2Slave):
                 typed.set("min", _number(lower))
             if info.maximum is not None:
                 typed.set("max", _number(info.maximum))
-        root.insert(1, _unit_definitions(sorted(used_units)))
+        if used_units:
+            root.insert(1, _unit_definitions(sorted(used_units), self.unit_definitions))
         if selectors:
-            root.insert(2, _type_definitions(selectors.values()))
-        if self.real_time:
-            annotations = Element("VendorAnnotations")
-            SubElement(SubElement(annotations, "Tool", {"name": "org.singletrack"}), "RealTime")
-            root.insert(list(root).index(root.find("ModelVariables")), annotations)
+            root.insert(2 if used_units else 1, _type_definitions(selectors.values()))
+        annotations = Element("VendorAnnotations")  # what cosim.system reads of ours
+        SubElement(SubElement(annotations, "Tool", {"name": "org.singletrack"}), "FMU", {
+            "honoursDeclaredStarts": "true",  # see _declared_start_values
+            "realTime": str(self.real_time).lower()})
+        root.insert(list(root).index(root.find("ModelVariables")), annotations)
         root.remove(root.find("ModelStructure"))
         root.append(self._model_structure())
         return root
@@ -462,6 +471,27 @@ class SingletrackSlave(Fmi2Slave):
         return structure
 
 
+def _declared_start_values(resources) -> dict:
+    """The start values in the FMU's modelDescription (beside ``resources``), name -> text: the
+    values the FMU starts from (an SSP package's copy of an FMU may declare others than its
+    build did). Nothing while the FMU is being built."""
+    from pathlib import Path
+    from xml.etree import ElementTree
+    path = Path(resources or ".").parent / "modelDescription.xml"
+    if resources is None or not path.is_file():
+        return {}
+    return {variable.get("name"): variable[0].get("start") for variable in
+            ElementTree.parse(path).getroot().iterfind("ModelVariables/ScalarVariable")
+            if len(variable) and variable[0].get("start") is not None}
+
+
+def _parsed(kind, text: str):
+    """A start value's text as the attribute's type."""
+    if kind is bool:
+        return text.strip().lower() in ("true", "1")
+    return kind(float(text)) if kind is int else kind(text)
+
+
 def _first_non_finite(named_getters):
     """The name of the first getter whose value is NaN or Inf, or None (one sum when all are finite)."""
     total = 0.0
@@ -482,14 +512,14 @@ def _unknown_reference(error, kind, accessors, vrs):
 
 
 def _number(value):
-    return f"{value:.16g}" if isinstance(value, float) else str(value)
+    return repr(value) if isinstance(value, float) else str(value)  # the shortest text that reads back exactly
 
 
-def _unit_definitions(names):
+def _unit_definitions(names, units: dict):
     definitions = Element("UnitDefinitions")
     for name in names:
         unit = SubElement(definitions, "Unit", {"name": name})
-        SubElement(unit, "BaseUnit", {key: _number(value) for key, value in UNITS[name].items()})
+        SubElement(unit, "BaseUnit", {key: _number(value) for key, value in units[name].items()})
         if name in DISPLAY_UNITS:
             display, factor = DISPLAY_UNITS[name]
             SubElement(unit, "DisplayUnit", {"name": display, "factor": _number(factor)})

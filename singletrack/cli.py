@@ -3,6 +3,7 @@
 import argparse
 import signal
 import sys
+import warnings
 from pathlib import Path
 
 from cosim.errors import UserError
@@ -25,6 +26,7 @@ def main(argv=None) -> int:
     # process was started with it ignored (a script's background job): Python then leaves it so.
     for stop in (signal.SIGINT, signal.SIGTERM):
         signal.signal(stop, _interrupt)
+    warnings.showwarning = _one_line_warning
     if not hasattr(args, "command"):
         parser.print_help()
         return 2
@@ -56,6 +58,11 @@ class _Version(argparse.Action):
 
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    """A library's warning as the command's others are: ``warning: ...``, one line."""
+    print(f"warning: {message}", file=file or sys.stderr)
 
 
 def _parser():
@@ -244,7 +251,8 @@ def _identify(args) -> int:
 
 def _export_ssp(args) -> int:
     from cosim.ssp import export_ssp
-    print(export_ssp(args.scenario, args.output))
+    from fmus.build import build_scenario_source
+    print(export_ssp(args.scenario, args.output, inputs_builder=build_scenario_source))
     return 0
 
 

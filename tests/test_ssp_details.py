@@ -14,6 +14,7 @@ from xml.etree import ElementTree as ET
 
 import numpy as np
 import pytest
+from fmpy import read_model_description
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd, read_ssv
 
@@ -132,13 +133,15 @@ def test_string_start_values_travel_and_a_failed_export_leaves_what_was_there(tm
     robot = {p.name: (p.type, p.value) for p in read_ssv(str(package), resource="resources/robot.ssv").parameters}
     assert robot["backend"] == ("String", "socket") and robot["server_host"] == ("String", "localhost")
     controller = read_ssv(str(package), resource="resources/controller.ssv").parameters
-    assert {p.name: (p.type, p.value) for p in controller}["estimator"] == ("Enumeration", "kalman")
+    assert "estimator" not in {p.name for p in controller}, "an Enumeration of ours travels in its FMU (ecos)"
     imported = import_ssp(package, tmp_path / "unpacked")["components"]
     assert imported["robot"]["parameters"]["backend"] == "socket"
-    assert imported["controller"]["parameters"]["estimator"] == "kalman"
+    estimator = next(v for v in read_model_description(imported["controller"]["fmu"]).modelVariables
+                     if v.name == "estimator")
+    assert int(estimator.start) == next(int(i.value) for i in estimator.declaredType.items if i.name == "kalman")
     before = package.read_bytes()
 
-    def fail(component):
+    def fail(*arguments):
         raise RuntimeError("a bug half way")
     monkeypatch.setattr(cosim.ssp, "_parameter_set", fail)  # after the first FMU is in
     with pytest.raises(RuntimeError, match="half way"):
