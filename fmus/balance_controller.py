@@ -4,7 +4,9 @@ It reads only what the real robot gives: the gyro's raw counts and the wheel mot
 tacho count. Every ``sample_period`` it
 
 1. calibrates: for ``calibration_time`` after the start (robot held still) it averages the
-   gyro counts into the offset and commands 0 V (the thesis's 5 s calibration); if their
+   gyro counts into the offset and commands 0 V (the thesis's 5 s calibration), all but the
+   sample at the start (a host may not have passed it the sensors' values yet: fmpy's
+   simulate_ssp hands every input 0 in the first step); if their
    spread (standard deviation) exceeds ``calibration_max_spread`` the robot moved, and the
    controller refuses to go on (an error, 0 V);
 2. estimates x = [omega_B, phi_B, omega_W], with ``estimator`` high_pass, the thesis's: the
@@ -171,11 +173,12 @@ class BalanceController(SingletrackSlave):
         self._samples += 1
         counts, tacho = float(self.gyro_counts), int(self.encoder_count)
         if self._time < self.calibration_time - 1e-9:
-            self._calibration_sum += counts
-            self._calibration_squares += counts * counts
-            self._calibration_count += 1
-            self._offset = self._calibration_sum / self._calibration_count
-            if self._time + self.sample_period >= self.calibration_time - 1e-9:  # its last sample
+            if self._samples > 1:  # not the sample at the start (see the module's docstring)
+                self._calibration_sum += counts
+                self._calibration_squares += counts * counts
+                self._calibration_count += 1
+                self._offset = self._calibration_sum / self._calibration_count
+            if self._time + self.sample_period >= self.calibration_time - 1e-9 and self._calibration_count:  # the last
                 self._check_stillness()
             self._previous_count = tacho
             self._outputs = [0.0, 0.0, 0.0, self.phi_B_initial, 0.0, 0.0, True, False]

@@ -38,7 +38,6 @@ class SteeringController(SingletrackSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.selector_parameter("mode", STEERING, HEADING, "what to follow")
-        self.parameter("heading_ref", 0.0, "rad", "heading to follow (mode heading)")
         self.parameter("center_x", 0.0, "m", "circle centre, x (mode circle)")
         self.parameter("center_y", 2.0, "m", "circle centre, y (mode circle)")
         self.parameter("radius", 2.0, "m", "circle radius (mode circle)", above=0.0)
@@ -54,7 +53,8 @@ class SteeringController(SingletrackSlave):
         self.input("theta", 0.0, "rad", "heading")
         self.input("v", 0.0, "m/s", "forward speed")
         self.input("alpha", 0.0, "rad", "present steering angle")
-        everything = ("x", "y", "theta", "v")
+        self.input("heading_ref", 0.0, "rad", "heading to follow (mode heading): a reference, set by events or a signal")
+        everything = ("x", "y", "theta", "v", "heading_ref")
         self.output("alpha_cmd", "rad", "steering angle command", depends_on=everything,
                     getter=lambda: self._steering()[0])
         self.output("heading_error", "rad", "heading to follow minus heading", depends_on=everything,

@@ -2,7 +2,8 @@ description: Motion control at 1 m/s, the commanded heading steps by 90 degrees 
 include: params/motion_loop.yaml
 components:
   steering:
-    parameters: {mode: heading, heading_ref: 0.0, bandwidth: 1.5}
+    parameters: {mode: heading, bandwidth: 1.5}
+    start: {heading_ref: 0.0}
 inputs:
   kinematics.v_cmd: {signal: constant, value: 1.0}
 events:

@@ -29,7 +29,8 @@ FEEDTHROUGH = {  # output -> inputs it depends on directly
                            "calibrating", "fallen")},
     "StateFeedback": {name: {"omega_B", "phi_B", "omega_W", "alpha", "phi_B_ref"} for name in ("tau", "U")},
     "GimbalFeedback": {"omega_G_cmd": {"omega_B", "phi_B", "phi_G"}},
-    "SteeringController": {"alpha_cmd": {"x", "y", "theta", "v"}, "heading_error": {"x", "y", "theta", "v"},
+    "SteeringController": {"alpha_cmd": {"x", "y", "theta", "v", "heading_ref"},
+                           "heading_error": {"x", "y", "theta", "v", "heading_ref"},
                            "radius_error": {"x", "y"}, "phi_B_ref": {"v", "alpha"}},
     "NXTRobot": {},
 }

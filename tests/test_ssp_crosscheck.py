@@ -18,6 +18,7 @@ import cosim
 from cosim.scenario import load_scenario
 from cosim.ssp import INPUTS, as_played, export_ssp
 from fmus.build import build_scenario_source
+from helpers import scenario_file
 from ssp_crosscheck import SCENARIOS, crosscheck
 
 pytestmark = pytest.mark.crosstool
@@ -32,24 +33,30 @@ def test_the_scenario_as_played_is_the_same_experiment_in_our_master(tmp_path, n
     played, left = as_played(scenario, lambda program: build_scenario_source(program, tmp_path / "inputs.fmu"))
     assert not played.inputs and all(c.step_multiple == 1 for c in played.components.values())
     assert list(played.components)[-1] == INPUTS, "last: Gauss-Seidel steps the others from the point's values"
-    original = cosim.run(scenario.path, stop_time=6.0, algorithm=algorithm, progress=False, plots=False)
-    document = dict(played.document, algorithm=algorithm, experiment={**played.document["experiment"], "stop": 6.0})
+    stop = max([event.time for event in scenario.events], default=1.8) + 0.2  # past the last event
+    original = cosim.run(scenario.path, stop_time=stop, algorithm=algorithm, progress=False, plots=False)
+    document = dict(played.document, algorithm=algorithm, experiment={**played.document["experiment"], "stop": stop})
     replayed = cosim.run(document, folder=played.folder, progress=False, plots=False)
     for column in original.data.dtype.names:
         assert np.array_equal(original[column], replayed[column]), column
-    if name == "heading_step":
-        assert left[0] == "events on steering.heading_ref", "a parameter's events: not in the standard"
+    assert not played.events and not any(text.startswith("events") for text in left)
 
 
 def test_the_export_names_what_the_package_cannot_say(tmp_path):
-    with pytest.warns(UserWarning, match=r"heading.ssp: other tools will not see: events on steering.heading_ref; "
-                                         r"the gauss-seidel order \(other tools choose their own\)$"):
+    """A new heading, an event on an input, plays from scenario_inputs; an event on a parameter
+    cannot travel, and the warning says so."""
+    with pytest.warns(UserWarning, match=r"heading.ssp: other tools will not see: the gauss-seidel order \(other "
+                                         r"tools choose their own\)$"):
         package = export_ssp(SCENARIOS / "heading_step.yaml", tmp_path / "heading.ssp",
                              inputs_builder=build_scenario_source)
+    document = {"components": {"motor": {"fmu": "DCMotor"}}, "events": [{"time": 0.5, "set": {"motor.R": 6.0}}],
+                "experiment": {"stop": 1.0, "step": 0.01}, "algorithm": "jacobi"}
+    with pytest.warns(UserWarning, match=r"other tools will not see: events on motor.R$"):
+        export_ssp(scenario_file(tmp_path, document), tmp_path / "motor.ssp", inputs_builder=build_scenario_source)
     with zipfile.ZipFile(package) as archive:
         (tmp_path / "inputs.fmu").write_bytes(archive.read(f"resources/{INPUTS}.fmu"))
     program = json.loads(zipfile.ZipFile(tmp_path / "inputs.fmu").read("resources/scenario_source.json"))
-    assert [o["name"] for o in program["outputs"]] == ["kinematics_v_cmd"]
+    assert [o["name"] for o in program["outputs"]] == ["kinematics_v_cmd", "steering_heading_ref"]
     assert validate_fmu(str(tmp_path / "inputs.fmu")) == []
     unit = next(v for v in read_model_description(tmp_path / "inputs.fmu").modelVariables
                 if v.name == "kinematics_v_cmd").unit
@@ -77,7 +84,7 @@ def test_an_output_s_start_value_travels_in_the_fmu_not_the_parameter_set(tmp_pa
 
 @pytest.mark.parametrize("name, seconds, bounds", [
     ("pendulum_swing", 1.0, {"ecos": 5e-7, "libcosim": 1e-12, "fmpy": 1e-12}),
-    ("balance_from_5deg", 5.6, {"ecos": 5e-3, "libcosim": 5e-3}),
+    ("balance_from_5deg", 5.6, {"ecos": 5e-3, "libcosim": 5e-3, "fmpy": 1e-2}),
 ])
 def test_other_tools_run_the_package_as_shipped(tmp_path, name, seconds, bounds):
     """The lean angle within the bound the README's table explains (the balancing robot, held
