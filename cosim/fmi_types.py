@@ -49,15 +49,19 @@ def types_of(fmi_version: str) -> dict:
 
 
 def fmi_type(name: str) -> FmiType:
-    """The type of this name, for its kind and column (the name tells FMI 2.0's and
-    3.0's apart, but for Boolean, String and Enumeration, which are the same in both in these)."""
+    """The type of this name, for its kind and column (the name tells FMI 2.0's and 3.0's
+    apart, but for Boolean, String and Enumeration: FMI 2.0's then, so an FMI 3.0 Enumeration,
+    an Int64, is checked and recorded as an int32)."""
     return TYPES.get(name) or TYPES3[name]
 
 
 def kind_of(variable) -> str:
-    """What the master treats a model variable as: Real, Integer, Enumeration, Boolean, String."""
+    """What the master treats a model variable as: Real, Integer, Enumeration, Boolean, String;
+    else Array (an FMI 3.0 variable with dimensions), Binary or Clock, which it does not handle."""
+    if getattr(variable, "dimensions", None):
+        return "Array"
     found = TYPES.get(variable.type) or TYPES3.get(variable.type)
-    return found.kind if found else variable.type  # Binary, Clock: not handled
+    return found.kind if found else variable.type
 
 
 def typed(variable, value, text: bool = False):

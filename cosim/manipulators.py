@@ -6,6 +6,7 @@ unconnected inputs. ``due`` is the time from which a manipulator has something t
 import math
 
 _NOTHING = frozenset()  # what a manipulator touched when it changed no output
+EVENT_SLACK = 1e-9  # an event applies at the first point from its time less this many steps
 
 
 class Events:
@@ -13,7 +14,7 @@ class Events:
 
     def __init__(self, events: list, slaves: dict, step_size: float):
         self.pending = list(events)  # (time, {(component, variable): value}), by time
-        self.slaves, self.slack = slaves, 1e-9 * step_size
+        self.slaves, self.slack = slaves, EVENT_SLACK * step_size
         self.due = self._next_due()
 
     def __bool__(self):

@@ -13,6 +13,7 @@ taking a step that returns False for a request to end; ours answer fmi2Error, se
 fmus/front.c.)
 """
 
+import itertools
 import os
 import shutil
 import time
@@ -33,6 +34,18 @@ from .fmi_types import types_of
 
 #: FMI statuses worse than a warning, as fmpy names them.
 _STATUS = {2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
+
+_LOGS: dict = {}  # an FMI 2.0 instance's componentEnvironment -> its FmuLog
+_ENVIRONMENTS = itertools.count(1)
+
+
+@fmi2CallbackLoggerTYPE
+def _dispatch(environment, instance, status, category, message):
+    """The logger of every FMI 2.0 instance: the message to its instance's log (none once freed)."""
+    log = _LOGS.get(environment)
+    if log is not None:
+        log(environment, instance, status, category, message)
 
 
 def open_slave(path, instance_name: str | None = None, model=None, unzip_dir: Path | None = None):
@@ -97,6 +110,7 @@ class FmuSlave:
             self._fmu = self._instantiate()
         except Exception as error:  # noqa: BLE001 (fmpy's for a binary that is missing, does not load, or refuses)
             os.chdir(folder)  # fmpy leaves the process in the binary's folder when the binary does not load
+            _LOGS.pop(getattr(self, "_environment", None), None)
             if self._owns_unzip_dir:
                 shutil.rmtree(self._unzip_dir, ignore_errors=True)
             reason = self.log.reason(since=mark) or str(error).replace(str(self._unzip_dir), "")
@@ -106,13 +120,19 @@ class FmuSlave:
         self.handle, self.do_step = self._fmu.component, self._step_function()
 
     def _instantiate(self):
-        """An FMU2Slave with our instance name and our logger (fmpy's helper names it after the model)."""
+        """An FMU2Slave with our instance name and our logger (fmpy's helper names it after the model).
+
+        fmpy's proxy, which formats an FMU's printf-style messages, keeps the one logger it was
+        last given for the whole process: every instance gets the same one, :func:`_dispatch`,
+        which never goes away and hands a message to its instance's log by the environment."""
         from fmpy.logging import addLoggerProxy
         callbacks = fmi2CallbackFunctions()
-        callbacks.logger = fmi2CallbackLoggerTYPE(self.log)
+        callbacks.logger = _dispatch
         callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(callbacks))  # formats the FMU's printf-style messages
+        callbacks.componentEnvironment = self._environment = next(_ENVIRONMENTS)
+        _LOGS[self._environment] = self.log
+        addLoggerProxy(byref(callbacks))
         self._callbacks = callbacks  # the FMU keeps pointers to them
         fmu = FMU2Slave(guid=self.model.guid, unzipDirectory=self._unzip_dir,
                         modelIdentifier=self.model.coSimulation.modelIdentifier, instanceName=self.name)
@@ -179,7 +199,7 @@ class FmuSlave:
         self.last_step_seconds = time.perf_counter() - start
         self.call_seconds += self.last_step_seconds
         if status > fmi2Warning:
-            self.failing("doStep", "fmi2DoStep")(self.time, mark, status)
+            self.failing("doStep", self.do_step.__name__)(self.time, mark, status)
         self.time += step_size
 
     def calls(self, names, direction: str) -> list:
@@ -254,6 +274,7 @@ class FmuSlave:
                 pass  # a failed FMU may refuse to terminate; it is freed all the same
             self._fmu.freeInstance()
             self._fmu = None
+            _LOGS.pop(getattr(self, "_environment", None), None)
             if self._owns_unzip_dir:
                 shutil.rmtree(self._unzip_dir, ignore_errors=True)
 
@@ -300,6 +321,7 @@ class Fmu3Slave(FmuSlave):
         def do_step(handle, t, h, no_set_prior):
             status = call(handle, t, h, no_set_prior, *out)
             return self._ASKED_TO_END if terminate.value and status <= fmi2Warning else status
+        do_step.__name__ = "fmi3DoStep"  # as failure messages name it
         return do_step
 
     def _initialize(self, start_time):

@@ -8,10 +8,13 @@ linear transformations, which are the whole conversion: where the units differ, 
 suppresses a tool's own; the default experiment), ``resources/<component>.fmu`` and
 ``resources/<component>.ssv`` (the component's parameters and start values, bound to it;
 every set is named ``initial``, the name other tools, e.g. ecos, are told to initialise
-with). What SSP 1.0 cannot say (the communication step, the algorithm, step multiples,
-signals, events, what to record and plot) travels in an annotation of type
-``org.singletrack.scenario`` that other tools ignore; the tables signals read travel under
-``resources/inputs/``. A connection between types (an Integer output into a Real input) is
+with; the start values of our FMUs' outputs and Enumerations go into the FMU's copy
+instead). With an inputs builder, the scenario's signals and its events on inputs play from
+one more component (:func:`as_played`). What SSP 1.0 cannot say (the communication step,
+the algorithm, other step multiples and events, what to record and plot) travels in an
+annotation of type ``org.singletrack.scenario`` that other tools ignore; the tables signals
+read without a builder travel under ``resources/inputs/``. A connection between types (an
+Integer output into a Real input) is
 refused: SSP leaves it to each tool, and ecos refuses it. String outputs are no connectors:
 they cannot be connected, and fmpy's SSP simulator cannot read them.
 
@@ -39,7 +42,8 @@ from .errors import UserError
 from .fmi_types import NUMERIC, kind_of, typed
 from .scenario import ScenarioError, load_scenario
 from .signals import shape as signal_shape
-from .system import _a, build_system, unit_conversion, unit_of
+from .manipulators import EVENT_SLACK
+from .system import EXPONENTS, _a, build_system, unit_conversion, unit_of
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -49,7 +53,6 @@ ST = "https://singletrack.invalid/ssp"
 NS = {"ssd": SSD, "ssc": SSC, "ssv": SSV, "st": ST}
 for prefix, uri in NS.items():
     ET.register_namespace(prefix, uri)
-EXPONENTS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
 def export_ssp(scenario_path, target: Path, inputs_builder=None) -> Path:
@@ -93,7 +96,7 @@ def as_played(scenario, build_inputs) -> tuple:
     document["name"] = scenario.name
     outputs, connections, left = [], [], []
     for spec in scenario.inputs:
-        outputs.append(_played_output(system, spec.target, "signal", signal_shape(spec, scenario.folder)))
+        outputs.append(_played_output(system, spec.target, "signal", signal_shape(spec, scenario.folder), outputs))
         connections.append(f"{INPUTS}.{outputs[-1]['name']} -> {'.'.join(spec.target)}")
     document.pop("inputs", None)
     on_parameters = []
@@ -103,11 +106,10 @@ def as_played(scenario, build_inputs) -> tuple:
         if variable.causality != "input" or kind_of(variable) not in ("Real", "Integer", "Boolean"):
             on_parameters += [{"time": t, "set": {".".join(target): value}} for t, value in changes]
             continue
-        start = component.start_values.get(target[1], typed(variable, variable.start, text=True)
-                                           if variable.start is not None else 0)
-        shape = {"signal": "events", "start": start, "times": [t for t, _ in changes],
-                 "values": [value for _, value in changes], "slack": 1e-9 * scenario.step}
-        outputs.append(_played_output(system, target, "events", shape))
+        shape = {"signal": "events", "start": _start_of(component, variable, scenario),
+                 "times": [t for t, _ in changes], "values": [value for _, value in changes],
+                 "slack": EVENT_SLACK * scenario.step}
+        outputs.append(_played_output(system, target, "events", shape, outputs))
         connections.append(f"{INPUTS}.{outputs[-1]['name']} -> {'.'.join(target)}")
     document["events"] = on_parameters
     if on_parameters:
@@ -131,6 +133,17 @@ def as_played(scenario, build_inputs) -> tuple:
     return load_scenario(document, folder=scenario.folder), left
 
 
+def _start_of(component, variable, scenario):
+    """The value an input has before its first event: the scenario's, else the FMU's."""
+    if variable.name in component.start_values:
+        return component.start_values[variable.name]
+    try:
+        return typed(variable, variable.start, text=True) if variable.start is not None else 0
+    except ValueError as error:
+        raise ScenarioError(f"{scenario.origin}: {component.name}.{variable.name}: the FMU's own start value: "
+                            f"{error}; give one under start") from None
+
+
 def _event_changes(system) -> dict:
     """Per (component, variable): the (time, value) pairs the events set, in time order."""
     changes = {}
@@ -140,11 +153,11 @@ def _event_changes(system) -> dict:
     return changes
 
 
-def _played_output(system, target, what: str, shape: dict) -> dict:
-    """An output of the ScenarioSource program, driving ``target`` with ``shape``."""
+def _played_output(system, target, what: str, shape: dict, outputs: list) -> dict:
+    """An output of the ScenarioSource program (besides ``outputs``), driving ``target`` with ``shape``."""
     component = system.components[target[0]]
     variable = component.variables[target[1]]
-    output = {"name": re.sub(r"\W", "_", "_".join(target)), "kind": kind_of(variable) if what == "events" else "Real",
+    output = {"name": _output_name(target, outputs), "kind": kind_of(variable) if what == "events" else "Real",
               "description": f"drives {'.'.join(target)}: the scenario's {what}", "shape": shape}
     base = _unit_definition(component, variable)
     if base is not None and output["kind"] == "Real":
@@ -154,10 +167,18 @@ def _played_output(system, target, what: str, shape: dict) -> dict:
     return output
 
 
+def _output_name(target, outputs: list) -> str:
+    """The name of the ScenarioSource output driving ``target``: ``component_variable`` in
+    identifier characters, numbered where it would take the name of one of ``outputs``."""
+    name, taken = re.sub(r"\W", "_", "_".join(target)), {output["name"] for output in outputs}
+    return name if name not in taken else next(f"{name}_{n}" for n in range(2, len(outputs) + 3)
+                                               if f"{name}_{n}" not in taken)
+
+
 def _samples_itself(component, period: float) -> bool:
-    """Whether the component samples at ``period`` by its own ``sample_period`` parameter."""
+    """Whether the component, one of ours, samples at ``period`` by its own ``sample_period``."""
     variable = component.variables.get("sample_period")
-    if variable is None or variable.causality != "parameter":
+    if not component.honours_declared_starts or variable is None or variable.causality != "parameter":
         return False
     value = component.start_values.get("sample_period", float(variable.start or 0.0))
     return abs(value - period) <= 1e-9 * period

@@ -76,6 +76,9 @@ def unit_of(variable):
     return getattr(declared, "unit", None) if declared else None
 
 
+EXPONENTS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")  # an FMI BaseUnit's SI exponents
+
+
 def unit_conversion(source: Component, source_variable, target: Component, target_variable):
     """How a value in the source's unit becomes one in the target's, by the FMUs' unit
     definitions: (gain, offset); None if the units are not comparable (no definitions);
@@ -87,7 +90,7 @@ def unit_conversion(source: Component, source_variable, target: Component, targe
              for c, name in ((source, names[0]), (target, names[1]))]
     if None in bases:
         return None
-    exponents = [tuple(getattr(b, e) for e in ("kg", "m", "s", "A", "K", "mol", "cd", "rad")) for b in bases]
+    exponents = [tuple(getattr(b, e) for e in EXPONENTS) for b in bases]
     if exponents[0] != exponents[1]:
         raise ValueError(f"units of different dimensions ({names[0]} -> {names[1]})")
     (f_source, o_source), (f_target, o_target) = ((b.factor, b.offset) for b in bases)
@@ -220,8 +223,12 @@ def _our_annotation(path: Path) -> dict:
     from xml.etree import ElementTree
     with zipfile.ZipFile(path) as archive:
         root = ElementTree.fromstring(archive.read("modelDescription.xml"))
-    found = root.find("VendorAnnotations/Tool[@name='org.singletrack']/FMU")
-    return dict(found.attrib) if found is not None else {}
+    tool = root.find("VendorAnnotations/Tool[@name='org.singletrack']")
+    found = tool.find("FMU") if tool is not None else None
+    attributes = dict(found.attrib) if found is not None else {}
+    if tool is not None and tool.find("RealTime") is not None:  # an NXTRobot.fmu built before 2026-12-16
+        attributes["realTime"] = "true"
+    return attributes
 
 
 def _known_component(components, name, where):
@@ -294,8 +301,8 @@ def _unit_conversion(spec, text, source_component, source, target_component, tar
         raise ScenarioError(f"{spec.where}: {text}: {error}; connect matching variables, or give gain/offset "
                             f"if you mean it") from None
     if conversion is None:
-        raise ScenarioError(f"{spec.where}: {text}: units differ ({names[0]} -> {names[1]}) and the FMUs "
-                            f"define neither; give the conversion as gain/offset (gain: 1.0 if they are the same)")
+        raise ScenarioError(f"{spec.where}: {text}: units differ ({names[0]} -> {names[1]}) and the FMUs do "
+                            f"not define both; give the conversion as gain/offset (gain: 1.0 if they are the same)")
     if abs(conversion[0] - 1.0) <= 1e-12 and abs(conversion[1]) <= 1e-12:
         return 1.0, 0.0  # the same unit by its definition (N*m, N.m)
     if not spec.convert_units:

@@ -15,7 +15,6 @@
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <pthread.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -65,11 +64,8 @@ static Instance *find(fmi2Component core, const char *message) {
 static void logger(fmi2ComponentEnvironment environment, fmi2String name, fmi2Status status,
                    fmi2String category, fmi2String message, ...) {
     Instance *self = environment;
-    char text[8192];
-    va_list arguments;
-    va_start(arguments, message);
-    vsnprintf(text, sizeof text, message ? message : "", arguments);
-    va_end(arguments);
+    char text[8192];  /* pythonfmu passes its text as the format, with no arguments: taken as it is */
+    snprintf(text, sizeof text, "%s", message ? message : "");
     if (status >= fmi2Error) {
         pthread_mutex_lock(&lock);
         Instance *named = find(NULL, text);

@@ -208,7 +208,11 @@ class SingletrackSlave(Fmi2Slave):
         accessors are Python lambdas, and every get and set of the master goes through them."""
         name = variable.name
         if name in self._declared_starts and hasattr(self, name):  # the modelDescription's start is the FMU's
-            setattr(self, name, _parsed(type(getattr(self, name)), self._declared_starts[name]))
+            kind, text = self._declared_starts[name]
+            try:
+                setattr(self, name, _parsed(kind, text))
+            except ValueError:
+                self._broken = f"modelDescription.xml: the start value '{text}' of {name} is not a {kind}"
         if variable.getter is None:
             variable.getter = partial(getattr, self, name)
         if variable.setter is None and hasattr(self, name) and variable.variability != Fmi2Variability.constant:
@@ -229,7 +233,8 @@ class SingletrackSlave(Fmi2Slave):
     # --- lifecycle -------------------------------------------------------------
     # No exception may leave this class: pythonfmu 0.7 turns it into fmi2Fatal and then
     # releases the Python instance twice, which crashes the process later. Failures are
-    # logged at error level and reported by refusing the next step (fmi2Discard).
+    # logged at error level and reported by refusing the next step, which the FMU's front
+    # (fmus/front.c) turns into fmi2Error, as it does an initialisation that logged one.
 
     def exit_initialization_mode(self):
         # The outputs a step computes; not those fed through from inputs: at the step's end the
@@ -238,7 +243,9 @@ class SingletrackSlave(Fmi2Slave):
         self._real_outputs = [(v.name, v.getter) for v in self.vars.values() if isinstance(v, Real)
                               and v.causality == Fmi2Causality.output and not self._info[v.name].depends_on]
         self._parameter_problem = self._check_parameters()
-        if self._parameter_problem:
+        if self._broken:  # already at instantiation (a start value its modelDescription spoils)
+            self.log(self._broken, Fmi2Status.error)
+        elif self._parameter_problem:
             self.log(self._parameter_problem, Fmi2Status.error)
         else:
             self._guarded("initialization", self.initialize)
@@ -472,24 +479,27 @@ class SingletrackSlave(Fmi2Slave):
 
 
 def _declared_start_values(resources) -> dict:
-    """The start values in the FMU's modelDescription (beside ``resources``), name -> text: the
-    values the FMU starts from (an SSP package's copy of an FMU may declare others than its
-    build did). Nothing while the FMU is being built."""
+    """The start values in the FMU's modelDescription (beside ``resources``), name -> (its
+    type's element, text): the values the FMU starts from (an SSP package's copy of an FMU may
+    declare others than its build did). Nothing while the FMU is being built."""
     from pathlib import Path
     from xml.etree import ElementTree
     path = Path(resources or ".").parent / "modelDescription.xml"
     if resources is None or not path.is_file():
         return {}
-    return {variable.get("name"): variable[0].get("start") for variable in
+    return {variable.get("name"): (variable[0].tag, variable[0].get("start")) for variable in
             ElementTree.parse(path).getroot().iterfind("ModelVariables/ScalarVariable")
             if len(variable) and variable[0].get("start") is not None}
 
 
-def _parsed(kind, text: str):
-    """A start value's text as the attribute's type."""
-    if kind is bool:
-        return text.strip().lower() in ("true", "1")
-    return kind(float(text)) if kind is int else kind(text)
+def _parsed(kind: str, text: str):
+    """A start value's text as its FMI 2.0 type ``kind`` says (ValueError if it is not one)."""
+    if kind == "Boolean":
+        literal = text.strip().lower()
+        if literal not in ("true", "1", "false", "0"):
+            raise ValueError(text)
+        return literal in ("true", "1")
+    return {"Real": float, "Integer": int, "Enumeration": int}.get(kind, str)(text)
 
 
 def _first_non_finite(named_getters):

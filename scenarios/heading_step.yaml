@@ -3,7 +3,6 @@ include: params/motion_loop.yaml
 components:
   steering:
     parameters: {mode: heading, bandwidth: 1.5}
-    start: {heading_ref: 0.0}
 inputs:
   kinematics.v_cmd: {signal: constant, value: 1.0}
 events:

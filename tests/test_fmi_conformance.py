@@ -263,3 +263,34 @@ def test_failures_are_fmi2_error_for_any_host(fmu_dir, logging):
     finally:
         for fmu in (body, motor):
             fmu.freeInstance()
+
+
+def _with_description(fmu: Path, target: Path, change) -> Path:
+    """A copy of ``fmu`` whose modelDescription.xml is ``change(text)``."""
+    with zipfile.ZipFile(fmu) as source, zipfile.ZipFile(target, "w") as copy:
+        for entry in source.infolist():
+            data = source.read(entry)
+            copy.writestr(entry, change(data.decode()).encode() if entry.filename == "modelDescription.xml" else data)
+    return target
+
+
+def test_an_nxtrobot_built_before_the_annotation_changed_still_runs_on_the_wall_clock(fmu_dir, tmp_path):
+    """Hardware must never run as fast as the CPU allows: the old RealTime element still counts."""
+    from cosim.system import _our_annotation
+    old = _with_description(fmu_dir / "NXTRobot.fmu", tmp_path / "NXTRobot.fmu", lambda text: re.sub(
+        r'<FMU [^>]*/>', "<RealTime/>", text))
+    assert _our_annotation(fmu_dir / "NXTRobot.fmu") == {"honoursDeclaredStarts": "true", "realTime": "true"}
+    assert _our_annotation(old)["realTime"] == "true"
+
+
+def test_a_spoilt_start_value_in_the_model_description_fails_the_initialisation_in_one_line(fmu_dir, tmp_path):
+    """Our FMUs start from their modelDescription's start values; one that is no number (which a
+    host that does not validate the description lets through) is an error the host hears
+    of, not an exception inside the FMU."""
+    spoilt = _with_description(fmu_dir / "ReactionWheelBody.fmu", tmp_path / "ReactionWheelBody.fmu",
+                               lambda text: re.sub(r'(name="phi_B".*?<Real start=")0.0"', r'\1lots"', text,
+                                                   count=1, flags=re.S))
+    with FmuSlave(spoilt, model=read_model_description(spoilt, validate=False)) as slave:
+        with pytest.raises(FmuError, match=r"initialization failed: modelDescription.xml: the start value 'lots' of "
+                                           r"phi_B is not a Real"):
+            slave.initialize()

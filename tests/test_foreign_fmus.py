@@ -4,6 +4,8 @@ the run, typed ports, units by their definitions, capability flags, and one line
 refusal."""
 
 import shutil
+import subprocess
+import sys
 import zipfile
 
 import numpy as np
@@ -199,3 +201,15 @@ def test_an_instantiation_refused_is_one_line(tmp_path, foreign_fmu):
     finally:
         first.close()
     shutil.rmtree(unzipped)
+
+
+def test_fmpy_logs_safely_after_our_instances_are_gone(foreign_fmu):
+    """fmpy's proxy that formats FMU messages keeps one logger for the whole process; ours, once
+    given, must outlive every instance: an FMU of fmpy's logging after ours were freed crashed
+    the process (in a process of its own here, so that a crash fails only this test)."""
+    script = (f"from cosim.slave import FmuSlave; from fmpy import simulate_fmu\n"
+              f"FmuSlave({str(foreign_fmu('lowpass'))!r}).initialize().close()\n"
+              f"import gc; gc.collect()\n"
+              f"print(simulate_fmu({str(foreign_fmu('stopper'))!r}, stop_time=1.0, output_interval=0.05)[-1][0])\n")
+    result = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0 and result.stdout.strip() == "0.35", result.stderr[-400:]

@@ -91,5 +91,6 @@ def test_other_tools_run_the_package_as_shipped(tmp_path, name, seconds, bounds)
     until 5 s, would be off by its whole lean, 0.087 rad, were it not released there too)."""
     row = crosscheck(name, tmp_path, seconds, tools=tuple(bounds))
     for tool, bound in bounds.items():
+        assert row[tool] is not None, row[f"{tool}_error"]
         assert row[tool] <= bound, (tool, row)
     assert row["compared"] == "body.phi_B" and row["range"] > 0.01, "the robot moved"

@@ -13,6 +13,7 @@ components:
     parameters: {K_omega_B: -0.6988, K_phi_B: -9.4408, K_omega_W: -0.0316, K_alpha: 0.0, tau_max: 0.684}
   steering:
     fmu: SteeringController
+    start: {heading_ref: 0.0}                # the heading to follow (mode heading; events change it)
 connections:
   - kinematics.v -> body.v
   - kinematics.alpha -> body.alpha

@@ -6,7 +6,7 @@ import pytest
 
 import cosim.resolver
 from cosim.errors import UserError
-from cosim.fmi_types import NUMERIC, TYPES, TYPES3, typed
+from cosim.fmi_types import NUMERIC, TYPES, TYPES3, kind_of, typed
 from cosim.resolver import Resolver, register, resolve
 
 
@@ -134,3 +134,9 @@ def test_singletrack_offers_its_fmus_through_the_entry_point(monkeypatch):
     monkeypatch.setattr(cosim.resolver, "_discovered", None)  # discover again (loads, builds nothing)
     assert set(FMU_NAMES) <= set(cosim.resolver.known_names())
     assert {"DCMotor", "ReactionWheelBody", "Encoder", "PlanarKinematics"} <= set(FMU_NAMES)
+
+
+def test_an_fmi3_array_is_no_scalar():
+    """An FMI 3.0 variable with dimensions is not a number the master connects or records."""
+    assert kind_of(SimpleNamespace(type="Float64", dimensions=[SimpleNamespace(start="2")])) == "Array"
+    assert kind_of(SimpleNamespace(type="Float64", dimensions=[])) == "Real" and "Array" not in NUMERIC
