@@ -3,13 +3,13 @@ description: 120 s of balancing on a drifting gyro, the thesis's high-pass estim
 # second, offset moving with the motor current) and at t = 40 s a step of -3 counts, the
 # battery sagging as the drive motor starts (thesis 3.3.1, Fig. 16). Same LQR gain.
 components:
+  motor_hp:
+    fmu: DCMotor
+    parameters: {n_motors: 2, torque_law: dc, current_limit: true, I_max: 0.6906}
   body_hp:
     fmu: ReactionWheelBody
     parameters: {J_B: 0.0400, J_W: 0.0092, m_B: 1.0, m_W: 1.1, l_1: 0.1090, k_B: 0.4000, k_W: 2.1756e-5}
     start: {phi_B: 0.0, held: true, tau_ext: 0, v: 0, alpha: 0, alpha_dot: 0}
-  motor_hp:
-    fmu: DCMotor
-    parameters: {n_motors: 2, torque_law: dc, current_limit: true, I_max: 0.6906}
   gyro_hp:
     fmu: GyroSensor
     parameters: {seed: 21, bias_random_walk: 0.15, load_sensitivity: -2.0}
@@ -19,13 +19,13 @@ components:
     step_multiple: 10
     parameters: {sample_period: 0.01, estimator: high_pass, K_omega_B: -0.6633, K_phi_B: -8.9905,
                  K_omega_W: -0.0295, voltage_law: back_emf, tau_max: 0.684, bias_random_walk: 2.0}
+  motor_kf:
+    fmu: DCMotor
+    parameters: {n_motors: 2, torque_law: dc, current_limit: true, I_max: 0.6906}
   body_kf:
     fmu: ReactionWheelBody
     parameters: {J_B: 0.0400, J_W: 0.0092, m_B: 1.0, m_W: 1.1, l_1: 0.1090, k_B: 0.4000, k_W: 2.1756e-5}
     start: {phi_B: 0.0, held: true, tau_ext: 0, v: 0, alpha: 0, alpha_dot: 0}
-  motor_kf:
-    fmu: DCMotor
-    parameters: {n_motors: 2, torque_law: dc, current_limit: true, I_max: 0.6906}
   gyro_kf:
     fmu: GyroSensor
     parameters: {seed: 21, bias_random_walk: 0.15, load_sensitivity: -2.0}

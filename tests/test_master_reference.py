@@ -102,3 +102,20 @@ def test_error_falls_with_the_step_at_first_order(references, algorithm, law):
     assert order_omega >= 0.8 and order_phi >= 0.8
     assert table[1][1] < BOUND_AT_1MS[(algorithm, law)]
     assert all(a > b for a, b in zip(omega_errors, omega_errors[1:])), "error must fall at every halving"
+
+
+def test_the_shipped_scenarios_step_the_motor_before_the_body():
+    """With the motor's inductance, Gauss-Seidel is an order of magnitude closer to the
+    reference when the motor steps first (the bounds above): every shipped scenario whose
+    motor drives a body steps them so."""
+    from cosim.scenario import load_scenario
+    from cosim.system import build_system
+    from ssp_crosscheck import SCENARIOS
+    for path in sorted(SCENARIOS.glob("*.yaml")):
+        system = build_system(load_scenario(path))
+        order = list(system.components)
+        for connection in system.connections:
+            (source, output), (target, _) = connection.source, connection.target
+            if output == "tau" and system.components[source].model.modelName == "DCMotor" and \
+                    system.components[target].model.modelName == "ReactionWheelBody":
+                assert order.index(source) < order.index(target), (path.name, source, target)

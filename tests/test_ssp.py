@@ -26,7 +26,7 @@ SCENARIOS = cosim_root() / "scenarios"
 def test_export_validates_and_round_trips(tmp_path):
     package = export_ssp(SCENARIOS / "identification_hanging.yaml", tmp_path / "system.ssp")
     ssd = read_ssd(str(package), validate=True)
-    assert [e.name for e in ssd.system.elements] == ["body", "motor", "gyro", "encoder"]
+    assert [e.name for e in ssd.system.elements] == ["motor", "body", "gyro", "encoder"]
     transformed = [c for c in ssd.system.connections if c.startConnector == "i"]
     assert len(ssd.system.connections) == 5 and transformed
     with zipfile.ZipFile(package) as archive:
