@@ -99,6 +99,13 @@ class NXTRobot(SingletrackSlave):
             self._broken = f"no NXT brick found ({self._where()}); is it on and connected?"
             self.log(self._broken, Fmi2Status.error)
             return
+        except Exception as error:  # noqa: BLE001 (pyusb's, without libusb, is no nxt-python error)
+            if type(error).__name__ != "NoBackendError":
+                raise
+            self._broken = ("the USB backend finds no libusb (pyusb: No backend available); install it "
+                            "(Debian: apt install libusb-1.0-0) and pyusb (pip install pyusb)")
+            self.log(self._broken, Fmi2Status.error)
+            return
         finally:
             quiet.setLevel(level)
         raw = getattr(self._brick._sock, "_sock", None)

@@ -200,6 +200,23 @@ def test_no_brick_is_one_clear_line(tmp_path):
     assert "no NXT brick found" in result.stderr and len(result.stderr.strip().splitlines()) == 1
 
 
+def test_usb_without_libusb_says_what_to_install(tmp_path, monkeypatch):
+    """pyusb's NoBackendError (no libusb) is no nxt-python error; the run says what is missing.
+    (The FMU runs in this interpreter: nxt-python is the one imported here.)"""
+    import nxt.locator
+
+    class NoBackendError(Exception):  # pyusb's, by name: pyusb is optional
+        pass
+
+    def no_libusb(**options):
+        raise NoBackendError("No backend available")
+    monkeypatch.setattr(nxt.locator, "find", no_libusb)
+    with pytest.raises(cosim.RunError, match=r"robot: initialization failed: the USB backend finds no libusb "
+                                             r"\(pyusb: No backend available\); install it \(Debian: apt install "
+                                             r"libusb-1.0-0\) and pyusb"):
+        cosim.run(SCENARIO, tmp_path, set_values={"robot.backend": "usb"}, progress=False)
+
+
 def test_a_gyro_missing_from_its_port_is_one_clear_line_and_no_motor_runs(watched, tmp_path):
     robot = watched(phi0=0.0)  # the simulated brick has its gyro on port 1; port 3 is open
     with pytest.raises(cosim.RunError, match="no gyro on sensor port 3 .*reads 1023"):
