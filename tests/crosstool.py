@@ -1,6 +1,7 @@
-"""Running one of our SSP packages in another tool: libcosim (the Open Simulation Platform's
-co-simulation library), through the PyPI package ``libcosimpy``, for cross-checks against our
-master (see ``ssp_crosscheck.py``).
+"""Running our FMUs and SSP packages in other tools, for cross-checks against our master:
+ecos's command-line program (:func:`ecos_program`, :func:`ecos_csv`), fmpy's SSP simulator
+(:func:`fmpy_parameter_set`), and libcosim (the Open Simulation Platform's co-simulation
+library) through the PyPI package ``libcosimpy`` (:func:`run_in_libcosim`).
 
 libcosim loads the ``.ssp`` itself, as its SSP loader does for any package: the FMUs in
 process (no proxyfmu), each component's first parameter set applied at the start (libcosimpy
@@ -19,6 +20,48 @@ from pathlib import Path
 import numpy as np
 
 NANOSECONDS = 1_000_000_000
+
+
+def ecos_program(folder) -> str:
+    """ecospy's C++ command-line program ``ecos`` (installed without its execute bit), copied
+    into ``folder`` runnable: a host with no Python in it."""
+    import shutil
+    import ecospy
+    program = Path(folder) / "ecos"
+    if not program.exists():
+        shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", program)
+        program.chmod(0o755)
+    return str(program)
+
+
+def ecos_csv(path) -> dict:
+    """ecos's CSV: columns 'component::variable[TYPE]', by 'component::variable'."""
+    with open(path) as handle:
+        header = [name.strip() for name in handle.readline().split(",")]
+        rows = np.array([[float(v) for v in line.split(",")] for line in handle if line.strip()])
+    return {name.split("[")[0]: rows[:, i] for i, name in enumerate(header)}
+
+
+def fmpy_parameter_set(package: Path):
+    """The package's own parameter sets as one for fmpy's ``simulate_ssp``, which ignores the
+    SSD's parameter bindings: named from the system, Boolean literals as Booleans (fmpy 0.3
+    sets a Boolean to ``value != 0.0``, which is true for the string 'false')."""
+    import zipfile
+    from fmpy.ssp.ssd import read_ssv
+    merged = None
+    with zipfile.ZipFile(package) as archive:
+        sets = [name for name in archive.namelist() if name.startswith("resources/") and name.endswith(".ssv")]
+    for resource in sets:
+        parameters = read_ssv(str(package), resource=resource)
+        for parameter in parameters.parameters:
+            parameter.name = f"{Path(resource).stem}.{parameter.name}"
+            if parameter.type == "Boolean":
+                parameter.value = parameter.value == "true"
+        if merged is None:
+            merged = parameters
+        else:
+            merged.parameters += parameters.parameters
+    return merged
 
 
 def run_in_libcosim(package: Path, stop: float, step: float, outputs: list[tuple[str, str]]) -> dict:

@@ -8,7 +8,6 @@ stop, or to SECONDS); ``tests/test_ssp_crosscheck.py`` checks shorter runs again
 """
 
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -22,6 +21,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import cosim  # noqa: E402
 from cosim.scenario import load_scenario  # noqa: E402
 from cosim.ssp import export_ssp  # noqa: E402
+from crosstool import ecos_csv, ecos_program, fmpy_parameter_set  # noqa: E402
 from fmus.build import build_scenario_source  # noqa: E402
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
@@ -52,45 +52,21 @@ def package_of(name: str, folder: Path) -> Path:
 def run_in_ecos(package: Path, stop: float, step: float, folder: Path) -> dict:
     """ecos's command-line program (no Python in its process) on the package, parameter set
     ``initial``: {"time": ..., "component.variable": ...} at the points it steps from."""
-    import ecospy
-    program = folder / "ecos"
-    if not program.exists():
-        shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", program)
-        program.chmod(0o755)  # ecospy installs it without its execute bit
     environment = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
-    result = subprocess.run([str(program), "simulate", "--path", str(package), "--stopTime", repr(stop),
+    result = subprocess.run([ecos_program(folder), "simulate", "--path", str(package), "--stopTime", repr(stop),
                              "--stepSize", repr(step), "--parameterSet", "initial"], cwd=folder,
                             capture_output=True, text=True, timeout=1800, env=environment)
     if result.returncode != 0:
         raise RuntimeError(f"ecos failed on {package.name}: {(result.stdout + result.stderr)[-400:]}")
-    with open(folder / f"{package.stem}.csv") as handle:
-        header = [name.strip().split("[")[0].replace("::", ".") for name in handle.readline().split(",")]
-        rows = np.array([[float(v) for v in line.split(",")] for line in handle if line.strip()])
-    return {name: rows[:, i] for i, name in enumerate(header)}
+    return {name.replace("::", "."): values for name, values in ecos_csv(folder / f"{package.stem}.csv").items()}
 
 
 def run_in_fmpy(package: Path, stop: float, step: float) -> dict:
-    """fmpy's simulate_ssp on the package. It ignores the SSD's parameter bindings, so the
-    package's own parameter sets are handed to it, named from the system, Boolean literals as
-    Booleans (fmpy 0.3 sets a Boolean to ``value != 0.0``); it labels a step's row with the
-    step's start time: the rows are relabelled with the time they hold."""
-    import zipfile
+    """fmpy's simulate_ssp on the package, handed the package's own parameter sets
+    (:func:`crosstool.fmpy_parameter_set`). It labels a step's row with the step's start
+    time: the rows are relabelled with the time they hold."""
     from fmpy.ssp.simulation import simulate_ssp
-    from fmpy.ssp.ssd import read_ssv
-    merged = None
-    with zipfile.ZipFile(package) as archive:
-        sets = [name for name in archive.namelist() if name.startswith("resources/") and name.endswith(".ssv")]
-    for resource in sets:
-        parameters = read_ssv(str(package), resource=resource)
-        for parameter in parameters.parameters:
-            parameter.name = f"{Path(resource).stem}.{parameter.name}"
-            if parameter.type == "Boolean":
-                parameter.value = parameter.value == "true"
-        if merged is None:
-            merged = parameters
-        else:
-            merged.parameters += parameters.parameters
-    result = simulate_ssp(str(package), stop_time=stop, step_size=step, parameter_set=merged)
+    result = simulate_ssp(str(package), stop_time=stop, step_size=step, parameter_set=fmpy_parameter_set(package))
     data = {name: np.asarray(result[name]) for name in result.dtype.names}
     data["time"] = data["time"] + step
     return data

@@ -3,20 +3,19 @@ original's results, and fmpy's own SSP simulator agrees with our master."""
 
 import math
 import os
-import shutil
 import subprocess
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy.ssp.simulation import simulate_ssp
-from fmpy.ssp.ssd import read_ssd, read_ssv
+from fmpy.ssp.ssd import read_ssd
 
 import cosim
 from helpers import console_script, cosim_root
 from cosim.scenario import ScenarioError
 from cosim.ssp import export_ssp
+from crosstool import ecos_csv, ecos_program, fmpy_parameter_set
 
 pytestmark = pytest.mark.crosstool
 
@@ -42,19 +41,9 @@ def test_export_validates_and_round_trips(tmp_path):
 def test_fmpy_ssp_agrees_with_our_master(tmp_path):
     """fmpy.ssp steps every FMU, then copies outputs to inputs, and labels a step's row with its
     start time: its rows are ours one step later. It ignores the SSD's parameter bindings, so
-    the components' .ssv are passed to it, named from the system and with Boolean literals made
-    Booleans (fmpy 0.3 sets a Boolean to `value != 0.0`, which is true for the string 'false')."""
+    the package's parameter sets are passed to it (crosstool.fmpy_parameter_set)."""
     package = export_ssp(SCENARIOS / "pendulum_swing.yaml", tmp_path / "swing.ssp")
-    parameters = read_ssv(str(package), resource="resources/body.ssv")
-    for parameter in parameters.parameters:
-        parameter.name = "body." + parameter.name  # simulate_ssp wants names from the system
-    for parameter in read_ssv(str(package), resource="resources/gyro.ssv").parameters:
-        parameter.name = "gyro." + parameter.name
-        parameters.parameters.append(parameter)
-    for parameter in parameters.parameters:
-        if parameter.type == "Boolean":
-            parameter.value = parameter.value == "true"
-    theirs = simulate_ssp(str(package), stop_time=1.0, step_size=1e-3, parameter_set=parameters)
+    theirs = simulate_ssp(str(package), stop_time=1.0, step_size=1e-3, parameter_set=fmpy_parameter_set(package))
     ours = cosim.run(package, tmp_path / "ours", progress=False, stop_time=1.0, algorithm="jacobi").data
     n = len(theirs)
     np.testing.assert_allclose(theirs["body.phi_B"], ours["body.phi_B"][1:n + 1], rtol=0, atol=1e-12)
@@ -110,16 +99,6 @@ def test_ecos_runs_our_package_like_our_master(tmp_path):
     np.testing.assert_allclose(angles, ours["body.phi_B"][1:1001], rtol=0, atol=1e-12)
 
 
-def ecos_program(folder) -> str:
-    """ecospy's C++ command-line program ``ecos`` (installed without its execute bit), copied
-    into ``folder`` runnable: a host with no Python in it."""
-    import ecospy
-    program = Path(folder) / "ecos"
-    shutil.copy(Path(ecospy.__file__).parent / "binaries" / "ecos", program)
-    program.chmod(0o755)
-    return str(program)
-
-
 def test_ecos_s_command_line_program_runs_our_fmus_with_no_python_in_the_process(tmp_path, fmu_dir):
     """Our FMUs' binary loads libpython itself (fmus/binary.py): the process is ecos's own, no
     LD_PRELOAD. The bare DCMotor FMU and the pendulum package agree with our master."""
@@ -129,7 +108,7 @@ def test_ecos_s_command_line_program_runs_our_fmus_with_no_python_in_the_process
                             "--stepSize", "0.01"], cwd=tmp_path, capture_output=True, text=True, timeout=120,
                            env=environment)
     assert motor.returncode == 0, motor.stdout[-500:] + motor.stderr[-500:]
-    theirs = _ecos_csv(tmp_path / "DCMotor.csv")
+    theirs = ecos_csv(tmp_path / "DCMotor.csv")
     ours = cosim.run({"components": {"motor": {"fmu": str(fmu_dir / "DCMotor.fmu")}},
                       "experiment": {"stop": 0.1, "step": 0.01}}).data
     for name in ("tau", "i", "U_applied"):
@@ -140,21 +119,13 @@ def test_ecos_s_command_line_program_runs_our_fmus_with_no_python_in_the_process
                             "--parameterSet", "initial"], cwd=tmp_path, capture_output=True, text=True, timeout=300,
                            env=environment)
     assert swing.returncode == 0, swing.stdout[-500:] + swing.stderr[-500:]
-    logged = _ecos_csv(tmp_path / "swing.csv")
+    logged = ecos_csv(tmp_path / "swing.csv")
     lean = logged["body::phi_B"]
     ours = cosim.run(package, progress=False, stop_time=1.0, algorithm="jacobi").data
     n = len(lean)  # ecos logs the points it steps from: the last one, at the stop, is not among them
     assert n >= 999 and np.allclose(logged["time"], ours["time"][:n], rtol=0, atol=5e-7)
     np.testing.assert_allclose(lean, ours["body.phi_B"][:n], rtol=0, atol=5e-7)  # ecos writes six decimals
     assert np.ptp(lean) > 0.1, "the pendulum swings (from 0.1 rad off hanging)"
-
-
-def _ecos_csv(path) -> dict:
-    """ecos's CSV: columns 'component::variable[TYPE]', by 'component::variable'."""
-    with open(path) as handle:
-        header = [name.strip() for name in handle.readline().split(",")]
-        rows = np.array([[float(v) for v in line.split(",")] for line in handle if line.strip()])
-    return {name.split("[")[0]: rows[:, i] for i, name in enumerate(header)}
 
 
 @pytest.mark.parametrize("name", ["ReactionWheelBody", "DCMotor", "GyroSensor", "PlanarKinematics"])

@@ -7,7 +7,6 @@ bounds the table in the README explains (tests/ssp_crosscheck.py prints it)."""
 import json
 import warnings
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -23,7 +23,7 @@ import cosim.ssp
 from cosim.scenario import ScenarioError
 from cosim.ssp import NS, SSC, export_ssp, import_ssp, unpacked_folder
 from helpers import cosim_root, scenario_file
-from test_ssp import ecos_program
+from crosstool import ecos_program
 
 pytestmark = pytest.mark.crosstool
 
