@@ -138,6 +138,9 @@ def start_values_with(system: System, values: dict) -> dict:
         if variable.causality not in ("parameter", "input") and variable.initial not in ("exact", "approx"):
             raise ScenarioError(f"{where}: {variable_name} has no settable start value "
                                 f"(causality {variable.causality}, initial {variable.initial})")
+        if any(target == (name, variable_name) for target, _ in system.signals):
+            raise ScenarioError(f"{where}: the scenario's signal drives this input (its inputs: {name}.{variable_name}); "
+                                f"change the signal in the scenario file instead")
         start_values[name][variable_name] = _typed(variable, value, where, text=True)
     return start_values
 

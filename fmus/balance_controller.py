@@ -19,12 +19,13 @@ tacho count. Every ``sample_period`` it
    --input-delay``; the Kalman filter predicts with the same delay, or with each cycle's own
    timing when a hardware adapter's measured ``sample_interval`` and ``command_delay`` are
    connected), limits the torque to
-   +-tau_max and turns it into a voltage through the motor model: ``voltage_law`` back_emf,
-   the DC motor with back-EMF compensation, U = R tau / (n k_t) + k_e omega_rel; measured,
-   the measured characteristic (eq. 43); motor_in_design, the motors in the design (``singletrack design
-   reaction-wheel-motor``): u is the stall torque v = n k_t U / R, the torque v - n k_t k_e
-   omega_rel / R its model's, so U = R v / (n k_t), for loops too slow to compensate the
-   back-EMF once a period (the wheel's speed changes within it); +-U_max;
+   +-tau_max and turns it into a voltage through the motor model (``fmus/nxt_motor.py``):
+   ``voltage_law`` back_emf, the motor inverted, U = c3 t^3 + (R / k_t) t + k_e omega_rel with
+   t = tau / n; measured, the stall curve alone (eq. 43); motor_in_design, the motors in the
+   design (``singletrack design reaction-wheel-motor``): u is the stall torque v, the torque
+   v - n k_t k_e omega_rel / R its linear model's, so U is the stall curve's voltage for v, for
+   loops too slow to compensate the back-EMF once a period (the wheel's speed changes within
+   it); +-U_max;
 4. stops the motors (0 V, ``fallen``) once |phi_B estimate| exceeds ``fall_limit``, or once
    the torque demand has stayed beyond tau_max for ``saturation_time_limit``: a robot that
    fell while its gyro was past its range (360 deg/s) lies on the ground with a lean
@@ -40,7 +41,8 @@ from pythonfmu import Boolean, Fmi2Variability
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from .motor_inversion import BACK_EMF, MEASURED, MOTOR_IN_DESIGN, VOLTAGE_LAW, declare_motor_inversion, motor_voltage
+from .nxt_motor import (BACK_EMF, MEASURED, MOTOR_IN_DESIGN, VOLTAGE_LAW, declare_motor_inversion, motor_torque, motor_voltage,
+                        stall_torque)
 from .plumbing import Selector, SingletrackSlave
 from .robot import BODY, ENCODER_COUNTS, G, GYRO, STALL_TORQUE, WHEEL_MOTORS
 
@@ -114,7 +116,7 @@ class BalanceController(SingletrackSlave):
                         variability=Fmi2Variability.discrete)
         self.output("U", "V", "motor voltage command", getter=lambda: self._output(0), **estimate)
         self.output("tau_cmd", "N.m", "wheel torque command after the limits (voltage_law "
-                    "motor_in_design: the stall torque n k_t U / R)",
+                    "motor_in_design: the stall torque the voltage gives)",
                     getter=lambda: self._output(1), **estimate)
         self.output("omega_B_hat", "rad/s", "estimated lean rate", getter=lambda: self._output(2), **estimate)
         self.output("phi_B_hat", "rad", "estimated lean", getter=lambda: self._output(3), **estimate)
@@ -235,22 +237,21 @@ class BalanceController(SingletrackSlave):
 
     def _voltage(self, demand, omega_rel):
         """(voltage, input it gives) for the law's demand: the torque within +-tau_max through
-        the motor model, or (voltage_law motor_in_design) the stall torque within the current and voltage
-        limits; the voltage within +-U_max."""
+        the motor model, or (voltage_law motor_in_design) the stall torque within +-tau_max of
+        the back-EMF's and within what U_max gives; the voltage within +-U_max."""
         if self.voltage_law == MOTOR_IN_DESIGN:
             back_emf = motor_damping(self) * omega_rel  # the torque the back-EMF takes, N m
-            stall_limit = self.n_motors * self.k_t * self.U_max / self.R
+            stall_limit = self.n_motors * stall_torque(self.U_max, self.c3, self.R / self.k_t)
             stall = min(max(demand, back_emf - self.tau_max), back_emf + self.tau_max)
             stall = min(max(stall, -stall_limit), stall_limit)
-            return self.R * stall / (self.n_motors * self.k_t), stall
+            return motor_voltage(self, stall / self.n_motors, 0.0, back_emf=False), stall
         torque = min(max(demand, -self.tau_max), self.tau_max)
-        voltage = motor_voltage(self, torque / self.n_motors, omega_rel, self.voltage_law == MEASURED)
+        compensated = self.voltage_law == BACK_EMF
+        voltage = motor_voltage(self, torque / self.n_motors, omega_rel, compensated)
         limited = min(max(voltage, -self.U_max), self.U_max)
         if limited == voltage:
             return voltage, torque
-        if self.voltage_law == MEASURED:
-            return limited, math.copysign(self.tau_max, torque)
-        return limited, self.n_motors * self.k_t * (limited - self.k_e * omega_rel) / self.R
+        return limited, self.n_motors * motor_torque(self, limited, omega_rel if compensated else 0.0)
 
 
 def motor_damping(p):

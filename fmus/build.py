@@ -22,7 +22,7 @@ from pathlib import Path
 from . import FMU_EXTRA_MODULES, FMU_MODULES, binary
 
 SOURCE_DIR = Path(__file__).resolve().parent
-SHARED_MODULES = ("plumbing.py", "motor_inversion.py", "robot.py")  # bundled into every FMU
+SHARED_MODULES = ("plumbing.py", "nxt_motor.py", "robot.py")  # bundled into every FMU
 HASH_FILE = "singletrack_source.sha256"
 PYTHONFMU_VERSION = version("pythonfmu")  # pythonfmu itself is imported only to build
 

@@ -10,13 +10,13 @@ turn, from the SteeringController.
 With ``sample_period`` 0 the law is continuous (a direct feedthrough, evaluated at every
 communication point); otherwise it samples its inputs every ``sample_period`` and holds
 the torque. For a motor, ``voltage_law`` turns the torque into a voltage as the
-BalanceController does (0: none, the torque drives the wheel directly; 1: the measured
-characteristic eq. 43; 2: DC motor with back-EMF compensation), within +-U_max.
+BalanceController does (``fmus/nxt_motor.py``: torque, none, the torque drives the wheel
+directly; measured, the stall curve of eq. 43; back_emf, the motor inverted), within +-U_max.
 """
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from .motor_inversion import BACK_EMF, MEASURED, TORQUE, VOLTAGE_LAW, declare_motor_inversion, motor_voltage
+from .nxt_motor import BACK_EMF, MEASURED, TORQUE, VOLTAGE_LAW, declare_motor_inversion, motor_voltage
 from .plumbing import SingletrackSlave
 from .robot import STALL_TORQUE
 
@@ -70,5 +70,5 @@ class StateFeedback(SingletrackSlave):
                    + self.K_omega_W * self.omega_W + self.K_alpha * self.alpha)
         torque = min(max(torque, -self.tau_max), self.tau_max)
         voltage = 0.0 if self.voltage_law == TORQUE else motor_voltage(
-            self, torque / self.n_motors, self.omega_W - self.omega_B, self.voltage_law == MEASURED)
+            self, torque / self.n_motors, self.omega_W - self.omega_B, self.voltage_law == BACK_EMF)
         return torque, min(max(voltage, -self.U_max), self.U_max)

@@ -32,14 +32,13 @@ from cosim.execution import Execution
 from cosim.scenario import load_scenario
 from cosim.system import build_system
 from fmus.build import fmu_path
-from fmus.robot import GYRO, MOTOR, STALL_TORQUE, WHEEL_MOTORS
+from fmus.robot import GYRO, WHEEL_MOTORS
 
 from .protocol import (BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, DEVICE_INFO, GET_INPUT_VALUES, GET_OUTPUT_STATE,
                        INSANE_PACKET, KEEP_ALIVE, LINK_TYPE, MAX_POWER, PLAY_TONE, RESET_POSITION, SET_INPUT_MODE,
                        SET_OUTPUT_STATE, UNKNOWN_OPCODE, UNPLUGGED_COUNTS, VERSIONS, split_telegrams, volts_for)
 
 STEP = 1e-3  # s, the plant's step
-I_MAX = STALL_TORQUE / MOTOR["k_t"]  # A, the current of one motor's stall torque
 HISTORY_EVERY = 10  # plant steps between two entries of the true lean's history
 LATENCY = {"usb": 0.012, "bluetooth": 0.030}  # s per request, typical: USB 10-20 ms, Bluetooth about 30 ms
 
@@ -148,8 +147,7 @@ def _plant_scenario(settings: TwinSettings) -> dict:
     return {
         "name": "twin",
         "components": {
-            "motor": {"fmu": str(fmu_path("DCMotor")), "parameters": {
-                "n_motors": WHEEL_MOTORS, "current_limit": True, "I_max": I_MAX}},
+            "motor": {"fmu": str(fmu_path("DCMotor")), "parameters": {"n_motors": WHEEL_MOTORS}},
             "body": {"fmu": str(fmu_path("ReactionWheelBody")), "start": {
                 "phi_B": settings.phi0, "held": settings.release_at is None or settings.release_at > 0}},
             "gyro": {"fmu": str(fmu_path("GyroSensor")), "parameters": {

@@ -6,7 +6,7 @@ components:
     start: {phi_B: 0.0873, held: true, tau_ext: 0, v: 0, alpha: 0, alpha_dot: 0}
   motor:
     # the DC motor with back-EMF, its current limited so that each motor stalls at 0.342 N m
-    parameters: {torque_law: dc, current_limit: true, I_max: 0.6906}
+    parameters: {torque_law: dc}
   gyro: {fmu: GyroSensor, parameters: {seed: 3}}
   encoder: {fmu: Encoder}
   controller:

@@ -5,7 +5,7 @@ description: 120 s of balancing on a drifting gyro, the thesis's high-pass estim
 components:
   motor_hp:
     fmu: DCMotor
-    parameters: {n_motors: 2, torque_law: dc, current_limit: true, I_max: 0.6906}
+    parameters: {n_motors: 2, torque_law: dc}
   body_hp:
     fmu: ReactionWheelBody
     parameters: {J_B: 0.0400, J_W: 0.0092, m_B: 1.0, m_W: 1.1, l_1: 0.1090, k_B: 0.4000, k_W: 2.1756e-5}
@@ -21,7 +21,7 @@ components:
                  K_omega_W: -0.0295, voltage_law: back_emf, tau_max: 0.684, bias_random_walk: 2.0}
   motor_kf:
     fmu: DCMotor
-    parameters: {n_motors: 2, torque_law: dc, current_limit: true, I_max: 0.6906}
+    parameters: {n_motors: 2, torque_law: dc}
   body_kf:
     fmu: ReactionWheelBody
     parameters: {J_B: 0.0400, J_W: 0.0092, m_B: 1.0, m_W: 1.1, l_1: 0.1090, k_B: 0.4000, k_W: 2.1756e-5}

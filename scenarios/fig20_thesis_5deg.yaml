@@ -1,4 +1,4 @@
-description: The thesis's LQR from 5 degrees on the true states, torque limited to 0.342 N m (Fig. 20)
+description: The thesis's LQR from 5 degrees on the true states, through the robot's two motors (Fig. 20)
 include: params/thesis_loop.yaml
 components:
   body:
@@ -6,4 +6,4 @@ components:
 plots:
   - title: Thesis LQR from 5 degrees (Fig. 20)
     file: fig20.png
-    signals: [body.phi_B, body.omega_B, body.omega_W, feedback.tau]
+    signals: [body.phi_B, body.omega_B, body.omega_rel, motor.tau]

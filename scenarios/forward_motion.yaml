@@ -2,13 +2,17 @@ description: Forward motion at 1 m/s, front wheel turned to 0.1 rad and straight
 components:
   kinematics:
     fmu: PlanarKinematics
+  motor:                                   # the two calibrated NXT motors on the wheel, stepped before the body
+    fmu: DCMotor
+    parameters: {n_motors: 2}
   body:
     fmu: ReactionWheelBody
     start: {tau_ext: 0}
   feedback:
     fmu: StateFeedback
     # singletrack design planar --speed 1 --Q 0.1,10,0.001 (continuous gain); two NXT motors
-    parameters: {K_omega_B: -0.6988, K_phi_B: -9.4408, K_omega_W: -0.0316, K_alpha: 3.8508, tau_max: 0.684}
+    parameters: {K_omega_B: -0.6988, K_phi_B: -9.4408, K_omega_W: -0.0316, K_alpha: 3.8508, tau_max: 0.684,
+                 voltage_law: back_emf, n_motors: 2}
 connections:
   - kinematics.v -> body.v
   - kinematics.alpha -> body.alpha
@@ -17,7 +21,9 @@ connections:
   - body.omega_B -> feedback.omega_B
   - body.phi_B -> feedback.phi_B
   - body.omega_W -> feedback.omega_W
-  - feedback.tau -> body.tau
+  - feedback.U -> motor.U
+  - motor.tau -> body.tau
+  - body.omega_rel -> motor.omega
 inputs:
   kinematics.v_cmd: {signal: constant, value: 1.0}
   kinematics.alpha_cmd: {signal: table, file: params/steering_fig22.csv, interpolation: previous}

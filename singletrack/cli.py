@@ -10,7 +10,7 @@ from cosim.errors import UserError
 from fmus import FMU_NAMES
 from fmus.build import BuildError, build_all, default_build_dir, fmu_path
 from fmus.catalog import describe, format_markdown, format_table
-from fmus.robot import G, STALL_TORQUE
+from fmus.robot import G, STALL_TORQUE, WHEEL_MOTORS
 
 from . import simulate
 from .shipped import scenario_argument, shipped_folder
@@ -123,9 +123,11 @@ def _parser():
 
     roa = commands.add_parser("roa", help="largest initial lean the closed loop recovers from")
     roa.add_argument("model", nargs="?", help="reaction-wheel (default) or a scenario whose body parameters to use")
-    roa.add_argument("--gain", help="K for u = -K x, e.g. --gain=-0.308,-4.320,-4.2e-5 (default: the thesis's)")
-    roa.add_argument("--saturation", help="torque, speed or back-emf (default: all three)")
-    roa.add_argument("--tau-max", type=float, default=STALL_TORQUE, help=f"torque limit, N m (default {STALL_TORQUE})")
+    roa.add_argument("--gain", help="K for u = -K x, e.g. --gain=-0.69882,-9.44084,-0.03164")
+    roa.add_argument("--saturation", help="torque (the idealised limit) or back-emf (the motors at U_max; "
+                     "default: both)")
+    roa.add_argument("--motors", type=int, default=WHEEL_MOTORS, choices=range(1, 9), metavar="N",
+                     help=f"NXT motors on the wheel, {STALL_TORQUE} N m each (default {WHEEL_MOTORS}, the robot's)")
     roa.add_argument("--tolerance", type=float, default=1e-4, help="bisection tolerance, rad")
     roa.add_argument("--thesis", action="store_true", help="the thesis's gain (eq. 52)")
     roa.add_argument("--json", action="store_true", help="print JSON")

@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 
 from helpers import run
-from fmus.motor_inversion import BACK_EMF, MEASURED, MOTOR_IN_DESIGN
+from fmus.nxt_motor import BACK_EMF, MEASURED, MOTOR_IN_DESIGN
 from singletrack.design import models
 from singletrack.design.lqr import design
-from singletrack.design.roa import max_recoverable, recovers
 from cosim.slave import FmuError
 
 SENSITIVITY = 180 / math.pi
@@ -39,22 +38,31 @@ def test_high_pass_estimator_integrates_the_rate(load):
     assert c.get("phi_B_hat") == pytest.approx(101 * 0.01 * 57 / SENSITIVITY, rel=1e-6)
 
 
-@pytest.mark.parametrize("law, expected", [
-    (BACK_EMF, 5.2628 * 0.05 / 0.4952),
-    (MEASURED, 48.6606 * 0.05 ** 3 + 18.6752 * 0.05),
-])
-def test_torque_becomes_voltage_through_the_motor_model(load, law, expected):
-    c = controller(load, voltage_law=law, K_omega_B=0.0, K_phi_B=-1.0, K_omega_W=0.0, phi_B_initial=0.1)
+def eq43(tau):
+    """The thesis's measured stall curve: the voltage of one motor's stall torque."""
+    return 48.6606 * tau ** 3 + 18.6752 * tau
+
+
+@pytest.mark.parametrize("law", [BACK_EMF, MEASURED])
+def test_torque_becomes_voltage_through_the_motor_model(load, law):
+    """At rest both laws give the stall curve's voltage for the torque of one motor; with the
+    wheel turning, back_emf adds k_e omega_rel."""
+    c = controller(load, voltage_law=law, K_omega_B=0.0, K_phi_B=-1.0, K_omega_W=0.0, phi_B_initial=0.1,
+                   hp_time_constant=1e9, sample_period=0.1)
     c.set({"gyro_counts": 595, "encoder_count": 0})
     assert c.get("tau_cmd") == pytest.approx(0.1)
-    assert c.get("U") == pytest.approx(expected, rel=1e-9)
+    assert c.get("U") == pytest.approx(eq43(0.05), rel=1e-9)
+    c.step(0.1)
+    c.set({"encoder_count": 18})  # pi rad/s relative to the body
+    compensation = c.get("k_e") * math.pi if law == BACK_EMF else 0.0
+    assert c.get("U") == pytest.approx(eq43(c.get("tau_cmd") / 2) + compensation, rel=1e-9)
 
 
 def test_torque_and_voltage_limits(load):
     c = controller(load, K_phi_B=-100.0, phi_B_initial=0.3, tau_max=2.0)
     c.set({"gyro_counts": 595})
     assert c.get("U") == pytest.approx(8.17), "the voltage limit binds first"
-    assert c.get("tau_cmd") == pytest.approx(2 * 0.4952 * 8.17 / 5.2628), "the torque the limited voltage gives"
+    assert eq43(c.get("tau_cmd") / 2) == pytest.approx(8.17), "the stall torque the limited voltage gives"
     relaxed = controller(load, K_phi_B=-100.0, phi_B_initial=0.3, tau_max=0.2)
     relaxed.set({"gyro_counts": 595})
     assert relaxed.get("tau_cmd") == pytest.approx(0.2)
@@ -106,29 +114,29 @@ def test_the_delay_aware_gain_balances_through_the_delay(load, aware):
         assert fallen
 
 
-def test_at_100_ms_the_motors_belong_in_the_design(load):
-    """Body and two current-limited DC motors, a 100 ms loop without delay: the torque design
-    with back-EMF compensation once a period (voltage_law back_emf) loses the robot, as the wheel's
-    speed changes within the period; the design with the motors in the model (voltage_law motor_in_design,
-    reaction-wheel-motor) balances."""
+def test_at_150_ms_the_motors_belong_in_the_design(load):
+    """Body and the two motors, a 150 ms loop without delay: the torque design with back-EMF
+    compensation once a period (voltage_law back_emf) loses the robot, as the wheel's speed
+    changes within the period; the design with the motors in the model (voltage_law
+    motor_in_design, reaction-wheel-motor) balances."""
     p = models.parameters()
-    torque = design(models.reaction_wheel(p), Q=[1, 100, 0.01], R=[1], sample_period=0.1)
-    _, fallen = _delayed_loop(load, torque, 0.0, law=BACK_EMF, motors=True)
+    torque = design(models.reaction_wheel(p), Q=[1, 100, 0.01], R=[1], sample_period=0.15)
+    _, fallen = _delayed_loop(load, torque, 0.0, period=0.15, law=BACK_EMF, motors=True)
     assert fallen
-    motors = design(models.reaction_wheel_motor(p), Q=[1, 100, 0.01], R=[1], sample_period=0.1)
-    lean, fallen = _delayed_loop(load, motors, 0.0, law=MOTOR_IN_DESIGN, motors=True)
+    motors = design(models.reaction_wheel_motor(p), Q=[1, 100, 0.01], R=[1], sample_period=0.15)
+    lean, fallen = _delayed_loop(load, motors, 0.0, period=0.15, law=MOTOR_IN_DESIGN, motors=True)
     assert not fallen and np.abs(lean[-100:]).max() < 0.005
 
 
 def _delayed_loop(load, result, delay, period=0.1, lean=0.0524, duration=8.0, law=BACK_EMF, motors=False):
     """The body's lean every 1 ms, and whether the controller stopped for a fall. The command
-    (the torque, or with ``motors`` the voltage of two current-limited DC motors) reaches the
+    (the torque, or with ``motors`` the voltage of the two motors) reaches the
     plant ``delay`` after each sample."""
     gains = dict(zip(("K_omega_B", "K_phi_B", "K_omega_W"), result.K_discrete.ravel()))
     c = controller(load, estimator=1, sample_period=period, phi_B_initial=lean, tau_max=0.684, voltage_law=law,
                    K_u_previous=result.K_u_previous, input_delay=result.input_delay, **gains)
     body = load("ReactionWheelBody", phi_B=lean)
-    motor = load("DCMotor", n_motors=2, current_limit=True, I_max=0.6906) if motors else None
+    motor = load("DCMotor", n_motors=2) if motors else None
     h, acting, leans = 0.001, 0.0, []
     for _ in range(round(duration / period)):
         c.set({"gyro_counts": round(595 + SENSITIVITY * body.get("omega_B")),
@@ -147,23 +155,29 @@ def _delayed_loop(load, result, delay, period=0.1, lean=0.0524, duration=8.0, la
     return np.array(leans), c.get("fallen")
 
 
-def test_the_motor_law_gives_the_stall_torque_s_voltage_within_the_current_limit(load):
-    """voltage_law motor_in_design: U = R v / (n k_t); the current limit keeps v - n k_t k_e omega_rel / R
-    within +-tau_max, the voltage within +-U_max."""
+def test_the_motor_law_gives_the_stall_torque_s_voltage_within_its_limits(load):
+    """voltage_law motor_in_design: U is the stall curve's voltage for v / n (eq. 43); v stays
+    within +-tau_max of the torque the back-EMF takes (n k_t k_e omega_rel / R), and U within +-U_max."""
     c = controller(load, voltage_law=MOTOR_IN_DESIGN, K_omega_B=0.0, K_phi_B=-2.0, K_omega_W=0.0, phi_B_initial=0.1)
     c.set({"gyro_counts": 595, "encoder_count": 0})
-    assert c.get("tau_cmd") == pytest.approx(0.2) and c.get("U") == pytest.approx(5.2628 * 0.2 / (2 * 0.4952))
-    spinning = controller(load, voltage_law=MOTOR_IN_DESIGN, K_omega_B=0.0, K_phi_B=-20.0, K_omega_W=0.0, phi_B_initial=0.1,
-                          hp_time_constant=1e9, sample_period=0.1)
+    p = {name: c.get(name) for name in ("k_e", "k_t", "R", "c3")}
+
+    def stall_voltage(v):
+        return p["c3"] * (v / 2) ** 3 + p["R"] / p["k_t"] * (v / 2)
+
+    assert c.get("tau_cmd") == pytest.approx(0.2) and c.get("U") == pytest.approx(stall_voltage(0.2))
+    spinning = controller(load, voltage_law=MOTOR_IN_DESIGN, K_omega_B=0.0, K_phi_B=-20.0, K_omega_W=0.0,
+                          phi_B_initial=0.1, hp_time_constant=1e9, sample_period=0.1, tau_max=0.3)
     spinning.set({"gyro_counts": 595, "encoder_count": 0})
     spinning.step(0.1)
-    spinning.set({"encoder_count": 36})  # 36 deg in 0.1 s: the wheel turns at 2 pi rad/s relative to the body
-    back_emf = 2 * 0.4952 * 0.4952 / 5.2628 * 2 * math.pi
-    assert spinning.get("tau_cmd") == pytest.approx(back_emf + 0.684), "the current limit"
-    assert spinning.get("U") == pytest.approx(5.2628 * (back_emf + 0.684) / (2 * 0.4952))
+    spinning.set({"encoder_count": 18})  # 18 deg in 0.1 s: the wheel turns at pi rad/s relative to the body
+    back_emf = 2 * p["k_t"] * p["k_e"] / p["R"] * math.pi
+    assert spinning.get("tau_cmd") == pytest.approx(back_emf + 0.3), "tau_max beyond the back-EMF's"
+    assert spinning.get("U") == pytest.approx(stall_voltage(back_emf + 0.3))
     spinning.step(0.1)
-    spinning.set({"encoder_count": 108})  # 4 pi rad/s: the voltage limit binds first
+    spinning.set({"encoder_count": 108})  # 5 pi rad/s: the voltage limit binds first
     assert spinning.get("U") == pytest.approx(8.17)
+    assert stall_voltage(spinning.get("tau_cmd")) == pytest.approx(8.17), "the stall torque U_max gives"
 
 
 @pytest.mark.parametrize("period, delay", [(0.1, 0.0), (0.1, 0.084), (0.1, 0.1), (0.05, 0.037)])
@@ -214,24 +228,6 @@ def test_state_feedback_law_and_sampling(load):
     times, rows = run(sampled, 0.001, 30, ["tau"], lambda t: {"phi_B": t})
     changes = [t for t, a, b in zip(times[1:], rows, rows[1:]) if a != b]
     assert changes and all(abs(t / 0.01 - round(t / 0.01)) < 1e-6 for t in changes)
-
-
-def test_thesis_gain_recovers_7_degrees_and_nothing_beyond_the_torque_bound(tmp_path):
-    """Torque limit only: the static bound is asin(tau_max / (M g)); the thesis's 7 deg recovers."""
-    bound = math.asin(0.342 / MASS_MOMENT_G)
-    assert recovers(0.1222, models.THESIS_GAIN, "torque")
-    assert not recovers(bound + 0.002, models.THESIS_GAIN, "torque")
-    angle = max_recoverable(models.THESIS_GAIN, "torque", tolerance=1e-3)
-    assert bound - 0.005 < angle <= bound
-
-
-def test_thesis_gain_cannot_hold_against_the_speed_limit(tmp_path):
-    """With eq. 42's speed limit the thesis's gain lets the wheel run into it (its wheel-speed
-    pole is at -0.0024): it does not recover even from 2 deg; an LQR gain that weighs the wheel
-    speed does."""
-    ours = [-0.69882, -9.44084, -0.03164]  # LQR Q = diag(0.1, 10, 0.001), R = 1
-    assert not recovers(math.radians(2), models.THESIS_GAIN, "speed")
-    assert recovers(math.radians(6), ours, "speed")
 
 
 def test_on_a_drifting_gyro_the_kalman_filter_keeps_the_robot_up(tmp_path):

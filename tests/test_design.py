@@ -194,8 +194,9 @@ def test_wheel_position_study_fig5(tmp_path):
 
 
 @pytest.mark.parametrize("options, message", [
-    (["--saturation", "friction"], "use one of torque, speed, back-emf"),
+    (["--thesis", "--saturation", "friction"], "use one of torque, back-emf"),
     (["--gain=1,2"], "give 3 gains"),
+    ([], "give the gain, --thesis"),
 ])
 def test_bad_roa_input(options, message):
     code, _, error = cli("roa", *options)

@@ -113,7 +113,7 @@ def test_all_fmus_share_one_process(load):
     for slave in slaves.values():
         slave.step(1e-3)
     assert slaves["Encoder"].get("count") == 5
-    assert slaves["DCMotor"].get("tau") > 0.4
+    assert slaves["DCMotor"].get("tau") > 0.2
     assert slaves["GyroSensor"].get("counts") > 500
 
 

@@ -48,7 +48,7 @@ def test_signals_reach_their_inputs(tmp_path):
 
 
 def test_prbs_is_a_maximal_length_sequence():
-    data = cosim.run({"components": {"m": {"fmu": "DCMotor"}},
+    data = cosim.run({"components": {"m": {"fmu": "DCMotor", "parameters": {"c3": 0.0, "R": 5.0}}},
                       "inputs": {"m.U": {"signal": "prbs", "amplitude": 2, "bit_time": 0.01, "order": 5, "seed": 3}},
                       "experiment": {"stop": 0.62, "step": 0.01},
                       "record": {"variables": ["m.U"]}}).data
@@ -72,12 +72,12 @@ def test_an_event_is_the_same_as_a_step_signal(tmp_path):
 
 
 def test_tunable_parameter_event():
-    data = cosim.run({"components": {"m": {"fmu": "DCMotor"}},
+    data = cosim.run({"components": {"m": {"fmu": "DCMotor", "parameters": {"c3": 0.0, "R": 5.0}}},
                       "inputs": {"m.U": {"signal": "constant", "value": 5}},
                       "events": [{"time": 0.5, "set": {"m.R": 10.0}}],
                       "experiment": {"stop": 1.0, "step": 0.1},
                       "record": {"variables": ["m.i"]}}).data
-    assert data["m.i"][0] == pytest.approx(5 / 5.2628) and data["m.i"][-1] == pytest.approx(0.5)
+    assert data["m.i"][0] == pytest.approx(1.0) and data["m.i"][-1] == pytest.approx(0.5)
 
 
 def test_multi_rate_component_holds_between_its_steps():
@@ -271,14 +271,15 @@ def test_foreign_c_fmu_runs_next_to_ours(lowpass_fmu):
 
 def test_algebraic_loop_is_solved_to_the_stated_tolerance():
     """Two motors, each one's torque setting the other's speed: tau = c (U - k_e g tau_other)."""
-    results = cosim.run({"components": {"a": {"fmu": "DCMotor", "start": {"U": 6.0}},
-                                        "b": {"fmu": "DCMotor", "start": {"U": -2.0}}},
+    linear = {"c3": 0.0, "k_e": 0.5, "k_t": 0.5, "R": 5.0}  # without the driver drop: tau = c (U - k_e omega)
+    results = cosim.run({"components": {"a": {"fmu": "DCMotor", "parameters": linear, "start": {"U": 6.0}},
+                                        "b": {"fmu": "DCMotor", "parameters": linear, "start": {"U": -2.0}}},
                          "connections": [{"from": "a.tau", "to": "b.omega", "gain": 5.0},
                                          {"from": "b.tau", "to": "a.omega", "gain": 5.0}],
                          "experiment": {"stop": 0.01, "step": 0.001},
                          "algorithm": {"name": "jacobi", "loop_tolerance": 1.0e-12},
                          "record": {"variables": ["a.tau", "b.tau"]}})
-    c, k_e, g = 0.4952 / 5.2628, 0.4952, 5.0
+    c, k_e, g = 0.5 / 5.0, 0.5, 5.0
     matrix = np.array([[1, c * k_e * g], [c * k_e * g, 1]])
     tau_a, tau_b = np.linalg.solve(matrix, [c * 6.0, c * -2.0])
     assert results["a.tau"][-1] == pytest.approx(tau_a, rel=1e-10)

@@ -13,17 +13,20 @@ import math
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 import cosim
 
 J_B, J_W, MASS_MOMENT, K_B, K_W, G = 0.04, 0.0092, 2.1 * 0.109, 0.4, 2.1756e-5, 9.8067
-K_E = K_T = 0.4952
-R, L, N_MOTORS = 5.2628, 0.0047, 2
+#: The NXT motor calibrated to the thesis's curves, from its numbers: back-EMF at eq. 42's
+#: no-load speed at U_max, R the slope of eq. 43 at rest, c3 its cubic (a driver drop).
+K_E = K_T = 8.17 / (1.7793 * 8.17 - 0.1545)
+R, C3, L, N_MOTORS = 18.6752 * K_E, 48.6606, 0.0047, 2
 STEPS_MS = (10, 5, 2, 1, 0.5)
-# Bounds on max |omega_W error| at 1 ms (omega_W swings to 8 rad/s), from the measured errors
-# (0.0153, 0.0153, 0.0028, 0.0337 rad/s) with a margin of about 1.3 to 1.5.
-BOUND_AT_1MS = {("gauss-seidel", 0): 0.02, ("jacobi", 0): 0.02,
-                ("gauss-seidel", 1): 0.004, ("jacobi", 1): 0.05}
+# Bounds on max |omega_W error| at 1 ms (omega_W swings to 7 rad/s), from the measured errors
+# (0.0128, 0.0128, 0.0046, 0.0304 rad/s) with a margin of about 1.3 to 1.6.
+BOUND_AT_1MS = {("gauss-seidel", 0): 0.017, ("jacobi", 0): 0.017,
+                ("gauss-seidel", 1): 0.007, ("jacobi", 1): 0.04}
 
 PHI0 = math.pi + 0.05
 
@@ -48,15 +51,21 @@ def voltage(t):
     return 4.0 * math.sin(2 * math.pi * 1.5 * t)
 
 
+def winding_drop(current):
+    """The voltage the motor loses at a current: resistance and driver, R i + c3 (k_t i)^3."""
+    return R * current + C3 * (K_T * current) ** 3
+
+
 def quasi_static(t, x):
-    """eq. 9 with the motor torque of eq. 1 at di/dt = 0; x = (phi_B, omega_B, omega_W)."""
-    tau = N_MOTORS * K_T * (voltage(t) - K_E * (x[2] - x[1])) / R
-    return body(x, tau)
+    """eq. 9 with the motor's current at di/dt = 0; x = (phi_B, omega_B, omega_W)."""
+    free = voltage(t) - K_E * (x[2] - x[1])
+    current = brentq(lambda i: winding_drop(i) - free, -5.0, 5.0, xtol=1e-14)
+    return body(x, N_MOTORS * K_T * current)
 
 
 def with_inductance(t, x):
-    """eq. 9 with eq. 1's current as a state; x = (phi_B, omega_B, omega_W, i)."""
-    di = (voltage(t) - K_E * (x[2] - x[1]) - R * x[3]) / L
+    """eq. 9 with the motor's current as a state; x = (phi_B, omega_B, omega_W, i)."""
+    di = (voltage(t) - K_E * (x[2] - x[1]) - winding_drop(x[3])) / L
     return body(x, N_MOTORS * K_T * x[3]) + [di]
 
 

@@ -12,14 +12,19 @@ from helpers import cosim_root
 SCENARIOS = cosim_root() / "scenarios"
 
 
-@pytest.mark.parametrize("speed", [1.0, 2.0])
+@pytest.mark.parametrize("speed", [0.5, 1.0, 1.5])
 def test_heading_step_settles_at_the_same_rate_at_any_speed(tmp_path, speed):
-    data = cosim.run(SCENARIOS / "heading_step.yaml", tmp_path, progress=False,
-                     set_values={"kinematics.v_cmd": speed}).data
+    scenario = (SCENARIOS / "heading_step.yaml").read_text().replace(
+        "kinematics.v_cmd: {signal: constant, value: 1.0}", f"kinematics.v_cmd: {{signal: constant, value: {speed}}}")
+    path = tmp_path / "heading_step.yaml"
+    path.write_text(scenario.replace("include: params/", f"include: {SCENARIOS}/params/"))
+    data = cosim.run(path, tmp_path / "run", progress=False).data
+    assert data["kinematics.x"][np.isclose(data["time"], 2.0)][0] == pytest.approx(2.0 * speed, rel=1e-3)
     t, error = data["time"], data["steering.heading_error"]
-    assert error[t >= 2.0][1] == pytest.approx(math.pi / 2, abs=0.01), "the step"
+    assert error[np.isclose(t, 2.0)][0] == pytest.approx(0.0, abs=1e-9)
+    assert error[np.isclose(t, 3.0)][0] > 0.2, "the commanded heading turns by 90 degrees in 1 s"
     late = error[np.isclose(t, 5.0)][0]
-    assert abs(late) < 0.1, f"heading error 3 s after the step at {speed} m/s: {late}"
+    assert abs(late) < 0.1, f"heading error 2 s after the turn at {speed} m/s: {late}"
     assert abs(error[-1]) < 0.01
     assert np.abs(data["body.phi_B"]).max() < 0.5, "the robot stays up"
 

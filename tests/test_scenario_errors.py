@@ -186,3 +186,11 @@ def test_numbers_out_of_range_name_the_parameter_far_from_its_value(tmp_path):
     import cosim
     with pytest.raises(cosim.RunError, match=r"far from their physical values: J_B = 1e-300 kg.m2 \(start value 0.04\)"):
         cosim.run(path)
+
+
+def test_set_refuses_an_input_a_signal_drives():
+    """``--set`` on an input the scenario's signal drives would be overwritten at every step: refused."""
+    from helpers import cli
+    code, _, err = cli("-q", "run", "heading_step", "--set", "kinematics.v_cmd=2", "--no-plots")
+    assert code == 1
+    assert err.splitlines()[-1].startswith("singletrack: set kinematics.v_cmd: the scenario's signal drives this input")

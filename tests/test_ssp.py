@@ -12,6 +12,7 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd
 
 import cosim
+from fmus.robot import MOTOR
 from helpers import console_script, cosim_root
 from cosim.scenario import ScenarioError
 from cosim.ssp import export_ssp
@@ -113,7 +114,7 @@ def test_ecos_s_command_line_program_runs_our_fmus_with_no_python_in_the_process
                       "experiment": {"stop": 0.1, "step": 0.01}}).data
     for name in ("tau", "i", "U_applied"):
         np.testing.assert_array_equal(theirs[f"instance::{name}"], ours[f"motor.{name}"], err_msg=name)
-    assert set(theirs["instance::R"]) == {5.2628}, "the FMU's own parameters, as it reports them"
+    assert np.allclose(theirs["instance::R"], MOTOR["R"], rtol=0, atol=1e-6), "the FMU's own parameters, as it reports them"
     package = export_ssp(SCENARIOS / "pendulum_swing.yaml", tmp_path / "swing.ssp")
     swing = subprocess.run([ecos, "simulate", "--path", str(package), "--stopTime", "1", "--stepSize", "0.001",
                             "--parameterSet", "initial"], cwd=tmp_path, capture_output=True, text=True, timeout=300,
@@ -141,7 +142,7 @@ def test_our_fmus_run_standalone_in_ecos(fmu_dir, name):
         assert simulation.init(parameter_set="initial")
         simulation.step(200)
         probe = {"ReactionWheelBody": ("unit::phi_B", lambda v: v > 0.05),
-                 "DCMotor": ("unit::tau", lambda v: v == pytest.approx(0.4952 * 6 / 5.2628)),
+                 "DCMotor": ("unit::tau", lambda v: 48.6606 * v ** 3 + 18.6752 * v == pytest.approx(6.0)),  # eq. 43
                  "GyroSensor": ("unit::offset_actual", lambda v: v == 595.0),
                  "PlanarKinematics": ("unit::theta", lambda v: v == pytest.approx(0.2 * math.tan(0.1) / 0.25))}[name]
         assert probe[1](simulation.get_real(probe[0]))

@@ -42,8 +42,8 @@ def test_the_scenario_as_played_is_the_same_experiment_in_our_master(tmp_path, n
 
 
 def test_the_export_names_what_the_package_cannot_say(tmp_path):
-    """A new heading, an event on an input, plays from scenario_inputs; an event on a parameter
-    cannot travel, and the warning says so."""
+    """The heading's ramp and the speed, signals on inputs, play from scenario_inputs; an event
+    on a parameter cannot travel, and the warning says so."""
     with pytest.warns(UserWarning, match=r"heading.ssp: other tools will not see: the gauss-seidel order \(other "
                                          r"tools choose their own\)$"):
         package = export_ssp(SCENARIOS / "heading_step.yaml", tmp_path / "heading.ssp",
@@ -55,7 +55,7 @@ def test_the_export_names_what_the_package_cannot_say(tmp_path):
     with zipfile.ZipFile(package) as archive:
         (tmp_path / "inputs.fmu").write_bytes(archive.read(f"resources/{INPUTS}.fmu"))
     program = json.loads(zipfile.ZipFile(tmp_path / "inputs.fmu").read("resources/scenario_source.json"))
-    assert [o["name"] for o in program["outputs"]] == ["kinematics_v_cmd", "steering_heading_ref"]
+    assert [o["name"] for o in program["outputs"]] == ["steering_heading_ref", "kinematics_v_cmd"]
     assert validate_fmu(str(tmp_path / "inputs.fmu")) == []
     unit = next(v for v in read_model_description(tmp_path / "inputs.fmu").modelVariables
                 if v.name == "kinematics_v_cmd").unit

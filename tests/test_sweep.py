@@ -11,7 +11,9 @@ from cosim.errors import UserError
 from cosim.scenario import ScenarioError
 from singletrack.sweep import grid_points, parse_figure, run_sweep, sample_points
 
-MOTOR = {"components": {"motor": {"fmu": "DCMotor", "start": {"U": 1.0, "omega": 0.0}}},
+#: One motor at rest without the driver drop, k_t = 0.5: its torque is 0.5 U / R.
+MOTOR = {"components": {"motor": {"fmu": "DCMotor", "parameters": {"c3": 0.0, "k_t": 0.5, "R": 5.0},
+                                  "start": {"U": 1.0, "omega": 0.0}}},
          "experiment": {"stop": 0.02, "step": 0.001},
          "record": {"variables": ["motor.tau"]}}
 
@@ -25,7 +27,7 @@ def test_grid_sweep_on_the_cores_matches_the_closed_form(tmp_path):
     ok = [r for r in rows if r["status"] == "ok"]
     assert len(ok) == 6
     for row in ok:
-        assert row["figure"] == pytest.approx(0.4952 * row["motor.U"] / row["motor.R"], rel=1e-12)
+        assert row["figure"] == pytest.approx(0.5 * row["motor.U"] / row["motor.R"], rel=1e-12)
     failed = [r for r in rows if r["status"] == "failed"]
     assert len(failed) == 1 and "set motor.R: -1 is out of R's range: it must be >= 0" in failed[0]["error"]
     with (tmp_path / "out" / "sweep.csv").open() as handle:
@@ -37,7 +39,7 @@ def test_a_dask_cluster_runs_the_points(tmp_path):
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
         rows = run_sweep(scenario_file(tmp_path, MOTOR), grid_points(["motor.U=1,2"]),
                          parse_figure("final:motor.tau"), tmp_path / "out", scheduler=cluster.scheduler_address)
-    assert sorted(r["figure"] for r in rows) == pytest.approx([0.4952 / 5.2628, 2 * 0.4952 / 5.2628], rel=1e-12)
+    assert sorted(r["figure"] for r in rows) == pytest.approx([0.5 / 5.0, 2 * 0.5 / 5.0], rel=1e-12)
 
 
 def test_a_rerun_skips_finished_points(tmp_path):

@@ -162,7 +162,10 @@ def run_roa(args) -> int:
     from .roa import SATURATIONS, closed_loop, max_recoverable
     if args.saturation and args.saturation not in SATURATIONS:
         raise UserError(f"--saturation {args.saturation}: use one of {', '.join(SATURATIONS)}")
-    if args.thesis or not args.gain:
+    if args.thesis == bool(args.gain):
+        raise UserError("roa: give the gain, --thesis (eq. 52's) or --gain=K_omega_B,K_phi_B,K_omega_W "
+                        "(for u = -K x, e.g. from singletrack design)")
+    if args.thesis:
         gain = models.THESIS_GAIN
     else:
         gain = parse_matrix(args.gain, "--gain").ravel()
@@ -170,19 +173,19 @@ def run_roa(args) -> int:
             raise UserError(f"--gain {args.gain}: give 3 gains (omega_B, phi_B, omega_W), not {gain.size}")
     _, body = body_parameters(args.model)
     saturations = [args.saturation] if args.saturation else list(SATURATIONS)
-    search = partial(max_recoverable, gain, tolerance=args.tolerance, tau_max=args.tau_max, body=body)
+    search = partial(max_recoverable, gain, tolerance=args.tolerance, motors=args.motors, body=body)
     for saturation in saturations:  # the FMUs built here, once, before the workers need them
-        cosim.prepare(closed_loop(gain, saturation, tau_max=args.tau_max, body=body)).close()
+        cosim.prepare(closed_loop(gain, saturation, motors=args.motors, body=body)).close()
     angles = _on_every_core(search, saturations, "saturations searched")
     results = [{"max_angle_rad": angle, "max_angle_deg": float(np.degrees(angle)), "saturation": saturation,
-                "gain": [float(k) for k in gain], "tau_max": args.tau_max}
+                "gain": [float(k) for k in gain], "motors": args.motors}
                for saturation, angle in zip(saturations, angles)]
     if args.json:
         print(json.dumps(results[0] if len(results) == 1 else results))
     else:
         for result in results:
             print(f"{result['saturation']:<9} max recoverable lean {result['max_angle_rad']:.4f} rad "
-                  f"({result['max_angle_deg']:.2f} deg), K = {result['gain']}")
+                  f"({result['max_angle_deg']:.2f} deg), {args.motors} motor(s), K = {result['gain']}")
     return 0
 
 

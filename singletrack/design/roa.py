@@ -1,13 +1,13 @@
 """The largest initial lean a closed loop recovers from, by bisection over nonlinear
-co-simulations (body + state feedback, with or without a motor).
+co-simulations (body + state feedback, with or without the motors).
 
-Saturation models (docs/thesis-errata.md, erratum 9):
+Saturation models (docs/thesis-errata.md, erratum 9), one physical meaning each:
 
-- ``torque``: the torque is limited to +-tau_max (the thesis's 4.4: 0.342 N m);
-- ``speed``: the NXT motor's measured characteristic (eq. 43, stall torque 0.342 N m at
-  U_max) with its no-load speed limit (eq. 42, 14.38 rad/s at U_max);
-- ``back-emf``: the DC motor (eq. 1) at U_max, its current limited so that the stall
-  torque is tau_max: the torque falls as the wheel speeds up.
+- ``torque``: the idealised limit, the torque within +-n tau_max (the thesis's 4.4: 0.342 N m
+  a motor) at any wheel speed;
+- ``back-emf``: the calibrated NXT motors (``fmus/robot.py`` MOTOR) at most at U_max, the
+  controller inverting them: the torque they give falls with the wheel's speed, from the
+  stall curve's (eq. 43) at rest to none at the no-load speed (eq. 42).
 """
 
 import math
@@ -15,31 +15,31 @@ import math
 import numpy as np
 
 import cosim
-from fmus.robot import MOTOR, STALL_TORQUE
+from fmus.robot import STALL_TORQUE, WHEEL_MOTORS
 
-SATURATIONS = ("torque", "speed", "back-emf")
+SATURATIONS = ("torque", "back-emf")
 
 
-def closed_loop(gain, saturation, tau_max=STALL_TORQUE, horizon=5.0, body=None, sample_period=0.0,
-                angle=0.0) -> dict:
-    """The closed loop from ``angle`` as a scenario mapping (what ``singletrack roa`` runs)."""
+def closed_loop(gain, saturation, motors=WHEEL_MOTORS, horizon=5.0, body=None, sample_period=0.0,
+                angle=0.0, torque_limit=None) -> dict:
+    """The closed loop from ``angle`` with ``motors`` NXT motors on the wheel, as a scenario
+    mapping (what ``singletrack roa`` runs); the feedback's torque limit is ``torque_limit``
+    N m, by default the motors' (n 0.342 N m)."""
     k = [float(value) for value in gain]
     components = {
         "body": {"fmu": "ReactionWheelBody", "parameters": dict(body or {}),
                  "start": {"phi_B": float(angle), "tau_ext": 0.0, "v": 0.0, "alpha": 0.0, "alpha_dot": 0.0}},
         "feedback": {"fmu": "StateFeedback", "parameters": {
-            "K_omega_B": k[0], "K_phi_B": k[1], "K_omega_W": k[2], "tau_max": float(tau_max),
-            "voltage_law": "torque", "sample_period": float(sample_period)}},
+            "K_omega_B": k[0], "K_phi_B": k[1], "K_omega_W": k[2], "tau_max": torque_limit or motors * STALL_TORQUE,
+            "n_motors": motors, "voltage_law": "torque", "sample_period": float(sample_period)}},
     }
     connections = ["body.omega_B -> feedback.omega_B", "body.phi_B -> feedback.phi_B",
                    "body.omega_W -> feedback.omega_W"]
     if saturation == "torque":
         connections.append("feedback.tau -> body.tau")
     else:
-        motor = {"torque_law": "measured", "speed_limit": True} if saturation == "speed" else \
-            {"torque_law": "dc", "current_limit": True, "I_max": tau_max / MOTOR["k_t"]}
-        components["motor"] = {"fmu": "DCMotor", "parameters": motor}
-        components["feedback"]["parameters"]["voltage_law"] = "measured" if saturation == "speed" else "back_emf"
+        components["motor"] = {"fmu": "DCMotor", "parameters": {"torque_law": "dc", "n_motors": motors}}
+        components["feedback"]["parameters"]["voltage_law"] = "back_emf"
         connections += ["feedback.U -> motor.U", "motor.tau -> body.tau", "body.omega_rel -> motor.omega"]
     return {"name": "roa", "components": components, "connections": connections,
             "experiment": {"stop": horizon, "step": 0.001}, "algorithm": "jacobi",

@@ -31,7 +31,7 @@ def wheel_position(l2_values, angle=0.1745, Q=(0.1, 10.0, 0.001), R=1.0, horizon
         p["J_B"] = base["J_B"] + p["m_W"] * ((p["l_1"] + l_2) ** 2 - p["l_1"] ** 2)
         system = models.reaction_wheel(p)
         K, _, _ = control.lqr(system.A, system.B, np.diag(Q), [[R]])
-        loop = closed_loop(K.ravel(), "torque", tau_max=1e3, horizon=horizon, angle=angle,
+        loop = closed_loop(K.ravel(), "torque", torque_limit=1e3, horizon=horizon, angle=angle,
                            body={"l_2": float(l_2), "J_B": p["J_B"]})
         data = cosim.run(loop, progress=False).data
         rows.append({"l_2": float(l_2), "J_B": p["J_B"], "K": K.ravel().tolist(),

@@ -50,80 +50,79 @@ class InProcess:
         return [m.msg for m in self.slave.log_queue if m.status >= Fmi2Status.error]
 
 
-# --- DC motor (fmus/dc_motor.py; Table 5 defaults) ------------------------------------------
+# --- DC motor (fmus/dc_motor.py; the calibrated NXT motor) -------------------------------------
 
-K_E = K_T = 0.4952
-R_W, L_W, U_MAX = 5.2628, 0.0047, 8.17
+U_MAX = 8.17
+
+
+def constants(motor):
+    return {name: motor.get(name) for name in ("k_e", "k_t", "R", "c3", "L")}
+
+
+def current_by_roots(voltage, speed, p):
+    """The one real root i of c3 k_t^3 i^3 + R i - (U - k_e w) = 0, by numpy."""
+    roots = np.roots([p["c3"] * p["k_t"] ** 3, 0.0, p["R"], -(voltage - p["k_e"] * speed)])
+    real = roots[np.abs(roots.imag) < 1e-9].real
+    assert len(real) == 1
+    return real[0]
 
 
 @pytest.mark.parametrize("voltage, speed", [(6.0, 0.0), (6.0, 5.0), (-3.0, 2.0), (2.0, -4.0)])
 def test_dc_motor_quasi_static_torque(voltage, speed):
     motor = InProcess(DCMotor)
+    p = constants(motor)
     motor.set(U=voltage, omega=speed)
-    current = (voltage - K_E * speed) / R_W  # eq. 1 with di/dt = 0
-    assert motor.get("i") == pytest.approx(current, rel=1e-12)
-    assert motor.get("tau") == pytest.approx(K_T * current, rel=1e-12)
+    current = current_by_roots(voltage, speed, p)
+    assert motor.get("i") == pytest.approx(current, rel=1e-10)
+    assert motor.get("tau") == pytest.approx(p["k_t"] * current, rel=1e-10)
     assert motor.errors() == []
 
 
-def test_dc_motor_by_hand_at_stall():
-    motor = InProcess(DCMotor)
-    motor.set(U=5.2628, omega=0.0)
-    assert motor.get("i") == pytest.approx(1.0, rel=1e-12)  # 5.2628 V / 5.2628 Ohm
-    assert motor.get("tau") == pytest.approx(0.4952, rel=1e-12)
+def test_dc_motor_by_hand_without_the_drop():
+    motor = InProcess(DCMotor, c3=0.0, R=5.0, k_t=0.5, k_e=0.5)
+    motor.set(U=5.0, omega=0.0)
+    assert motor.get("i") == pytest.approx(1.0, rel=1e-12)  # 5 V / 5 Ohm
+    assert motor.get("tau") == pytest.approx(0.5, rel=1e-12)
+    motor.set(omega=10.0)
+    assert motor.get("tau") == 0.0, "the no-load speed U / k_e"
 
 
 def test_dc_motor_gear_friction_and_two_motors():
     motor = InProcess(DCMotor, gear_ratio=2.0, b=0.01, n_motors=2)
+    p = constants(motor)
     motor.set(U=6.0, omega=1.5)
     w_m = 2.0 * 1.5
-    tau_m = K_T * (6.0 - K_E * w_m) / R_W - 0.01 * w_m
-    assert motor.get("tau") == pytest.approx(2 * 2.0 * tau_m, rel=1e-12)
+    tau_m = p["k_t"] * current_by_roots(6.0, w_m, p) - 0.01 * w_m
+    assert motor.get("tau") == pytest.approx(2 * 2.0 * tau_m, rel=1e-10)
 
 
 def test_dc_motor_saturates_the_voltage():
     motor = InProcess(DCMotor)
+    p = constants(motor)
     motor.set(U=20.0, omega=0.0)
     assert motor.get("U_applied") == U_MAX
-    assert motor.get("tau") == pytest.approx(K_T * U_MAX / R_W, rel=1e-12)
+    assert motor.get("tau") == pytest.approx(p["k_t"] * current_by_roots(U_MAX, 0.0, p), rel=1e-10)
     motor.set(U=-20.0)
     assert motor.get("U_applied") == -U_MAX
 
 
-def test_dc_motor_current_limit():
-    motor = InProcess(DCMotor, current_limit=True)
-    motor.set(U=8.0, omega=0.0)  # 8 / 5.2628 = 1.52 A > I_max = 0.6 A
-    assert motor.get("i") == pytest.approx(0.6)
-    assert motor.get("tau") == pytest.approx(K_T * 0.6)
-
-
-def test_dc_motor_speed_limit_at_the_no_load_speed():
-    motor = InProcess(DCMotor, speed_limit=True)
-    no_load = 1.7793 * 6.0 - 0.1545  # eq. 42: 10.5213 rad/s
-    motor.set(U=6.0, omega=no_load + 0.01)
-    assert motor.get("tau") == 0.0
-    motor.set(omega=no_load - 0.5)
-    assert motor.get("tau") == pytest.approx(K_T * (6.0 - K_E * (no_load - 0.5)) / R_W, rel=1e-12)
-
-
-def test_dc_motor_measured_characteristic_solves_eq43():
-    motor = InProcess(DCMotor, torque_law=2)
+def test_dc_motor_at_stall_is_eq43():
+    motor = InProcess(DCMotor)
     for voltage in (0.5, 3.0, 8.17, -4.0):
-        motor.set(U=voltage)
-        roots = np.roots([48.6606, 0.0, 18.6752, -voltage])  # c3 tau^3 + c1 tau - U = 0: one real root
-        real = roots[np.abs(roots.imag) < 1e-9].real
-        assert len(real) == 1
-        assert motor.get("tau") == pytest.approx(real[0], rel=1e-10)
+        motor.set(U=voltage, omega=0.0)
+        tau = motor.get("tau")
+        assert 48.6606 * tau ** 3 + 18.6752 * tau == pytest.approx(voltage, rel=1e-9)
 
 
-def test_dc_motor_with_inductance_rises_exponentially():
-    motor = InProcess(DCMotor, torque_law=1)
+def test_dc_motor_with_inductance_rises_exponentially_without_the_drop():
+    motor = InProcess(DCMotor, torque_law=1, c3=0.0)
+    p = constants(motor)
     motor.set(U=8.0, omega=3.0)
-    steady = (8.0 - K_E * 3.0) / R_W
+    steady = (8.0 - p["k_e"] * 3.0) / p["R"]
     assert motor.get("i") == 0.0, "the current starts at zero"
     for count in range(1, 6):
         motor.step(2e-4)
-        expected = steady * (1.0 - math.exp(-count * 2e-4 * R_W / L_W))  # L di/dt = U - k_e w - R i
+        expected = steady * (1.0 - math.exp(-count * 2e-4 * p["R"] / p["L"]))  # L di/dt = U - k_e w - R i
         assert motor.get("i") == pytest.approx(expected, rel=1e-12)
 
 

@@ -95,7 +95,7 @@ def test_the_thesis_model_has_its_unstable_pole():
 def test_the_motor_model_adds_the_back_emf_damping():
     p = models.parameters()
     plain, motor = models.reaction_wheel(p), models.reaction_wheel_motor(p)
-    c = 2 * 0.4952 * 0.4952 / 5.2628
+    c = p["n_motors"] * p["k_t"] * p["k_e"] / p["R"]  # the back-EMF damping n k_t k_e / R
     difference = np.asarray(motor.A) - np.asarray(plain.A)
     # tau = v - c (omega_W - omega_B): column omega_B gets +c B, column omega_W gets -c B
     np.testing.assert_allclose(difference[:, 0], c * np.asarray(plain.B).ravel(), rtol=1e-12)
