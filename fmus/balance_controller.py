@@ -35,6 +35,7 @@ a direct feedthrough of the sensor readings) and held until the next one.
 """
 
 import math
+from typing import NamedTuple
 
 from pythonfmu import Boolean, Fmi2Variability
 from pythonfmu.default_experiment import DefaultExperiment
@@ -135,7 +136,7 @@ class BalanceController(SingletrackSlave):
         self._torque = 0.0  # torque commanded at the last sample: acts input_delay after it
         self._torque_before = 0.0  # the one before, acting until then
         self._outputs = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True, False]
-        self._gain = None  # steady-state Kalman gain and model, made at initialisation
+        self._gain = None  # the steady-state Kalman filter (KalmanFilter), made at initialisation
         self._saturated_since = None  # time since which the torque demand is beyond tau_max
 
     def initialize(self):
@@ -221,16 +222,16 @@ class BalanceController(SingletrackSlave):
     def _kalman(self, counts, relative_angle):
         """One predict-correct step of the steady-state Kalman filter, its prediction over the
         cycle's measured interval and delay when an adapter gives them."""
-        A, B, hold, L = self._gain
+        hold, M = self._gain.hold, self._gain.M
         if self.sample_interval > 0.0:
             delay = self.command_delay if self.command_delay > 0.0 else self.input_delay
-            hold = delayed_hold(A, B, self.sample_interval, min(delay, self.sample_interval))
+            hold = delayed_hold(self._gain.A, self._gain.B, self.sample_interval, min(delay, self.sample_interval))
         Ad, B_now, B_before = hold
         x = [sum(a * v for a, v in zip(row, self._x)) + b * self._torque + c * self._torque_before
              for row, b, c in zip(Ad, B_now, B_before)]
         measured = ((counts - self._offset) / self.gyro_sensitivity, relative_angle)
         innovation = (measured[0] - (x[0] + x[4]), measured[1] - x[3])
-        self._x = [v + l0 * innovation[0] + l1 * innovation[1] for v, (l0, l1) in zip(x, L)]
+        self._x = [v + m0 * innovation[0] + m1 * innovation[1] for v, (m0, m1) in zip(x, M)]
         return self._x[0], self._x[1], self._x[2], self._x[4]
 
     def _voltage(self, demand, omega_rel):
@@ -258,14 +259,33 @@ def motor_damping(p):
     return p.n_motors * p.k_t * p.k_e / p.R
 
 
-def kalman_model(p):
-    """(A, B, (Ad, B_now, B_before), L): eq. 19 (with the motors' back-EMF for motor_in_design)
-    with the encoder angle and a bias state, its hold over the sample period with the input
-    delay, and the steady-state Kalman gain for measurements [gyro rate, encoder angle]."""
+class KalmanFilter(NamedTuple):
+    """The BalanceController's steady-state Kalman filter: x+ = A x + B u (continuous, the
+    states omega_B, phi_B, omega_W, the encoder angle phi_rel and the gyro bias), its hold
+    (Ad, B_now, B_before) over the sample period with the input delay, the measurements
+    y = C x (gyro rate, encoder angle), the noise covariances Q (per period) and R, the
+    predicted covariance P and the gain M of the correction x = x_predicted + M (y - C x_predicted)
+    (MATLAB's dlqe's M; python-control's dlqe gives Ad M)."""
+
+    A: list
+    B: list
+    hold: tuple
+    C: list
+    Q: list
+    R: list
+    P: list
+    M: list
+
+
+def kalman_model(p) -> KalmanFilter:
+    """The Kalman filter of a BalanceController's parameters ``p`` (the FMU, or anything with
+    its parameters as attributes: ``singletrack design`` reports it): eq. 19 (with the motors'
+    back-EMF for motor_in_design) with the encoder angle and a bias state, and the gain by the
+    Riccati recursion to its fixed point."""
     T = p.sample_period
-    M = p.mass_moment
+    moment = p.mass_moment
     c = motor_damping(p) if p.voltage_law == MOTOR_IN_DESIGN else 0.0  # the input is then the stall torque
-    A = [[-(p.k_B + p.k_W + c) / p.J_B, p.g * M / p.J_B, (p.k_W + c) / p.J_B, 0.0, 0.0],
+    A = [[-(p.k_B + p.k_W + c) / p.J_B, p.g * moment / p.J_B, (p.k_W + c) / p.J_B, 0.0, 0.0],
          [1.0, 0.0, 0.0, 0.0, 0.0],
          [(p.k_W + c) / p.J_W, 0.0, -(p.k_W + c) / p.J_W, 0.0, 0.0],
          [-1.0, 0.0, 1.0, 0.0, 0.0],
@@ -283,13 +303,13 @@ def kalman_model(p):
     for _ in range(5000):  # the Riccati recursion to its fixed point
         predicted = _add(_mul(_mul(Ad, P), _transpose(Ad)), Q)
         S = _add(_mul(_mul(C, predicted), _transpose(C)), R)
-        L = _mul(_mul(predicted, _transpose(C)), _inverse2(S))
-        updated = _sub(predicted, _mul(_mul(L, C), predicted))
+        M = _mul(_mul(predicted, _transpose(C)), _inverse2(S))
+        updated = _sub(predicted, _mul(_mul(M, C), predicted))
         change = max(abs(a - b) for ra, rb in zip(updated, P) for a, b in zip(ra, rb))
         P = updated
         if change < 1e-16:
             break
-    return A, B, hold, L
+    return KalmanFilter(A, B, hold, C, Q, R, predicted, M)
 
 
 def delayed_hold(A, B, period, delay):
