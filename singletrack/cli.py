@@ -117,7 +117,9 @@ def _parser():
     plan.add_argument("--speed", type=float, default=1.0, help="forward speed for the planar model, m/s")
     plan.add_argument("--thesis", action="store_true", help="the thesis's model (eq. 51) and gain (eq. 52)")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
-    plan.add_argument("-o", "--output", type=Path, help="write the gains to this parameter file")
+    plan.add_argument("-o", "--output", type=Path, metavar="DIR",
+                      help="the folder for gains.yaml (the parameter file a scenario includes), design.json, "
+                           "design.txt and design.png (default results/design_MODEL)")
     plan.add_argument("--component", default="controller", help="component name in the parameter file")
     plan.set_defaults(command=_design)
 

@@ -124,9 +124,10 @@ def _delayed_loop(load, result, delay, period=0.1, lean=0.0524, duration=8.0, la
     """The body's lean every 1 ms, and whether the controller stopped for a fall. The command
     (the torque, or with ``motors`` the voltage of two current-limited DC motors) reaches the
     plant ``delay`` after each sample."""
-    gains = dict(zip(("K_omega_B", "K_phi_B", "K_omega_W"), result.K_discrete.ravel()))
+    # the discrete gain in its states' order: with an input delay the previous command's last
+    gains = dict(zip(("K_omega_B", "K_phi_B", "K_omega_W", "K_u_previous"), result.discrete.K.ravel()))
     c = controller(load, estimator=1, sample_period=period, phi_B_initial=lean, tau_max=0.684, voltage_law=law,
-                   K_u_previous=result.K_u_previous, input_delay=result.input_delay, **gains)
+                   input_delay=result.input_delay, **gains)
     body = load("ReactionWheelBody", phi_B=lean)
     motor = load("DCMotor", n_motors=2, current_limit=True, I_max=0.6906) if motors else None
     h, acting, leans = 0.001, 0.0, []

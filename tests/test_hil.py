@@ -110,10 +110,10 @@ def test_the_delay_aware_design_balances_from_3_degrees_for_10_s(tmp_path, link,
 def test_the_delay_blind_design_falls_at_bluetooth_latency(tmp_path):
     """The same weights designed without the delay, the estimator unaware of it: at Bluetooth's
     delay (about 85 ms of the 100 ms period) the robot falls, and the fall stops the motors."""
-    gains = tmp_path / "blind_gains.yaml"
     designed = subprocess.run([console_script("singletrack"), "design", "reaction-wheel-motor", "--sample-period",
-                               "0.1", "-o", str(gains)], capture_output=True, text=True, timeout=120)
+                               "0.1", "-o", str(tmp_path / "blind")], capture_output=True, text=True, timeout=120)
     assert designed.returncode == 0, designed.stderr
+    gains = tmp_path / "blind" / "gains.yaml"
     blind = {"description": "delay-blind", "include": [ROBOT, gains], "experiment": {"step": 0.1}}
     results, released = balance_against_a_brick_process(blind, "bluetooth", tmp_path / "run")
     fallen = results["controller.fallen"]

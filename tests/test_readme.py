@@ -104,7 +104,7 @@ def test_the_commands_on_shipped_scenarios_run_or_validate(tmp_path):
             code, out, err = cli("validate", cosim_root() / scenario)
         else:
             words = [str(cosim_root() / w) if w.startswith("scenarios/") else w for w in words]
-            if words[0] in ("run", "sweep"):
+            if words[0] in ("run", "sweep", "design"):
                 words += ["-o", str(tmp_path / "out" / words[0])]
             code, out, err = cli(*words)
         ran.add(subject)

@@ -1,4 +1,5 @@
-"""``singletrack design``: print a state-feedback design and write its gains for a scenario."""
+"""``singletrack design`` (the report, and the folder with the gains a scenario includes),
+``singletrack roa`` and ``singletrack study``."""
 
 import json
 import multiprocessing
@@ -8,20 +9,16 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 import cosim
 from cosim.errors import UserError
 from cosim.observers import Progress
 from cosim.scenario import load_scenario
-from . import models
+from . import models, report
+from .analysis import analyse
 from .lqr import DesignError, design, design_planar
 
-#: State names of each model, in the order of K (the controller FMU's parameter names follow).
-STATE_NAMES = {"reaction-wheel": ["omega_B", "phi_B", "omega_W"],
-               "reaction-wheel-motor": ["omega_B", "phi_B", "omega_W"],
-               "gyroscopic": ["omega_B", "phi_B", "phi_G"],
-               "planar": ["omega_B", "phi_B", "omega_W", "alpha"]}
+#: The LQR state weights when --Q is not given (the states in the model's order).
 DEFAULT_Q = {"reaction-wheel": [1.0, 100.0, 0.01], "reaction-wheel-motor": [1.0, 100.0, 0.01],
              "gyroscopic": [1.0, 100.0, 1.0],
              "planar": [1.0, 100.0, 0.01]}
@@ -88,73 +85,49 @@ def run_design(args) -> int:
 def _design(args) -> int:
     delay = measured_input_delay(args.input_delay_from) if args.input_delay_from else args.input_delay
     if args.thesis:
-        name, system = "reaction-wheel", models.thesis_reaction_wheel()
-        result = design(system, gain=models.THESIS_GAIN, sample_period=args.sample_period, input_delay=delay)
+        name, p = "reaction-wheel", models.parameters(thesis=True)
+        result = design(models.thesis_reaction_wheel(), gain=models.THESIS_GAIN, sample_period=args.sample_period,
+                        input_delay=delay)
     else:
         name, overrides = body_parameters(args.model)
-        system = models.model(name, models.parameters(overrides), args.speed)
+        p = models.parameters(overrides)
+        system = models.model(name, p, args.speed)
         Q = parse_matrix(args.Q, "--Q") if args.Q else np.array(DEFAULT_Q[name])
         R = parse_matrix(args.R, "--R") if args.R else np.array([1.0])
         poles = parse_matrix(args.poles, "--poles") if args.poles else None
         gain = parse_matrix(args.gain, "--gain") if args.gain else None
         if name == "planar":
-            p = models.parameters(overrides)
             lean_per_alpha = args.speed ** 2 / (p["g"] * p["a"])
             result = design_planar(system, lean_per_alpha, Q=Q[:3] if Q.ndim == 1 else Q[:3, :3], R=R,
                                    poles=poles, sample_period=args.sample_period, input_delay=delay)
         else:
             result = design(system, Q=Q, R=R, poles=poles, gain=gain, sample_period=args.sample_period,
                             input_delay=delay)
-    if args.output:
-        write_gains(args.output, args.component, STATE_NAMES[name], result)
-    if args.json:
-        print(json.dumps(result.as_json()))
-    else:
-        print(report(name, result))
+    document = analyse(name, result, p)
+    # the report first: on the screen even when the folder cannot be written
+    print(json.dumps(document) if args.json else report.text(document).rstrip("\n"), flush=True)
+    folder = args.output or Path("results") / f"design_{output_name(args)}"
+    files = report.write_folder(folder, document, gains_file(args.component, result))
+    if not args.json:
+        print(f"written to {folder}: {', '.join(file.name for file in files)}")
     return 0
 
 
-def write_gains(path: Path, component: str, states: list, result) -> None:
-    """A parameter file a scenario includes: the discrete gain and its sample period."""
-    gains = {f"K_{state}": float(k) for state, k in zip(states, result.K_discrete.ravel())}
+def output_name(args) -> str:
+    """The default folder's name: the model's, the scenario's, or ``thesis``."""
+    if args.thesis:
+        return "thesis"
+    return Path(args.model).stem if args.model else "reaction-wheel"
+
+
+def gains_file(component: str, result) -> dict:
+    """The parameter file a scenario includes: the discrete gain (K_<state>, with an input
+    delay K_u_previous and the delay) and its sample period."""
+    labels = result.discrete_system.state_labels
+    gains = {f"K_{state}": float(k) for state, k in zip(labels, result.discrete.K.ravel())}
     if result.input_delay:
-        gains.update(K_u_previous=result.K_u_previous, input_delay=result.input_delay)
-    document = {"components": {component: {"parameters": {**gains, "sample_period": result.sample_period}}}}
-    try:
-        path.write_text(f"# written by singletrack design ({result.method})\n" + yaml.safe_dump(document))
-    except OSError as error:
-        raise UserError(f"cannot write {path}: {error.strerror}") from None
-
-
-def report(name: str, result) -> str:
-    np.set_printoptions(precision=4, suppress=False, linewidth=100)
-    discrete = f"K (discrete, ZOH): {result.K_discrete.ravel()}"
-    if result.input_delay:
-        discrete = (f"K (discrete, ZOH, input delay {result.input_delay:g} s): {result.K_discrete.ravel()}, "
-                    f"K_u_previous {result.K_u_previous:.4f}")
-    lines = [f"model: {name} ({result.method}, sample period {result.sample_period:g} s)",
-             f"A =\n{result.A}", f"B =\n{result.B}",
-             f"open-loop poles: {_poles(result.open_loop_poles)}",
-             f"controllability rank: {result.controllability_rank} of {result.A.shape[0]}",
-             f"K (continuous, u = -K x): {result.K.ravel()}", discrete,
-             f"closed-loop poles (continuous): {_poles(result.closed_loop_poles)}",
-             f"closed-loop poles (discrete): {_poles(result.closed_loop_poles_discrete)}"]
-    if result.input_delay:
-        lines += [f"  largest |z| {_radius(result.closed_loop_poles_discrete)}",
-                  f"delay-blind gain (this design without the delay) under the delay: "
-                  f"{_poles(result.blind_poles_discrete)}",
-                  f"  largest |z| {_radius(result.blind_poles_discrete)}"]
-    return "\n".join(lines)
-
-
-def _radius(poles) -> str:
-    radius = float(np.max(np.abs(poles)))
-    return f"{radius:.4f} ({'stable' if radius < 1.0 else 'unstable'})"
-
-
-def _poles(values):
-    return ", ".join(f"{v.real:.4f}" if abs(v.imag) < 1e-12 else f"{v.real:.4f}{v.imag:+.4f}j"
-                     for v in sorted(values, key=lambda v: v.real))
+        gains["input_delay"] = result.input_delay
+    return {"components": {component: {"parameters": {**gains, "sample_period": result.sample_period}}}}
 
 
 def run_roa(args) -> int:

@@ -7,7 +7,8 @@ link to the robot adds) the discrete model carries the previous input as a state
 gain acts on it too.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import control
 import numpy as np
@@ -26,39 +27,37 @@ class DesignError(UserError):
         self.argument, self.reason, self.value = argument, reason, value
 
 
+class Gains(NamedTuple):
+    """A state feedback u = -K x in python-control's shape (``K, S, E = control.lqr(...)``):
+    K (1 x n), S the Riccati solution (None for placement or a given gain), E the closed-loop poles."""
+
+    K: np.ndarray
+    S: np.ndarray | None
+    E: np.ndarray
+
+
 @dataclass
 class Design:
-    """The result of a design, as ``singletrack design --json`` prints it."""
+    """A design: the continuous model and its gains, the ZOH model the discrete gains are
+    designed on (with an input delay: the previous command its last state, ``u_previous``)."""
 
-    A: np.ndarray
-    B: np.ndarray
-    open_loop_poles: np.ndarray
-    controllability_rank: int
-    K: np.ndarray
-    K_discrete: np.ndarray
-    sample_period: float
-    closed_loop_poles: np.ndarray
-    closed_loop_poles_discrete: np.ndarray
+    system: control.StateSpace  # A, B of the control input, the model's state labels
+    discrete_system: control.StateSpace  # its zero-order hold at the sample period (dt)
+    continuous: Gains
+    discrete: Gains
     method: str
+    Q: np.ndarray | None = None  # the LQR weights, the same for both designs
+    R: np.ndarray | None = None
     input_delay: float = 0.0
-    K_u_previous: float = 0.0  # gain on the previous input (u = -K_discrete x - K_u_previous u_previous)
-    blind_poles_discrete: np.ndarray | None = None  # the delay-free gain's closed loop with the delay
+    blind_poles: np.ndarray | None = None  # the delay-free discrete gain's closed loop under the delay
 
-    def as_json(self) -> dict:
-        return {"A": self.A.tolist(), "B": self.B.tolist(),
-                "open_loop_poles": _complex_list(self.open_loop_poles),
-                "controllability_rank": self.controllability_rank,
-                "K": self.K.ravel().tolist(), "K_discrete": self.K_discrete.ravel().tolist(),
-                "sample_period": self.sample_period,
-                "closed_loop_poles": _complex_list(self.closed_loop_poles),
-                "closed_loop_poles_discrete": _complex_list(self.closed_loop_poles_discrete),
-                "method": self.method, "input_delay": self.input_delay, "K_u_previous": self.K_u_previous,
-                "blind_poles_discrete": None if self.blind_poles_discrete is None
-                else _complex_list(self.blind_poles_discrete)}
+    @property
+    def sample_period(self) -> float:
+        return float(self.discrete_system.dt)
 
-
-def _complex_list(values):
-    return [[float(np.real(v)), float(np.imag(v))] for v in values]
+    @property
+    def controllability_rank(self) -> int:
+        return int(np.linalg.matrix_rank(control.ctrb(self.system.A, self.system.B)))
 
 
 def delayed_discretisation(A, B, sample_period: float, input_delay: float):
@@ -88,70 +87,84 @@ def delayed_model(A, B, sample_period: float, input_delay: float):
     return Az, np.vstack([Gamma_0, [[1.0]]])
 
 
+def zoh_model(plant: control.StateSpace, sample_period: float, input_delay: float = 0.0) -> control.StateSpace:
+    """The zero-order-hold model of ``plant`` (one input); with an ``input_delay`` the delayed
+    model, its last state the previous command ``u_previous``."""
+    if not input_delay:
+        return control.c2d(plant, sample_period, "zoh")
+    Az, Bz = delayed_model(np.asarray(plant.A), np.asarray(plant.B), sample_period, input_delay)
+    return control.ss(Az, Bz, np.hstack([plant.C, np.zeros((plant.noutputs, 1))]), plant.D, sample_period,
+                      states=[*plant.state_labels, "u_previous"], inputs=plant.input_labels,
+                      outputs=plant.output_labels)
+
+
 def design(system: control.StateSpace, *, Q=None, R=None, poles=None, gain=None,
            sample_period: float = 0.01, control_input: int = 0, input_delay: float = 0.0) -> Design:
     """Design state feedback for input ``control_input`` of ``system``.
 
-    Give ``Q`` and ``R`` (LQR), or ``poles`` (placement), or a given ``gain`` (the discrete
-    gain then places the discrete poles at exp(p T) of the continuous closed loop). With an
+    Give ``Q`` and ``R`` (LQR: ``control.lqr``, and ``control.dlqr`` on the ZOH model with
+    the same Q and R), or ``poles`` (placement), or a given ``gain`` (the discrete gain then
+    places the discrete poles at exp(p T) of the continuous closed loop). With an
     ``input_delay`` the discrete gain is designed on the delayed model (LQR: the previous
     input unweighted; placement: its extra pole at z = 0) and the delay-free gain's poles
     with the delay are reported beside it.
     """
-    A = np.asarray(system.A, dtype=float)
-    B = np.asarray(system.B, dtype=float)[:, [control_input]]
-    n = A.shape[0]
     if not sample_period > 0:
         raise DesignError("sample_period", "the sample period must be positive", sample_period)
+    plant = control.ss(system.A, np.asarray(system.B)[:, [control_input]], system.C,
+                       np.asarray(system.D)[:, [control_input]], states=system.state_labels,
+                       inputs=[system.input_labels[control_input]], outputs=system.output_labels)
+    A, B, n = np.asarray(plant.A), np.asarray(plant.B), plant.nstates
     rank = int(np.linalg.matrix_rank(control.ctrb(A, B)))
     if rank < n:
         raise DesignError(None, f"the model is not controllable from its input (controllability rank {rank} "
                         f"of {n}): no state feedback can place all its poles")
-    discrete = control.c2d(control.ss(A, B, np.eye(n), np.zeros((n, 1))), sample_period, "zoh")
-    Ad, Bd = np.asarray(discrete.A), np.asarray(discrete.B)
+    discrete_system = zoh_model(plant, sample_period)
+    Ad, Bd = np.asarray(discrete_system.A), np.asarray(discrete_system.B)
     if gain is not None:
         K = _vector(gain, n, "gain")
+        continuous = Gains(K, None, np.linalg.eigvals(A - B @ K))
+        Kd, Sd = _place(Ad, Bd, np.exp(continuous.E * sample_period), "gain"), None
         method = "given gain"
-        Kd = _place(Ad, Bd, np.exp(np.linalg.eigvals(A - B @ K) * sample_period), "gain")
     elif poles is not None:
         wanted = np.asarray(poles, dtype=complex)
         if wanted.size != n:
             raise DesignError("poles", f"give {n} poles for this {n}-state model, not {wanted.size}")
         K = _place(A, B, wanted, "poles")
-        Kd = _place(Ad, Bd, np.exp(wanted * sample_period), "poles")
+        continuous = Gains(K, None, np.linalg.eigvals(A - B @ K))
+        Kd, Sd = _place(Ad, Bd, np.exp(wanted * sample_period), "poles"), None
         method = "pole placement"
     else:
         Q = _weight(Q if Q is not None else np.eye(n), n, "Q", definite=False)
         R = _weight(R if R is not None else np.eye(1), 1, "R", definite=True)
-        K, _, _ = control.lqr(A, B, Q, R)
-        Kd, _, _ = control.dlqr(Ad, Bd, Q, R)
+        continuous = Gains(*control.lqr(A, B, Q, R))
+        Kd, Sd, _ = control.dlqr(Ad, Bd, Q, R)
         method = "LQR"
-    K, Kd = np.atleast_2d(K), np.atleast_2d(Kd)
-    result = Design(A, B, np.linalg.eigvals(A), rank, K, Kd, sample_period,
-                    np.linalg.eigvals(A - B @ K), np.linalg.eigvals(Ad - Bd @ Kd), method)
-    return _with_delay(result, Q, R, poles, gain, input_delay) if input_delay else result
+    Kd = np.atleast_2d(Kd)
+    weights = (Q, R) if method == "LQR" else (None, None)
+    result = Design(plant, discrete_system, continuous, Gains(Kd, Sd, np.linalg.eigvals(Ad - Bd @ Kd)), method,
+                    *weights)
+    return _with_delay(result, poles, gain, input_delay) if input_delay else result
 
 
-def _with_delay(result: Design, Q, R, poles, gain, input_delay: float) -> Design:
-    """The design redone on the model with the input delay."""
-    T, n = result.sample_period, result.A.shape[0]
+def _with_delay(result: Design, poles, gain, input_delay: float) -> Design:
+    """The discrete design redone on the model with the input delay."""
+    T = result.sample_period
     if not 0.0 <= input_delay <= T:
         raise DesignError("input_delay", f"the delay must be between 0 and the sample period {T:g} s; use a "
                                          f"longer sample period", input_delay)
     if gain is not None:
         raise DesignError("input_delay", "give LQR weights or poles; a given gain is not redesigned", input_delay)
-    Az, Bz = delayed_model(result.A, result.B, T, input_delay)
+    delayed = zoh_model(result.system, T, input_delay)
+    Az, Bz = np.asarray(delayed.A), np.asarray(delayed.B)
     if poles is not None:
-        wanted = np.append(np.exp(np.asarray(poles, dtype=complex) * T), 0.0)
-        Kz = _place(Az, Bz, wanted, "poles")
+        Kz, Sz = _place(Az, Bz, np.append(np.exp(np.asarray(poles, dtype=complex) * T), 0.0), "poles"), None
     else:
-        Kz, _, _ = control.dlqr(Az, Bz, scipy.linalg.block_diag(Q, 0.0), R)
+        Kz, Sz, _ = control.dlqr(Az, Bz, scipy.linalg.block_diag(result.Q, 0.0), result.R)
     Kz = np.atleast_2d(Kz)
-    blind = np.hstack([result.K_discrete, [[0.0]]])
-    result.K_discrete, result.K_u_previous, result.input_delay = Kz[:, :n], float(Kz[0, n]), input_delay
-    result.closed_loop_poles_discrete = np.linalg.eigvals(Az - Bz @ Kz)
-    result.blind_poles_discrete = np.linalg.eigvals(Az - Bz @ blind)
-    return result
+    blind = np.hstack([result.discrete.K, [[0.0]]])
+    return replace(result, discrete_system=delayed, discrete=Gains(Kz, Sz, np.linalg.eigvals(Az - Bz @ Kz)),
+                   input_delay=input_delay, blind_poles=np.linalg.eigvals(Az - Bz @ blind))
 
 
 def _vector(values, n, option):
@@ -192,15 +205,20 @@ def design_planar(system: control.StateSpace, lean_per_alpha: float, **options) 
     designed on that controllable part; the gain on alpha makes the robot lean into a
     steady turn (phi = lean_per_alpha alpha, from g phi = (v^2/a) alpha) with the wheel at
     rest, instead of fighting the turn with the wheel."""
-    A = np.asarray(system.A, dtype=float)
-    B = np.asarray(system.B, dtype=float)
-    part = design(control.ss(A[:3, :3], B[:3, :1], np.eye(3), np.zeros((3, 1))), **options)
-    K_alpha = -part.K[0, 1] * lean_per_alpha
-    K_alpha_d = -part.K_discrete[0, 1] * lean_per_alpha
-    K = np.append(part.K, K_alpha).reshape(1, 4)
-    Kd = np.append(part.K_discrete, K_alpha_d).reshape(1, 4)
-    rank = int(np.linalg.matrix_rank(control.ctrb(A, B[:, :1])))
-    closed = np.linalg.eigvals(A - B[:, :1] @ K)
-    return Design(A, B[:, :1], np.linalg.eigvals(A), rank, K, Kd, part.sample_period, closed,
-                  part.closed_loop_poles_discrete, part.method + " on the controllable part",
-                  part.input_delay, part.K_u_previous, part.blind_poles_discrete)
+    labels = system.state_labels
+    part = design(control.ss(system.A[:3, :3], system.B[:3, :1], system.C[:, :3], system.D[:, :1],
+                             states=labels[:3], inputs=system.input_labels[:1], outputs=system.output_labels),
+                  **options)
+    plant = control.ss(system.A, system.B[:, :1], system.C, system.D[:, :1], states=labels,
+                       inputs=system.input_labels[:1], outputs=system.output_labels)
+    discrete_system = zoh_model(plant, part.sample_period, part.input_delay)
+
+    def with_alpha(K):  # [K_x, K_alpha, K_u_previous if any]
+        return np.hstack([K[:, :3], [[-K[0, 1] * lean_per_alpha]], K[:, 3:]])
+
+    K, Kd = with_alpha(part.continuous.K), with_alpha(part.discrete.K)
+    continuous = Gains(K, None, np.linalg.eigvals(plant.A - plant.B @ K))
+    discrete = Gains(Kd, None, np.linalg.eigvals(discrete_system.A - discrete_system.B @ Kd))
+    blind = None if part.blind_poles is None else np.append(part.blind_poles, 1.0)  # alpha's mode, z = 1
+    return replace(part, system=plant, discrete_system=discrete_system, continuous=continuous, discrete=discrete,
+                   method=part.method + " on the controllable part", blind_poles=blind)

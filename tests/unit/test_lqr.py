@@ -23,9 +23,9 @@ DOUBLE_INTEGRATOR = ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]])
 def test_lqr_of_the_double_integrator_is_one_root_three():
     # Riccati by hand for Q = I, R = 1: p12 = 1, p22 = sqrt(3), K = [p12, p22]
     result = design(DOUBLE_INTEGRATOR, Q=[1.0, 1.0], R=[1.0])
-    np.testing.assert_allclose(result.K, [[1.0, math.sqrt(3.0)]], rtol=1e-10)
+    np.testing.assert_allclose(result.continuous.K, [[1.0, math.sqrt(3.0)]], rtol=1e-10)
     # s^2 + sqrt(3) s + 1: poles (-sqrt(3) +- j) / 2
-    poles = sorted(result.closed_loop_poles, key=lambda p: p.imag)
+    poles = sorted(result.continuous.E, key=lambda p: p.imag)
     np.testing.assert_allclose(poles, [(-math.sqrt(3) - 1j) / 2, (-math.sqrt(3) + 1j) / 2], atol=1e-10)
     assert result.method == "LQR" and result.controllability_rank == 2
 
@@ -36,24 +36,24 @@ def test_scalar_lqr_continuous_and_discrete_closed_forms(a, b, q, r):
     result = design(ss([[a]], [[b]]), Q=[q], R=[r], sample_period=T)
     # continuous Riccati 2 a P - b^2 P^2 / r + q = 0, K = b P / r
     P = r * (a + math.sqrt(a * a + b * b * q / r)) / (b * b)
-    assert result.K[0, 0] == pytest.approx(b * P / r, rel=1e-10)
-    assert result.closed_loop_poles[0].real == pytest.approx(-math.sqrt(a * a + b * b * q / r), rel=1e-10)
+    assert result.continuous.K[0, 0] == pytest.approx(b * P / r, rel=1e-10)
+    assert result.continuous.E[0].real == pytest.approx(-math.sqrt(a * a + b * b * q / r), rel=1e-10)
     # the zero-order hold: Ad = e^{aT}, Bd = b (e^{aT} - 1) / a (b T for a = 0)
     Ad = math.exp(a * T)
     Bd = b * (math.expm1(a * T) / a if a else T)
     # discrete Riccati P = q + Ad^2 P - (Ad Bd P)^2 / (r + Bd^2 P), as a quadratic in P
     A2, B1, C0 = Bd * Bd, r - r * Ad * Ad - q * Bd * Bd, -q * r
     Pd = (-B1 + math.sqrt(B1 * B1 - 4 * A2 * C0)) / (2 * A2)
-    assert result.K_discrete[0, 0] == pytest.approx(Bd * Pd * Ad / (r + Bd * Bd * Pd), rel=1e-9)
-    assert abs(result.closed_loop_poles_discrete[0]) < 1
+    assert result.discrete.K[0, 0] == pytest.approx(Bd * Pd * Ad / (r + Bd * Bd * Pd), rel=1e-9)
+    assert abs(result.discrete.E[0]) < 1
 
 
 def test_placement_on_the_double_integrator_by_hand():
     # s^2 + k2 s + k1 = (s + 1)(s + 2) = s^2 + 3 s + 2
     result = design(DOUBLE_INTEGRATOR, poles=[-1.0, -2.0], sample_period=0.1)
-    np.testing.assert_allclose(result.K, [[2.0, 3.0]], rtol=1e-10)
-    np.testing.assert_allclose(sorted(result.closed_loop_poles.real), [-2.0, -1.0], atol=1e-10)
-    np.testing.assert_allclose(sorted(np.abs(result.closed_loop_poles_discrete)),
+    np.testing.assert_allclose(result.continuous.K, [[2.0, 3.0]], rtol=1e-10)
+    np.testing.assert_allclose(sorted(result.continuous.E.real), [-2.0, -1.0], atol=1e-10)
+    np.testing.assert_allclose(sorted(np.abs(result.discrete.E)),
                                [math.exp(-0.2), math.exp(-0.1)], rtol=1e-10)
     assert result.method == "pole placement"
 
@@ -61,7 +61,7 @@ def test_placement_on_the_double_integrator_by_hand():
 def test_placement_on_the_body_gives_the_characteristic_polynomial():
     system = models.reaction_wheel(models.parameters())
     result = design(system, poles=[-20.0, -6 + 2j, -6 - 2j])
-    closed = np.asarray(system.A) - np.asarray(system.B) @ result.K
+    closed = np.asarray(system.A) - np.asarray(system.B) @ result.continuous.K
     # (s + 20)((s + 6)^2 + 4) = s^3 + 32 s^2 + 280 s + 800
     np.testing.assert_allclose(np.poly(closed), [1.0, 32.0, 280.0, 800.0], rtol=1e-8)
 
