@@ -242,7 +242,8 @@ def test_the_report_is_python_control_s_design(bluetooth):
     system = models.reaction_wheel_motor(models.parameters())
     Q, R = np.diag([1.0, 100.0, 0.01]), np.array([[1.0]])
     assert data["states"] == list(system.state_labels) and data["input"] == "v" and data["output"] == "phi_B"
-    np.testing.assert_allclose(data["Q"], Q) and np.testing.assert_allclose(data["R"], R)
+    np.testing.assert_allclose(data["Q"], Q)
+    np.testing.assert_allclose(data["R"], R)
     continuous, discrete = data["continuous"], data["discrete"]
     K, S, _ = control.lqr(system.A, system.B, Q, R)
     np.testing.assert_allclose(continuous["K"], K, rtol=1e-10)
