@@ -6,13 +6,14 @@ file's schema. Without ``out_dir`` nothing is written and the results stay in me
 with it, ``result.csv``, ``summary.json`` and the plots go there as the run goes.
 """
 
+import difflib
 import gc
 import shutil
 import signal
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from . import report
 from .algorithm import AlgorithmError
 from .errors import ConditionFailed, UserError
 from .execution import Execution, Interrupted
+from .inputs import as_table, read_csv, with_input
 from .observers import HardwareFigures, Progress, ThinnedHistory, write_summary
 from .recording import Recorder, RecordingError
 from .result_folder import claimed
@@ -73,27 +75,36 @@ class Results:
 
 
 def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: float | None = None,
-        algorithm: str | None = None, progress: bool | None = None, plots: bool = True,
-        step_finished=None, folder: Path | None = None, timing: bool = False) -> Results:
+        algorithm: str | None = None, output=None, input=None, mat: bool | None = None,
+        progress: bool | None = None, plots: bool = True, step_finished=None, folder: Path | None = None,
+        timing: bool = False) -> Results:
     """Run ``scenario`` once and return its results.
 
     ``set_values`` maps ``"component.variable"`` to a start value (text is parsed as the
     variable's type); ``stop_time`` and ``algorithm`` ("jacobi" or "gauss-seidel") override
-    the scenario's; ``step_finished(t, execution)``, called after each communication point,
-    ends the run there by returning False (as in fmpy; ``execution.latest(component,
-    variable)`` reads what the point resolved); ``folder`` is what a mapping's relative
-    paths are relative to; ``plots=False`` draws nothing; ``timing=True`` times every FMI
-    call, for the summary's split of the step loop's time into the FMUs' and the master's.
+    the scenario's; ``output`` and ``input`` as :func:`prepare`'s; ``mat`` (None: the
+    scenario's ``record.mat``) writes ``result.mat`` too; ``step_finished(t, execution)``,
+    called after each communication point, ends the run there by returning False (as in
+    fmpy; ``execution.latest(component, variable)`` reads what the point resolved);
+    ``folder`` is what a mapping's relative paths are relative to; ``plots=False`` draws
+    nothing; ``timing=True`` times every FMI call, for the summary's split of the step
+    loop's time into the FMUs' and the master's.
     """
-    with prepare(scenario, stop_time=stop_time, algorithm=algorithm, folder=folder) as prepared:
-        return prepared.run(out_dir, set_values=set_values, progress=progress, plots=plots,
+    with prepare(scenario, stop_time=stop_time, algorithm=algorithm, folder=folder, output=output,
+                 input=input) as prepared:
+        return prepared.run(out_dir, set_values=set_values, mat=mat, progress=progress, plots=plots,
                             step_finished=step_finished, timing=timing)
 
 
 def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None = None,
-            folder: Path | None = None) -> "Prepared":
+            folder: Path | None = None, output=None, input=None) -> "Prepared":
     """The scenario checked against its FMUs, each FMU read and extracted once (an ``.ssp``
-    unpacked too), into a scratch folder that :meth:`Prepared.close` removes."""
+    unpacked too), into a scratch folder that :meth:`Prepared.close` removes.
+
+    ``output`` (as fmpy's): the variables to record, ``"component.variable"``, instead of
+    the scenario's (its plots of other variables are left out). ``input`` (as fmpy's): a
+    structured array or DataFrame with a ``time`` column and ``component.variable`` columns,
+    or the path of such a CSV file, driving those variables (see :mod:`cosim.inputs`)."""
     overrides = {}
     if stop_time is not None:
         overrides["stop"] = stop_time
@@ -110,7 +121,11 @@ def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None =
             scenario, folder = scenario_source(scenario, scratch / "package")
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario, overrides, folder)
-        return Prepared(build_system(scenario), scratch)
+        system, driven = build_system(scenario), []
+        if output is not None or input is not None:
+            shaped, driven = _with_output_and_input(system, output, input)
+            system = build_system(shaped)
+        return Prepared(system, scratch, driven)
     except BaseException:
         shutil.rmtree(scratch, ignore_errors=True)
         raise
@@ -120,8 +135,8 @@ class Prepared:
     """A checked system, ready to run many times; :meth:`close` (or ``with``) removes the
     extracted FMUs."""
 
-    def __init__(self, system: System, scratch: Path):
-        self.system, self._scratch = system, scratch
+    def __init__(self, system: System, scratch: Path, input_columns: list = ()):
+        self.system, self._scratch, self.input_columns = system, scratch, list(input_columns)
         self.unzip_dirs = {name: extract(component.path, unzipdir=str(scratch / "fmus" / name))
                            for name, component in system.components.items()}
 
@@ -134,19 +149,20 @@ class Prepared:
     def close(self):
         shutil.rmtree(self._scratch, ignore_errors=True)
 
-    def run(self, out_dir=None, *, set_values: dict | None = None, progress: bool | None = None,
-            plots: bool = True, step_finished=None, timing: bool = False) -> Results:
+    def run(self, out_dir=None, *, set_values: dict | None = None, mat: bool | None = None,
+            progress: bool | None = None, plots: bool = True, step_finished=None, timing: bool = False) -> Results:
         """One run, with ``set_values`` (``"component.variable"`` or (component, variable) to
         value) over the scenario's start values; the rest as :func:`run`."""
         values = {_variable_key(key): value for key, value in (set_values or {}).items()}
         start_values = start_values_with(self.system, values)
+        mat = self.system.scenario.mat if mat is None else mat
         with claimed(out_dir) as result_folder:
-            return self._run(result_folder, values, start_values, progress, plots, step_finished, timing)
+            return self._run(result_folder, values, start_values, mat, progress, plots, step_finished, timing)
 
-    def _run(self, result_folder, values, start_values, progress, plots, step_finished, timing) -> Results:
+    def _run(self, result_folder, values, start_values, mat, progress, plots, step_finished, timing) -> Results:
         system = self.system
         folder = result_folder.work if result_folder else None
-        recorder = _recorder(system, folder)
+        recorder = _recorder(system, folder, mat)
         history = ThinnedHistory() if folder and plots else None
         bar = Progress(system.scenario.steps, progress)
         execution = Execution(system, start_values, unzip_dirs=self.unzip_dirs, timing=timing)
@@ -191,7 +207,8 @@ class Prepared:
                                                        f"free some space or give another folder")
         summary = report.summary(system, execution, wall=wall, loop_seconds=loop_seconds, rows=recorder.rows,
                                  rows_written=folder is not None, error=error, completed=completed, plots=drawn, hardware=hardware,
-                                 set_values=values, terminated=terminated)
+                                 set_values=values, terminated=terminated, mat=mat,
+                                 input_columns=self.input_columns)
         if folder:
             try:
                 write_summary(folder / "summary.json", summary)
@@ -231,12 +248,44 @@ def _variable_key(key) -> tuple:
     return tuple(parts)
 
 
-def _recorder(system: System, folder: Path | None) -> Recorder:
-    """The recorded rows' observer: ``result.rows`` and ``result.csv`` in ``folder``, or memory."""
+def _recorder(system: System, folder: Path | None, mat: bool) -> Recorder:
+    """The recorded rows' observer: ``result.rows`` and ``result.csv`` (with ``mat``
+    ``result.mat`` too) in ``folder``, or memory."""
     scenario = system.scenario
     return Recorder([f"{c}.{v}" for c, v in system.record],
                     [system.components[c].variables[v].type for c, v in system.record],
-                    folder, scenario.steps // scenario.decimation + 2, mat=scenario.mat)
+                    folder, scenario.steps // scenario.decimation + 2, mat=mat)
+
+
+def _with_output_and_input(system: System, output, series) -> tuple:
+    """``system``'s scenario recording ``output`` (its plots of what is not recorded left
+    out) and driven by ``series`` (an input table or CSV file, :mod:`cosim.inputs`); and the
+    variables the table drives."""
+    scenario, driven = system.scenario, []
+    if series is not None:
+        file = Path(series) if isinstance(series, (str, Path)) else None
+        table = read_csv(file) if file else as_table(series)
+        scenario, driven = with_input(system, table, file=file), list(table.dtype.names[1:])
+    if output is not None:
+        record = [_output_key(system, name) for name in ([output] if isinstance(output, str) else output)]
+        shown = [plot for plot in scenario.plots if all(s in record for s in plot.signals + [plot.x] if s)]
+        scenario = replace(scenario, record=record, plots=shown)
+    return scenario, driven
+
+
+def _output_key(system: System, name: str) -> tuple:
+    """An ``output`` entry as (component, variable), one line if the system has no such variable."""
+    component, _, variable = str(name).partition(".")
+    if component not in system.components:
+        raise UserError(f"output {name}: no component '{component}'; name a variable as component.variable "
+                        f"(components: {', '.join(system.components)})")
+    variables = system.components[component].variables
+    if variable not in variables:
+        close = difflib.get_close_matches(variable, variables, n=3)
+        hint = f"did you mean {', '.join(f'{component}.{c}' for c in close)}?" if close else \
+            "`singletrack fmus` lists the variables"
+        raise UserError(f"output {name}: component {component} has no variable '{variable}'; {hint}")
+    return component, variable
 
 
 def _stop_on_signals(event: threading.Event):

@@ -16,7 +16,8 @@ closes. The writer process has a session of its own, so Ctrl-C at the terminal a
 to the run's process group do not reach it (the run stops at its next macro step and closes
 the file, with an empty block as its end mark); should it die, the run writes the CSV itself. ``python -m cosim.recording FOLDER`` makes the CSV of a folder whose run
 was killed before it could. On request (``record: {mat: true}``) ``result.mat`` is written
-from the blocks too, for MATLAB: ``time`` and a struct per component with its columns.
+from the blocks too, for MATLAB: ``time`` and a struct per component with its columns
+(:func:`write_mat`).
 """
 
 import os
@@ -194,19 +195,31 @@ def write_csv(folder: Path):
 
 
 def write_mat(path: Path, data: np.ndarray):
-    """The rows as MATLAB data: ``time``, and per component a struct of its columns (names
-    that are not MATLAB identifiers get ``_`` for what is not a letter, digit or ``_``)."""
+    """The rows as MATLAB data: ``time``, and per component a struct of its columns
+    (``load('result.mat')`` gives ``time`` and ``body.phi_B``). A name that is no MATLAB
+    identifier gets ``_`` for what is not a letter, digit or ``_`` (cut to MATLAB's 63
+    characters); a name taken already gets a number after it."""
     from scipy.io import savemat
+    names = {}  # component -> its struct's name
     structs: dict = {}
     for column in data.dtype.names[1:]:
         component, variable = column.split(".", 1)
-        structs.setdefault(_identifier(component), {})[_identifier(variable)] = data[column].astype(np.float64)
-    savemat(path, {"time": data["time"], **structs}, oned_as="column")
+        if component not in names:
+            names[component] = _identifier(component, {"time", *names.values()})
+        struct = structs.setdefault(names[component], {})
+        struct[_identifier(variable, struct)] = data[column].astype(np.float64)
+    savemat(path, {"time": data["time"], **structs}, oned_as="column", long_field_names=True)
 
 
-def _identifier(name: str) -> str:
+def _identifier(name: str, taken) -> str:
+    """``name`` as a MATLAB identifier not in ``taken``."""
     text = "".join(c if c.isalnum() or c == "_" else "_" for c in name)
-    return text if text[:1].isalpha() else "v_" + text
+    text = (text if text[:1].isalpha() else "v_" + text)[:63]
+    unique, number = text, 2
+    while unique in taken:
+        suffix = f"_{number}"
+        unique, number = text[:63 - len(suffix)] + suffix, number + 1
+    return unique
 
 
 def follow(folder: Path, parent: int, poll: float = 0.02):

@@ -7,11 +7,12 @@ from .system import System
 
 
 def summary(system: System, execution, *, wall: float, loop_seconds: float, rows: int, rows_written: bool,
-            error, completed: bool, plots: list, hardware, set_values: dict, terminated=None) -> dict:
+            error, completed: bool, plots: list, hardware, set_values: dict, terminated=None, mat: bool = False,
+            input_columns: list = ()) -> dict:
     """The run's summary: status (completed, stopped by its step_finished, terminated by an FMU
     that asked to end (``terminated``, a :class:`cosim.slave.FmuTerminated`), failed,
     interrupted, failed_condition: see :class:`cosim.api.RunError`), timing, versions, and the
-    scenario as it was run."""
+    scenario as it was run (``input_columns``: the variables an input table drove)."""
     import fmpy
     import numpy as np
     import pythonfmu
@@ -41,9 +42,11 @@ def summary(system: System, execution, *, wall: float, loop_seconds: float, rows
         "fmu_call_time_s": in_fmus,  # with timing only
         "master_time_s": loop_seconds - sum(in_fmus.values()) if in_fmus is not None else None,
         "set_values": {f"{c}.{v}": value for (c, v), value in set_values.items()},
+        "input_columns": list(input_columns),
         "warnings": system.warnings,
         "real_time": real_time,
-        "files": {"csv": "result.csv" if rows_written else None, "plots": [p.name for p in plots]},
+        "files": {"csv": "result.csv" if rows_written else None, "mat": "result.mat" if rows_written and mat else None,
+                  "plots": [p.name for p in plots]},
         "versions": {"singletrack": package_version(), "fmpy": fmpy.__version__,
                      "pythonfmu": pythonfmu.__version__, "numpy": np.__version__,
                      "python": platform.python_version()},

@@ -96,6 +96,12 @@ def _parser():
                             help="draw no plots (matplotlib is not even imported)")
     run_parser.add_argument("--timing", action="store_true",
                             help="time every FMI call: the summary splits the time into the FMUs' and the master's")
+    run_parser.add_argument("--output-variables", nargs="+", metavar="COMPONENT.VARIABLE",
+                            help="the variables to record (default: the scenario's record)")
+    run_parser.add_argument("--input-file", type=Path, metavar="CSV",
+                            help="input time series: a CSV with a time column and component.variable columns")
+    run_parser.add_argument("--mat", action="store_true", default=None,
+                            help="also write result.mat (MATLAB: time and a struct per component)")
     run_parser.set_defaults(command=_run)
 
     check = commands.add_parser("validate", help="check a scenario without running it")
@@ -159,7 +165,8 @@ def _parser():
 
     export = commands.add_parser("export-ssp", help="write a scenario as an SSP 1.0 package")
     export.add_argument("scenario", type=scenario_argument)
-    export.add_argument("-o", "--output", type=Path, required=True, help="the .ssp file to write")
+    export.add_argument("-o", "--output", type=Path, default=Path("."),
+                        help="folder to write SCENARIO.ssp into (default: the current folder)")
     export.set_defaults(command=_export_ssp)
 
     sweep = commands.add_parser("sweep", help="run a scenario over a grid or a Monte-Carlo sample, on this machine's cores or a Dask cluster")
@@ -250,9 +257,15 @@ def _identify(args) -> int:
 
 
 def _export_ssp(args) -> int:
+    from cosim.result_folder import make_folder
+    from cosim.scenario import load_scenario
     from cosim.ssp import export_ssp
     from fmus.build import build_scenario_source
-    print(export_ssp(args.scenario, args.output, inputs_builder=build_scenario_source))
+    if args.output.suffix in (".ssp", ".ssd") and not args.output.is_dir():
+        raise UserError(f"-o {args.output}: -o names a folder (the package is FOLDER/SCENARIO.ssp); "
+                        f"give -o {args.output.parent}")
+    target = make_folder(args.output) / f"{load_scenario(args.scenario).name}.ssp"
+    print(export_ssp(args.scenario, target, inputs_builder=build_scenario_source))
     return 0
 
 
@@ -304,14 +317,16 @@ def _run(args) -> int:
         return 0
     values = dict(_assignment(text) for text in args.set)
     out_dir = args.output or Path("results") / args.scenario.stem
-    with prepare(args.scenario, stop_time=args.stop_time, algorithm=args.algorithm) as prepared:
+    with prepare(args.scenario, stop_time=args.stop_time, algorithm=args.algorithm, output=args.output_variables,
+                 input=args.input_file) as prepared:
         for warning in prepared.system.warnings:  # before anything moves
             print(f"warning: {warning}", file=sys.stderr)
-        results = prepared.run(out_dir, set_values=values, plots=args.plots, timing=args.timing)
+        results = prepared.run(out_dir, set_values=values, mat=args.mat, plots=args.plots, timing=args.timing)
     summary = results.summary
     if summary["terminated_by"]:
         print(f"{summary['terminated_by']['message']}: the run ends there, as the FMU asks")
-    print(f"{summary['rows']} rows in {results.csv}; {len(results.plots)} plots; "
+    mat = f" and {results.folder / summary['files']['mat']}" if summary["files"]["mat"] else ""
+    print(f"{summary['rows']} rows in {results.csv}{mat}; {len(results.plots)} plots; "
           f"{summary['simulated_time_s']:g} s simulated in {summary['wall_time_s']:.2f} s "
           f"(real-time factor {summary['real_time_factor']:.1f})")
     if summary["real_time"]:

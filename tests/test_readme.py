@@ -50,12 +50,23 @@ def test_the_fail_if_example_is_a_valid_section(tmp_path):
     assert code == 0 and "valid" in out, err
 
 
-def test_the_python_example_runs(tmp_path):
-    result = subprocess.run([sys.executable, "-c", block("python", "import cosim")], capture_output=True, text=True,
+def _python(tmp_path, containing: str) -> str:
+    """What the README's Python block with ``containing`` prints, run in a scratch folder."""
+    result = subprocess.run([sys.executable, "-c", block("python", containing)], capture_output=True, text=True,
                             timeout=120, cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    leans = [float(line.split()[0]) for line in result.stdout.splitlines()]
+    return result.stdout
+
+
+def test_the_python_example_runs(tmp_path):
+    leans = [float(line.split()[0]) for line in _python(tmp_path, "cosim.prepare").splitlines()]
     assert leans == [0.01, 0.02, 0.05]
+
+
+def test_the_fmpy_shaped_example_prints_what_the_readme_says(tmp_path):
+    status, stopped, unit, *columns = _python(tmp_path, "input=voltage").split(maxsplit=3)
+    assert (status, unit, columns) == ("stopped", "s", ["('time', 'motor.U', 'body.omega_W')\n"])
+    assert 0.1 < float(stopped) < 1.0, "stopped by step_finished after the voltage step, before the stop time"
 
 
 def test_the_bad_input_lines_are_what_the_command_says(tmp_path):
@@ -91,11 +102,12 @@ def test_the_commands_on_shipped_scenarios_run_or_validate(tmp_path):
         words = command.split()[1:]
         scenario = next((w for w in words if w.endswith((".yaml", ".ssp"))), None)
         subject = words[0] if words[0] in ("roa", "design") else Path(scenario).stem if scenario else words[1]
-        if words[0] == "export-ssp":
-            code, out, err = cli("export-ssp", cosim_root() / words[1], "-o", tmp_path / "system.ssp")
+        if words[0] == "export-ssp":  # -o FOLDER: the package is FOLDER/SCENARIO.ssp
+            code, out, err = cli("export-ssp", cosim_root() / words[1], "-o", tmp_path / words[3])
             assert code == 0, (command, err)
-            code, out, err = cli("run", tmp_path / "system.ssp", "-o", tmp_path / "ssp", "--no-plots")
-        elif scenario == "system.ssp":
+            assert out.strip() == str(tmp_path / words[3] / f"{Path(words[1]).stem}.ssp")
+            code, out, err = cli("run", out.strip(), "-o", tmp_path / "ssp", "--no-plots")
+        elif scenario and scenario.endswith(".ssp"):
             continue  # run just above, from the package export-ssp made
         elif subject in ran:
             _parser().parse_args(words)
