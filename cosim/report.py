@@ -55,14 +55,17 @@ def summary(system: System, execution, *, wall: float, loop_seconds: float, rows
 
 
 def plots(system: System, history, record_keys: list, folder: Path) -> list:
-    """The scenario's plots (or one of everything recorded) from the thinned history."""
+    """The scenario's plots (or one of everything recorded) from the thinned history: a
+    plot of one signal against an ``x`` of the same unit is a trajectory."""
     if not history.rows:
         return []
-    from .plotting import plot_signals  # matplotlib loads only when something is drawn
+    from .plotting import Circle, axis_label, plot_signals, plot_trajectory  # matplotlib loads only when drawn
+    from .fmi_types import kind_of
     scenario = system.scenario
     times, *columns = zip(*history.rows)
     columns = dict(zip(record_keys, columns))
     units = {f"{c}.{v}": system.unit(c, v) for c, v in record_keys}
+    kinds = {f"{c}.{v}": kind_of(system.components[c].variables[v]) for c, v in record_keys}
     paths = []
     for spec in scenario.plots or [None]:
         if spec is None:
@@ -70,11 +73,16 @@ def plots(system: System, history, record_keys: list, folder: Path) -> list:
         else:
             signals, title, file, x = spec.signals, spec.title, spec.file, spec.x
         path = folder / file
-        same_unit = bool(x) and len(signals) == 1 and system.unit(*x) == system.unit(*signals[0])
-        plot_signals(columns[x] if x else times,
-                     {f"{c}.{v}": columns[(c, v)] for c, v in signals}, units, path, title=title,
-                     x_label=f"{x[0]}.{x[1]} [{system.unit(*x)}]" if x else "time [s]",
-                     equal_aspect=same_unit)
+        labels = {key: axis_label(f"{key[0]}.{key[1]}", system.unit(*key), kinds[".".join(key)])
+                  for key in signals + ([x] if x else [])}
+        if x and len(signals) == 1 and system.unit(*x) == system.unit(*signals[0]):
+            circle = (spec.reference or {}).get("circle")
+            plot_trajectory(columns[x], columns[signals[0]], labels[x], labels[signals[0]], path, title=title,
+                            reference=Circle(circle["center"], circle["radius"]) if circle else None)
+        else:
+            plot_signals(columns[x] if x else times, {f"{c}.{v}": columns[(c, v)] for c, v in signals}, units,
+                         path, title=title, x_label=labels[x] if x else "time [s]", kinds=kinds,
+                         x_kind=kinds[".".join(x)] if x else "Real")
         paths.append(path)
     return paths
 

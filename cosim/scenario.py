@@ -383,6 +383,7 @@ class PlotSpec:
     signals: list
     x: tuple | None
     where: Where
+    reference: dict | None = None  # the commanded path of a trajectory: {"circle": {"center", "radius"}}
 
 
 @dataclass
@@ -551,8 +552,11 @@ def _fail_condition(text: str, reason: str, place) -> FailCondition:
 def _plots(node):
     plots = []
     for index, item in enumerate(node):
+        place = where(node, index, f"plots[{index}]")
+        if "reference" in item and ("x" not in item or len(item["signals"]) != 1):
+            raise ScenarioError(f"{place}: a reference path is drawn on a trajectory; give x and one signal")
         plots.append(PlotSpec(item["title"], item.get("file", f"plot_{index + 1}.png"),
                               [split_path(s) for s in item["signals"]],
                               split_path(item["x"]) if "x" in item else None,
-                              where(node, index, f"plots[{index}]")))
+                              place, item.get("reference")))
     return plots

@@ -4,7 +4,8 @@ components:
   kinematics:
     start: {y: -0.5}
   steering:
-    parameters: {mode: circle, center_x: 0.0, center_y: 2.0, radius: 2.0, turn: 1, bandwidth: 1.5, radial_gain: 1.0}
+    parameters: {mode: circle, center_x: &center_x 0.0, center_y: &center_y 2.0, radius: &radius 2.0, turn: 1,
+                 bandwidth: 1.5, radial_gain: 1.0}
 inputs:
   kinematics.v_cmd: {signal: constant, value: 1.5}
 experiment: {stop: 20.0, step: 0.001}
@@ -17,6 +18,7 @@ plots:
     file: circle.png
     x: kinematics.x
     signals: [kinematics.y]
+    reference: {circle: {center: [*center_x, *center_y], radius: *radius}}   # the steering's circle, drawn beneath
   - title: Circle following, errors and lean
     file: errors.png
     signals: [steering.radius_error, kinematics.alpha, steering.phi_B_ref, body.phi_B, body.omega_W, feedback.tau]

@@ -14,6 +14,7 @@ process; a ``scheduler`` address sends them to a Dask cluster instead.
 import collections
 import contextlib
 import csv
+import importlib
 import itertools
 import math
 from concurrent.futures import FIRST_COMPLETED, wait
@@ -124,6 +125,7 @@ def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, schedu
     with _helpers(helpers, scenario) as pool:  # they prepare while this process does
         with prepare(scenario) as prepared:  # a bad scenario or point fails here, in one line
             start_values_with(prepared.system, {tuple(k.split(".", 1)): v for k, v in points[0].items()})
+            units = _units(prepared.system, names + [figure[1]])
             make_folder(out_dir)
             rows = list(done.values())
             new_file = not table.exists()
@@ -140,7 +142,7 @@ def run_sweep(scenario, points: list[dict], figure: tuple, out_dir: Path, schedu
                     bar.update(index + 1)
                 bar.close()
         if plot is not None:
-            arguments = (rows, names, figure, plot, monte_carlo)
+            arguments = (rows, names, figure, plot, monte_carlo, units)
             if pool is None:
                 plot_sweep(*arguments)
             else:
@@ -161,25 +163,39 @@ def _helpers(count: int, scenario: Path):
         pool.shutdown(wait=False, cancel_futures=True)
 
 
-def plot_sweep(rows: list[dict], names: list, figure: tuple, path: Path, monte_carlo: bool):
-    """The figure against the first swept variable (a grid) or its histogram (Monte-Carlo)."""
-    plt = _pyplot()
+def plot_sweep(rows: list[dict], names: list, figure: tuple, path: Path, monte_carlo: bool, units: dict):
+    """The figure against the first swept variable (a grid) or its histogram (Monte-Carlo);
+    ``units`` of the swept variables and the figure's."""
+    from cosim.plotting import axis_label, save, style_axis
+    import matplotlib.pyplot as plt
     values = [float(r["figure"]) for r in rows if r["status"] == "ok"]
-    fig, axis = plt.subplots(figsize=(7, 4))
-    label = f"{figure[0]} of {figure[1]}"
+    fig, axis = plt.subplots(figsize=(7, 4), layout="constrained")
+    label = axis_label(f"{figure[0]} of {figure[1]}", units.get(figure[1]))
     if monte_carlo:
         axis.hist(values, bins=max(5, int(math.sqrt(len(values)))))
         axis.set_xlabel(label)
         axis.set_ylabel("runs")
+        style_axis(axis, "y", "Integer")
+        style_axis(axis, "x")
     else:
         ok = sorted((float(r[names[0]]), float(r["figure"])) for r in rows if r["status"] == "ok")
         axis.plot([x for x, _ in ok], [y for _, y in ok], "o-")
-        axis.set_xlabel(names[0])
+        axis.set_xlabel(axis_label(names[0], units.get(names[0])))
         axis.set_ylabel(label)
+        style_axis(axis, "x")
+        style_axis(axis, "y")
     axis.grid(True, alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
+
+
+def _units(system, names: list) -> dict:
+    """The unit of each of ``names`` (component.variable) that the system has."""
+    found = {}
+    for name in names:
+        component, _, variable = name.partition(".")
+        if component in system.components and variable in system.components[component].variables:
+            found[name] = system.unit(component, variable)
+    return found
 
 
 def _execute(prepared, scenario, points, figure, scheduler, pool, helpers):
@@ -217,15 +233,8 @@ def _prepare_worker(scenario):
     from cosim import prepare
     global _WORKER_SCENARIO
     _WORKER_SCENARIO = prepare(scenario)
-    _pyplot()  # ready to draw the sweep's figure at the end
+    importlib.import_module("cosim.plotting")  # matplotlib ready to draw the sweep's figure at the end
     return _WORKER_SCENARIO
-
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def _run_in_worker(point, figure):
