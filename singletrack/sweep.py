@@ -164,9 +164,15 @@ def _helpers(count: int, scenario: Path):
 
 
 def plot_sweep(rows: list[dict], names: list, figure: tuple, path: Path, monte_carlo: bool, units: dict):
+    """Write a PNG of :func:`sweep_figure`."""
+    from cosim.plotting import save
+    save(sweep_figure(rows, names, figure, monte_carlo, units), path)
+
+
+def sweep_figure(rows: list[dict], names: list, figure: tuple, monte_carlo: bool, units: dict):
     """The figure against the first swept variable (a grid) or its histogram (Monte-Carlo);
     ``units`` of the swept variables and the figure's."""
-    from cosim.plotting import axis_label, save, style_axis
+    from cosim.plotting import axis_label, style_axis
     import matplotlib.pyplot as plt
     values = [float(r["figure"]) for r in rows if r["status"] == "ok"]
     fig, axis = plt.subplots(figsize=(7, 4), layout="constrained")
@@ -185,7 +191,7 @@ def plot_sweep(rows: list[dict], names: list, figure: tuple, path: Path, monte_c
         style_axis(axis, "x")
         style_axis(axis, "y")
     axis.grid(True, alpha=0.3)
-    save(fig, path)
+    return fig
 
 
 def _units(system, names: list) -> dict:

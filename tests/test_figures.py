@@ -14,6 +14,7 @@ from matplotlib.quiver import Quiver
 import cosim
 from cosim.plotting import Circle, comparison_figure, signals_figure, trajectory_figure
 from helpers import cosim_root
+from singletrack.sweep import sweep_figure
 
 FIGURES = cosim_root() / "docs" / "figures"
 
@@ -142,3 +143,22 @@ def test_a_reference_on_a_plot_against_time_is_refused(fmu_dir):
                 "plots": [{"signals": ["k.y"], "reference": {"circle": {"center": [0, 1], "radius": 1}}}]}
     with pytest.raises(cosim.ScenarioError, match=r"plots\[0\]: a reference path is drawn on a trajectory; give x"):
         cosim.run(scenario)
+
+
+@pytest.mark.parametrize("monte_carlo", [False, True])
+def test_a_sweep_figure_names_units_and_shows_whole_values(monte_carlo):
+    """The issue's sweep.png: final wheel speeds 16.1498 to 16.1506 rad/s, once with a +1.615e1 offset."""
+    rows = [{"motor.R": r, "figure": 16.1506 - 0.0009 * (r - 6.0), "status": "ok"} for r in np.linspace(6.0, 6.9, 10)]
+    fig = sweep_figure(rows, ["motor.R"], ("final", "body.omega_W"), monte_carlo,
+                       {"motor.R": "Ohm", "body.omega_W": "rad/s"})
+    _drawn(fig)
+    axis = fig.axes[0]
+    figure_axis, label = (axis.xaxis, axis.get_xlabel()) if monte_carlo else (axis.yaxis, axis.get_ylabel())
+    assert label == "final of body.omega_W [rad/s]"
+    assert axis.get_ylabel() == "runs" if monte_carlo else axis.get_xlabel() == "motor.R [Ohm]"
+    assert figure_axis.get_major_formatter().get_offset() == ""
+    texts = [tick.get_text() for tick in figure_axis.get_ticklabels() if tick.get_text()]
+    assert all(abs(float(text) - 16.15) < 0.01 for text in texts), texts
+    if monte_carlo:
+        counts = axis.get_yticks()
+        assert np.all(counts == np.round(counts)), "runs are counted in whole numbers"

@@ -92,6 +92,14 @@ def test_a_bad_input_table_is_one_line(fmu_dir, table, said):
     assert said in str(error.value)
 
 
+def test_an_input_on_what_the_scenarios_events_set_is_refused(fmu_dir):
+    scenario = _body(fmu_dir, events=[{"time": 0.5, "set": {"body.held": True}}])
+    table = np.array([(0.0, False)], dtype=[("time", float), ("body.held", bool)])
+    with pytest.raises(UserError, match="input: column body.held: the scenario's events set body.held already; "
+                                        "drop the column or the events"):
+        cosim.run(scenario, input=table)
+
+
 def test_step_finished_stops_at_that_point_and_keeps_the_rows(fmu_dir, tmp_path):
     seen = []
 
