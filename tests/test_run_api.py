@@ -47,6 +47,23 @@ def test_an_input_table_drives_reals_linearly_and_the_rest_by_hold(fmu_dir):
     assert results.summary["input_columns"] == ["body.tau_ext", "body.held", "body.g"]
 
 
+def test_the_input_takes_the_values_fmpys_input_interpolates(fmu_dir):
+    """fmpy's own Input.interpolate at each communication point: linear for the Real, the
+    value from a row's time on for the discrete ones (fmpy's after_event; without it fmpy
+    sets, at a row's own time, the value before, as the README says)."""
+    from fmpy.simulation import Input
+    table = _table()
+    data = cosim.run(_body(fmu_dir), input=table, output=["body.tau_ext", "body.held", "body.g"]).data
+    for t, tau_ext, held, g in data[["time", "body.tau_ext", "body.held", "body.g"]]:
+        assert Input.interpolate(t, TIMES, table["body.tau_ext"][None, :])[0][0] == pytest.approx(tau_ext, abs=1e-12)
+        discrete = np.stack([table["body.held"].astype(float), table["body.g"]])
+        assert list(Input.interpolate(t, TIMES, discrete, discrete=True, after_event=True)[0]) == [held, g]
+    at_row = 55  # t = 0.55 s: the time of the row where held turns true
+    assert TIMES[3] == pytest.approx(data["time"][at_row])
+    before, _ = Input.interpolate(TIMES[3], TIMES, table["body.held"][None, :].astype(float), discrete=True)
+    assert before[0] == 0.0 and data["body.held"][at_row], "fmpy without after_event: the value before the row"
+
+
 def test_a_dataframe_drives_the_run_as_the_structured_array_does(fmu_dir):
     as_array = cosim.run(_body(fmu_dir), input=_table()).data
     as_frame = cosim.run(_body(fmu_dir), input=pandas.DataFrame(_table())).data
