@@ -35,14 +35,21 @@ def as_table(series, origin: str = "input", file_lines: bool = False) -> np.ndar
         raise ScenarioError(f"{origin}: no 'time' column (columns: {', '.join(names)}); name the time column 'time'")
     if len(names) < 2 or len(series) < 1:
         raise ScenarioError(f"{origin}: needs a 'time' column, a column per variable and at least one row")
+    def place(row):
+        return f"{origin}:{row + 2}" if file_lines else f"{origin}: row {row + 1}"
+
+    for name in names:
+        try:
+            bad = np.flatnonzero(~np.isfinite(np.asarray(series[name], dtype=np.float64)))
+        except (TypeError, ValueError):
+            raise ScenarioError(f"{origin}: column {name} does not hold numbers; give numbers or Booleans") from None
+        if len(bad):
+            raise ScenarioError(f"{place(bad[0])}: column {name} holds {series[name][bad[0]]}; give finite numbers")
     times = np.asarray(series["time"], dtype=np.float64)
-    if not np.all(np.isfinite(times)):
-        raise ScenarioError(f"{origin}: the time column holds a value that is not a finite number")
     backwards = np.flatnonzero(np.diff(times) <= 0)
     if len(backwards):
         row = backwards[0] + 1
-        place = f"{origin}:{row + 2}" if file_lines else f"{origin}: row {row + 1}"
-        raise ScenarioError(f"{place}: time {times[row]:g} s does not follow {times[row - 1]:g} s; "
+        raise ScenarioError(f"{place(row)}: time {times[row]:g} s does not follow {times[row - 1]:g} s; "
                             f"the times must increase strictly")
     return series
 
@@ -87,13 +94,12 @@ def with_input(system: System, series: np.ndarray, origin: str = "input", file: 
         where = Where(file, None, f"column {column}") if file else f"{origin}: column {column}"
         target = split_path(column)
         variable = _settable(system, target, where)
-        values = np.asarray(series[column])
-        if kind_of(variable) == "Real" and variable.variability == "continuous":
+        values, kind = np.asarray(series[column]), kind_of(variable)
+        if kind == "Real" and variable.variability == "continuous":
             options = {"signal": "table", "times": times.tolist(), "values": values.astype(np.float64).tolist(),
                        "interpolation": "linear"}
             signals.append(SignalSpec(target, options, where))
         else:
-            kind = kind_of(variable)
             for time, value in _holds(times, values, scenario.start, scenario.stop):
                 events.setdefault(time, {})[target] = _as_kind(kind, value.item())
         if any(target in event.values for event in scenario.events):

@@ -102,7 +102,11 @@ def test_an_output_that_does_not_exist_is_one_line(fmu_dir, output, said):
      "input: column body.phi_B: body.phi_B is a continuous output"),
     (np.array([(0.0, 1.0)], dtype=[("time", float), ("body.ground_contact", float)]),
      "is a fixed parameter"),
-    ([(0.0, 1.0)], "give a structured numpy array or a pandas DataFrame")])
+    ([(0.0, 1.0)], "give a structured numpy array or a pandas DataFrame"),
+    (np.array([(0.0, 1.0), (0.5, np.nan)], dtype=[("time", float), ("body.tau_ext", float)]),
+     "input: row 2: column body.tau_ext holds nan; give finite numbers"),
+    (np.array([(0.0, "a")], dtype=[("time", float), ("body.tau_ext", "U1")]),
+     "input: column body.tau_ext does not hold numbers")])
 def test_a_bad_input_table_is_one_line(fmu_dir, table, said):
     with pytest.raises(UserError) as error:
         cosim.run(_body(fmu_dir), input=table)
