@@ -13,7 +13,7 @@ import scipy.linalg
 import yaml
 from scipy.integrate import solve_ivp
 
-from fmus.motor_inversion import MOTOR_IN_DESIGN
+from fmus.nxt_motor import MOTOR_IN_DESIGN
 from helpers import cli, console_script
 from singletrack.design import linearize, models
 from singletrack.design.lqr import delayed_discretisation, design

@@ -15,7 +15,7 @@ import numpy as np
 import scipy.linalg
 
 from fmus.balance_controller import BalanceController, kalman_model
-from fmus.motor_inversion import BACK_EMF, MOTOR_IN_DESIGN
+from fmus.nxt_motor import BACK_EMF, MOTOR_IN_DESIGN
 from . import models
 from .lqr import Design
 
