@@ -20,6 +20,6 @@ FMU_MODULES = {
 }
 
 #: Modules an FMU's class imports besides the plumbing (bundled beside it, see fmus.build).
-FMU_EXTRA_MODULES = {"NXTRobot": ("hil.protocol",)}
+FMU_EXTRA_MODULES = {"NXTRobot": ("hil.protocol", "hil.link")}
 
 FMU_NAMES = tuple(FMU_MODULES)

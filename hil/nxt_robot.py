@@ -6,13 +6,17 @@ the drive motor (port C) in; the HiTechnic gyro's raw counts (sensor port 1), th
 motor's tacho count and the battery voltage out. Each step it
 
 - sends power 100 U / battery voltage to A and B (and C), with the NXT's speed regulation
-  off (the thesis: the motors' own PID must be off), as commands without reply;
+  off (the thesis: the motors' own PID must be off), in the fewest telegrams
+  (:mod:`hil.link`: A and B together where the firmware allows, C only when it changes;
+  answered one by one when a socket's server takes one telegram per read);
 - reads the battery every ``battery_every`` steps;
-- reads the gyro with the direct input-value call (never nxt-python's sleeping
-  ``get_valid_input_values``) and the tacho from A's output state.
+- reads the tacho from A's output state, then the gyro with the direct input-value call
+  (never nxt-python's sleeping ``get_valid_input_values``).
 
-With ``read_late`` the reads are timed to end just before the step does, so the controller
-gets measurements a few milliseconds old rather than most of a step.
+With ``read_late`` the reads are timed to end a fifth of the step (``hil.link.RESERVE``)
+before the step does, leaving the master its time, so the controller gets measurements
+that much old rather than most of a step. At the start it times a few cycles; with
+``check_period`` it refuses a step they do not fit, before any motor runs.
 
 It connects at initialisation (``nxt.locator.find``: the socket backend of nxt-server or the
 simulated brick, USB or Bluetooth), refuses a battery below ``min_battery``, and stops the
@@ -29,7 +33,6 @@ VendorAnnotations).
 """
 
 import logging
-import socket
 import time
 
 from pythonfmu import Boolean, Fmi2Variability, Integer
@@ -63,6 +66,8 @@ class NXTRobot(SingletrackSlave):
         self.parameter("timeout", 0.5, "s", "a reply later than this is a lost link", above=0.0)
         self.parameter("min_battery", 6.5, "V", "refuse to start below this battery voltage", minimum=0.0)
         self.integer_parameter("battery_every", 25, "read the battery every n steps", minimum=1)
+        self.boolean_parameter("check_period", True, "refuse at the start a step shorter than the cycle's "
+                               "telegrams measured then (with the master's reserve); false: run late")
         self.boolean_parameter("read_late", True, "read the sensors at the end of the step, just before the "
                                "controller needs them (shortest measurement-to-actuation delay)")
         self.input("U", 0.0, "V", "voltage of the reaction-wheel motors (ports A and B)")
@@ -78,14 +83,15 @@ class NXTRobot(SingletrackSlave):
                     **discrete)
         self.output("link_ok", None, "false once the link is lost", kind=Boolean, start=True, **discrete)
         self._brick = None
+        self._link = None  # how the cycle's telegrams go (hil.link)
         self._steps = 0
-        self._read_time = 0.03  # s: how long reading the sensors takes, learnt as the run goes
-        self._gyro_requested = None  # perf_counter time of the last gyro read's request
+        self._read_time = 0.0  # s: how long reading the sensors takes, measured at the start and as it goes
+        self._gyro_requested = 0.0  # perf_counter time of the last gyro read's request
 
     def initialize(self):
         import nxt.error
         import nxt.locator
-        import nxt.sensor
+        from .link import Link
         options = {"backends": [self.backend], "config": None}
         if self.backend == "socket":
             options.update(server_host=self.server_host, server_port=self.server_port)
@@ -108,43 +114,48 @@ class NXTRobot(SingletrackSlave):
             return
         finally:
             quiet.setLevel(level)
-        raw = getattr(self._brick._sock, "_sock", None)
-        if isinstance(raw, socket.socket):
-            raw.settimeout(self.timeout)
-            raw.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-        self._gyro = nxt.sensor.Port(self.gyro_port - 1)
+        self._link = Link(self._brick)
+        gyro = self.gyro_port - 1
         try:
-            self.battery = self._brick.get_battery_level() / 1000.0
+            self._link.start(self.timeout)
+            self.battery = self._link.battery()
             if self.battery < self.min_battery:
                 self._stop(f"battery {self.battery:.2f} V is below min_battery {self.min_battery} V; charge it")
                 return
-            self._brick.set_input_mode(self._gyro, nxt.sensor.Type.ANGLE, nxt.sensor.Mode.RAW)
-            self._brick.reset_motor_position(self._wheel_ports()[0], False)
-            self._read_sensors()
+            self._link.set_gyro_mode(gyro)
+            self._link.reset_tacho()
+            self.encoder_count, self.gyro_counts, self._gyro_requested = self._link.measure(gyro)
+            self._read_time = self._link.read_time
             if self.gyro_counts >= UNPLUGGED_FROM:
                 self._stop(f"no gyro on sensor port {self.gyro_port} (it reads {self.gyro_counts}, an open "
                            f"input); plug the HiTechnic gyro in there or set gyro_port")
         except (OSError, nxt.error.ProtocolError) as error:
-            self._stop(f"the brick ({self._where()}) failed at start: {error}")
+            self._stop(f"the brick ({self._where()}) failed at start: {error or type(error).__name__}")
 
     def advance(self, time_point, step):
         import nxt.error
+        from .link import RESERVE
         if self._brick is None:
             raise RuntimeError(self._broken or "not connected")
+        if self._steps == 0 and self.check_period:
+            problem = self._link.budget_problem(step, self.instance_name)
+            if problem:
+                self._stop(problem)
+                raise RuntimeError(problem)
         started = time.perf_counter()
-        if self._gyro_requested is not None:
-            self.command_delay = started - self._gyro_requested
+        self.command_delay = started - self._gyro_requested
         try:
-            self._drive(self.U, self.U_drive)
+            battery = max(self.battery, 1.0)
+            self._link.drive(power_for(self.U, battery), power_for(self.U_drive, battery))
             self._steps += 1
             if self._steps % self.battery_every == 0:  # before the sensors, which end the step
-                self.battery = self._brick.get_battery_level() / 1000.0
-            if self.read_late:  # read so that the values are fresh when the step ends
-                wait = started + step - 1.3 * self._read_time - time.perf_counter()
+                self.battery = self._link.battery()
+            if self.read_late:  # the reads end when the step leaves the master its reserve
+                wait = started + (1.0 - RESERVE) * step - self._read_time - time.perf_counter()
                 if wait > 0:
                     time.sleep(wait)
             reading = time.perf_counter()
-            self._read_sensors()
+            self.encoder_count, self.gyro_counts, requested = self._link.read(self.gyro_port - 1)
             self._read_time = 0.8 * self._read_time + 0.2 * (time.perf_counter() - reading)
         except nxt.error.ProtocolError as error:  # the brick answered, with an error status
             self._stop(f"the brick refused a request at t={time_point:g} s: {error or type(error).__name__}")
@@ -153,6 +164,8 @@ class NXTRobot(SingletrackSlave):
             self.link_ok = False
             self._stop(f"lost the link to the brick at t={time_point:g} s: {error or type(error).__name__}")
             raise RuntimeError(self._broken) from None
+        self.sample_interval = requested - self._gyro_requested
+        self._gyro_requested = requested
         self.round_trip = time.perf_counter() - reading
 
     def terminate(self):
@@ -164,27 +177,6 @@ class NXTRobot(SingletrackSlave):
     def _where(self):
         return f"{self.backend} {self.server_host}:{self.server_port}" if self.backend == "socket" else self.backend
 
-    def _wheel_ports(self):
-        import nxt.motor
-        return nxt.motor.Port.A, nxt.motor.Port.B
-
-    def _drive(self, wheel_volts, drive_volts):
-        import nxt.motor
-        battery = max(self.battery, 1.0)
-        for port, volts in ((nxt.motor.Port.A, wheel_volts), (nxt.motor.Port.B, wheel_volts),
-                            (nxt.motor.Port.C, drive_volts)):
-            power = power_for(volts, battery)
-            self._brick.set_output_state(port, power, nxt.motor.Mode.ON | nxt.motor.Mode.BRAKE,
-                                         nxt.motor.RegulationMode.IDLE, 0, nxt.motor.RunState.RUNNING, 0)
-
-    def _read_sensors(self):
-        requested = time.perf_counter()
-        if self._gyro_requested is not None:
-            self.sample_interval = requested - self._gyro_requested
-        self._gyro_requested = requested
-        self.gyro_counts = int(self._brick.get_input_values(self._gyro)[5])  # the direct call, no sleeping
-        self.encoder_count = int(self._brick.get_output_state(self._wheel_ports()[0])[7])
-
     def _stop(self, reason):
         """Stop every motor (as well as the link allows), close the link, log the reason."""
         if reason:
@@ -192,7 +184,7 @@ class NXTRobot(SingletrackSlave):
             self.log(reason, Fmi2Status.error)
         if self._brick is not None:
             try:
-                self._drive(0.0, 0.0)
+                self._link.drive(0, 0)
             except Exception:  # noqa: BLE001 (the link may be gone; nothing more to do)
                 pass
             try:

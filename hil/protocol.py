@@ -10,6 +10,7 @@ LINK_TYPE, CLOSE = 0x98, 0x99  # nxt-server's one-byte requests
 # Direct and system command opcodes
 PLAY_TONE, SET_OUTPUT_STATE, SET_INPUT_MODE, GET_OUTPUT_STATE, GET_INPUT_VALUES = 0x03, 0x04, 0x05, 0x06, 0x07
 RESET_POSITION, BATTERY_LEVEL, KEEP_ALIVE, VERSIONS, DEVICE_INFO = 0x0A, 0x0B, 0x0D, 0x88, 0x9B
+ALL_PORTS = 0xFF  # set output state's port: all three (the firmware's; the enhanced one adds 3: A+B)
 # Reply statuses
 UNKNOWN_OPCODE, INSANE_PACKET, BUS_ERROR, BAD_PORT = 0xBE, 0xBF, 0xDD, 0xF0
 #: Telegram lengths by opcode (TCP may deliver two telegrams in one read).

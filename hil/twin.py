@@ -34,7 +34,7 @@ from cosim.system import build_system
 from fmus.build import fmu_path
 from fmus.robot import GYRO, MOTOR, STALL_TORQUE, WHEEL_MOTORS
 
-from .protocol import (BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, DEVICE_INFO, GET_INPUT_VALUES, GET_OUTPUT_STATE,
+from .protocol import (ALL_PORTS, BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, DEVICE_INFO, GET_INPUT_VALUES, GET_OUTPUT_STATE,
                        INSANE_PACKET, KEEP_ALIVE, LINK_TYPE, MAX_POWER, PLAY_TONE, RESET_POSITION, SET_INPUT_MODE,
                        SET_OUTPUT_STATE, UNKNOWN_OPCODE, UNPLUGGED_COUNTS, VERSIONS, split_telegrams, volts_for)
 
@@ -106,6 +106,16 @@ class Plant:
         self._stop.set()
         self._thread.join(timeout=2)
         self.execution.close()
+
+    def write_history(self, path):
+        """The true lean since the start (every 10 ms), the release time and the last motor powers."""
+        with self.lock:
+            rows, release, powers = list(self.history), self.release_time, [self.power[p] for p in (0, 1, 2)]
+        lines = ["time,phi_B,on_ground,released,power_A,power_B,power_C"]
+        for t, phi, ground in rows:
+            released = int(release is not None and t >= release)
+            lines.append(f"{t!r},{phi!r},{int(ground)},{released}," + ",".join(map(str, powers)))
+        Path(path).write_text("\n".join(lines) + "\n")
 
     def battery_voltage(self):
         return self.settings.battery - self.settings.internal_resistance * abs(self.current)
@@ -191,14 +201,7 @@ class Twin:
         self.plant.stop()
 
     def write_history(self, path):
-        """The true lean since the start (every 10 ms), the release time and the last motor powers."""
-        plant = self.plant
-        lines = ["time,phi_B,on_ground,released,power_A,power_B,power_C"]
-        powers = ",".join(str(plant.power[p]) for p in (0, 1, 2))
-        for t, phi, ground in plant.history:
-            released = int(plant.release_time is not None and t >= plant.release_time)
-            lines.append(f"{t!r},{phi!r},{int(ground)},{released},{powers}")
-        Path(path).write_text("\n".join(lines) + "\n")
+        self.plant.write_history(path)
 
     def _serve(self):
         while True:
@@ -259,9 +262,10 @@ class Twin:
 
     def _set_output_state(self, body):
         port, power = struct.unpack_from("<Bb", body)
-        if port not in (0, 1, 2):
+        if port not in (0, 1, 2, ALL_PORTS):
             return BAD_PORT, b""
-        self.plant.power[port] = max(-MAX_POWER, min(MAX_POWER, power))
+        for each in (0, 1, 2) if port == ALL_PORTS else (port,):
+            self.plant.power[each] = max(-MAX_POWER, min(MAX_POWER, power))
         self.plant.last_command = self.plant.time
         if power and self.plant.release_time is None:  # the robot starts balancing: let go
             self.plant.release_time = self.plant.time

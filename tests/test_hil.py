@@ -7,7 +7,9 @@ import re
 import signal
 import socket
 import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,6 +24,7 @@ pytestmark = pytest.mark.realtime
 SCENARIO = cosim_root() / "scenarios" / "hil_balance.yaml"
 BLUETOOTH = cosim_root() / "scenarios" / "hil_balance_bluetooth.yaml"
 ROBOT = cosim_root() / "scenarios" / "params" / "hil_robot.yaml"
+STRICT_BRICK = Path(__file__).parent / "strict_brick.py"
 LEAN = 0.0524  # 3 degrees
 
 
@@ -64,13 +67,22 @@ def values(twin, **more):
     return {"robot.server_port": twin.port, "controller.calibration_time": 2.0, **more}
 
 
-def balance_against_a_brick_process(scenario, link, folder):
-    """Run ``scenario`` from 3 deg against ``singletrack twin --link LINK`` in its own process, as
-    a real brick is (in this one it would share the GIL with the master and the test's load
-    would become the robot's): (results, the brick's true history after the release)."""
+def twin_process(link):
+    return [console_script("singletrack"), "twin", "--link", link]
+
+
+def strict_brick_process(per_telegram, *more):
+    """The second simulated brick (tests/strict_brick.py): one telegram per read, time per telegram."""
+    return [sys.executable, str(STRICT_BRICK), "--per-telegram", str(per_telegram), *map(str, more)]
+
+
+def balance_against_a_brick_process(scenario, folder, brick_command):
+    """Run ``scenario`` from 3 deg against a simulated brick in its own process, as a real brick
+    is (in this one it would share the GIL with the master and the test's load would become the
+    robot's): (results, the brick's true history after the release)."""
     history = folder / "brick.csv"
-    brick = subprocess.Popen([console_script("singletrack"), "twin", "--port", "0", "--link", link,
-                              "--phi0", str(LEAN), "--history", str(history)], stdout=subprocess.PIPE, text=True)
+    brick = subprocess.Popen(brick_command + ["--port", "0", "--phi0", str(LEAN), "--history", str(history)],
+                             stdout=subprocess.PIPE, text=True)
     try:
         port = int(re.search(r"127\.0\.0\.1:(\d+)", brick.stdout.readline()).group(1))
         results = cosim.run(scenario, folder, stop_time=12.0, progress=False,
@@ -89,17 +101,22 @@ def balance_against_a_brick_process(scenario, link, folder):
     return results, true[true["released"] == 1]
 
 
-@pytest.mark.parametrize("link, scenario, step, latency", [
-    ("usb", SCENARIO, 0.05, (20, 60)), ("bluetooth", BLUETOOTH, 0.1, (55, 100))])
-def test_the_delay_aware_design_balances_from_3_degrees_for_10_s(tmp_path, link, scenario, step, latency):
-    results, released = balance_against_a_brick_process(scenario, link, tmp_path)
+def assert_balanced_for_10_s(released):
+    """The true lean after the release: 10 s up, within bounds (then the run ends, the motors stop)."""
     assert released.size and released["time"][-1] - released["time"][0] > 9.0, "10 s of balancing after the release"
-    released = released[released["time"] < released["time"][0] + 9.0]  # then the run ends, the motors stop
+    released = released[released["time"] < released["time"][0] + 9.0]
     assert not released["on_ground"].any(), "it never fell"
     # measured over runs on this machine: at most 0.053 rad (it leans on for one delay after the
     # release, then comes back), rms 0.007 (USB) and 0.011-0.014 (Bluetooth)
     assert np.abs(released["phi_B"]).max() < 0.12
     assert np.sqrt(np.mean(released["phi_B"] ** 2)) < 0.04
+
+
+@pytest.mark.parametrize("link, scenario, step, latency", [
+    ("usb", SCENARIO, 0.05, (20, 60)), ("bluetooth", BLUETOOTH, 0.1, (55, 100))])
+def test_the_delay_aware_design_balances_from_3_degrees_for_10_s(tmp_path, link, scenario, step, latency):
+    results, released = balance_against_a_brick_process(scenario, tmp_path, twin_process(link))
+    assert_balanced_for_10_s(released)
     figures = results.summary["real_time"]["components"]["robot"]
     assert latency[0] < figures["latency_median_ms"] < latency[1] and figures["steps"] == round(12.0 / step)
     assert figures["latency_median_ms"] <= figures["latency_p95_ms"] <= figures["latency_max_ms"]
@@ -109,16 +126,18 @@ def test_the_delay_aware_design_balances_from_3_degrees_for_10_s(tmp_path, link,
 
 def test_the_delay_blind_design_falls_at_bluetooth_latency(tmp_path):
     """The same weights designed without the delay, the estimator unaware of it: at Bluetooth's
-    delay (about 85 ms of the 100 ms period) the robot falls, and the fall stops the motors."""
+    delay (about 55 ms of the 100 ms period) the robot falls, and the fall stops the motors."""
     gains = tmp_path / "blind_gains.yaml"
     designed = subprocess.run([console_script("singletrack"), "design", "reaction-wheel-motor", "--sample-period",
                                "0.1", "-o", str(gains)], capture_output=True, text=True, timeout=120)
     assert designed.returncode == 0, designed.stderr
     blind = {"description": "delay-blind", "include": [ROBOT, gains], "experiment": {"step": 0.1}}
-    results, released = balance_against_a_brick_process(blind, "bluetooth", tmp_path / "run")
+    results, released = balance_against_a_brick_process(blind, tmp_path / "run", twin_process("bluetooth"))
     fallen = results["controller.fallen"]
     assert fallen[-1] == 1 and results["controller.U"][-1] == 0.0
-    assert results["time"][np.argmax(fallen > 0)] < 2.0 + 3.0, "it fell within 3 s of the release"
+    # measured: 2.3-4.3 s after the release (it fell within 3 s at the 85 ms the adapter had before
+    # its gyro read came last)
+    assert results["time"][np.argmax(fallen > 0)] < 2.0 + 7.0, "it fell within 7 s of the release"
     assert released["on_ground"].any()
 
 
@@ -227,13 +246,15 @@ def test_a_gyro_missing_from_its_port_is_one_clear_line_and_no_motor_runs(watche
 
 @pytest.mark.parametrize("policy", ["warn", "skip", "abort"])
 def test_the_overrun_policy_when_the_link_is_slower_than_the_step(watched, tmp_path, policy):
-    # 40 ms per reply and two replies per cycle: every 50 ms step takes about 80 ms
+    # 40 ms per reply and two replies per cycle: every 50 ms step takes about 80 ms (the adapter
+    # would refuse that at the start: told to run late, it leaves the overrun to the master)
     robot = watched(phi0=0.0, latency=0.04, jitter=0.0)
     scenario = {"include": SCENARIO, "experiment": {"stop": 2.0, "step": 0.05, "overrun": policy,
                                                     "max_missed_deadlines": 1.0}}
 
     def run():
-        return cosim.run(scenario, tmp_path / "out", progress=False, set_values=values(robot.twin))
+        return cosim.run(scenario, tmp_path / "out", progress=False,
+                         set_values=values(robot.twin, **{"robot.check_period": False}))
     if policy == "warn":  # by default, a run that misses more than 5 % of its deadlines fails
         scenario["experiment"].pop("max_missed_deadlines")
         with pytest.raises(cosim.RunError, match=r"\d+ of 40 macro steps missed their deadline, more than the 5 %") \
@@ -255,3 +276,95 @@ def test_the_overrun_policy_when_the_link_is_slower_than_the_step(watched, tmp_p
     else:  # each step waits for the next free slot: a regular 100 ms period, one slot given up per step
         assert 30 <= figures["skipped_slots"] <= 50
         assert loop == pytest.approx((40 + figures["skipped_slots"]) * 0.05, rel=0.1)
+
+
+# --- a brick that is not our twin: one telegram per read (as nxt-server), time per telegram --------
+
+@pytest.fixture
+def strict():
+    """A StrictBrick in this process (for runs whose balance is not the question)."""
+    sys.path.insert(0, str(STRICT_BRICK.parent))
+    from strict_brick import StrictBrick
+    made = []
+
+    def make(**settings):
+        made.append(StrictBrick(**settings).start())
+        return made[-1]
+    yield make
+    for brick in made:
+        brick.stop()
+
+
+def test_the_hil_scenario_balances_against_a_brick_that_takes_one_telegram_per_read(tmp_path):
+    """10 ms per telegram, each read one telegram (a second one TCP joined to it is lost): the
+    adapter finds the server does not split reads, sends every telegram answered, A and B in one
+    command (the enhanced firmware's pair; all three ports while every power is 0), C never alone
+    (its power stays 0): 3 telegrams a cycle."""
+    counts = tmp_path / "counts.json"
+    results, released = balance_against_a_brick_process(SCENARIO, tmp_path, strict_brick_process(0.010, "--counts",
+                                                                                                  counts))
+    assert_balanced_for_10_s(released)
+    handled = json.loads(counts.read_text())
+    assert handled["joined"] == 1, "only the adapter's probe joined two telegrams; no request was lost"
+    steps = results.summary["real_time"]["components"]["robot"]["steps"]
+    wheels = handled["kinds"]["04:03"] + handled["kinds"]["04:ff"]  # all three ports while U and U_drive are 0
+    assert wheels == steps + 5 + 1 + 2, "one wheel command a cycle (+ 5 timed cycles, the probe, start and stop)"
+    assert set(handled["kinds"]) == {"04:03", "04:ff", "06", "07", "0b", "05", "0a", "0d"}, "no A, B or C alone"
+    assert handled["kinds"]["07"] == steps + 5, "one gyro read a cycle"
+    start = 6 + 5 * 3  # probes (split reads, A+B), battery, gyro mode, tacho reset, all at 0; 5 timed cycles
+    assert handled["telegrams"] == start + 3 * steps + steps // 25 + 1, \
+        "3 telegrams a cycle, a battery read every 25, one to stop"
+
+
+def test_the_lego_firmware_gets_a_and_b_apart_and_c_only_when_it_changes(strict, tmp_path):
+    brick = strict(per_telegram=0.004, enhanced=False)
+    results = cosim.run(SCENARIO, tmp_path, stop_time=1.0, progress=False,
+                        set_values={"robot.server_port": brick.port, "robot.U_drive": 2.0})
+    kinds = brick.counts()["kinds"]
+    steps = results.summary["real_time"]["components"]["robot"]["steps"]
+    assert kinds["04:00"] == kinds["04:01"] == steps + 5, "A and B one command each (LEGO's has no A+B)"
+    assert kinds["04:02"] == 1, "C once: its power never changed"
+    assert kinds["04:03"] == 1, "the A+B probe, refused"
+    assert brick.power() == {0: 0, 1: 0, 2: 0}, "stopped at the end: all three in one command"
+    assert kinds["04:ff"] == 2, "at the start and at the end"
+
+
+def test_a_brick_too_slow_for_the_period_is_refused_at_the_start(strict, tmp_path):
+    brick = strict(per_telegram=0.025)  # 3 telegrams: 75 ms, a 50 ms step leaves 40
+    with pytest.raises(cosim.RunError) as refused:
+        cosim.run(SCENARIO, tmp_path, stop_time=5.0, progress=False, set_values={"robot.server_port": brick.port})
+    message = str(refused.value)
+    assert re.search(r"robot: .*a cycle's 3 telegrams take (7[5-9]|[89]\d) ms on this link \(measured at the start\), "
+                     r"more than the 40 ms a 0.05 s step leaves them; use a step of at least 0.\d+ s "
+                     r"\(experiment.step\), a faster link, or robot.check_period=false to run late", message), message
+    assert "\n" not in message
+    assert all(args[1] == 0 for opcode, args in brick.telegrams if opcode == 0x04), "no motor ever ran"
+    assert brick.plant.release_time is None
+
+
+def test_a_fast_brick_leaves_the_master_its_reserve(strict, tmp_path):
+    """2 ms per telegram: the reads end a fifth of the step before its end, so the run keeps
+    its deadlines (the master fails a run that misses more than 5 %) and the command follows
+    its gyro reading by about that fifth."""
+    brick = strict(per_telegram=0.002)
+    results = cosim.run(SCENARIO, tmp_path, stop_time=3.0, progress=False, set_values={"robot.server_port": brick.port})
+    figures = results.summary["real_time"]
+    assert figures["missed_deadlines"] <= 0.05 * 60
+    assert 5 < figures["components"]["robot"]["command_delay_median_ms"] < 25
+
+
+@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_stops_the_motors_of_a_lock_step_brick(strict, tmp_path, stop_signal):
+    brick = strict(per_telegram=0.005)
+    command = [console_script("singletrack"), "run", str(SCENARIO), "-o", str(tmp_path), "--stop-time", "20",
+               "--set", f"robot.server_port={brick.port}", "--set", "controller.calibration_time=1.0"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    deadline = time.time() + 30
+    while time.time() < deadline and not any(brick.power().values()):
+        time.sleep(0.1)
+    assert any(brick.power().values()), "the motors never started"
+    os.killpg(process.pid, stop_signal)
+    _, stderr = process.communicate(timeout=30)
+    assert process.returncode == 130, stderr
+    assert brick.power() == {0: 0, 1: 0, 2: 0}, "a brick without watchdog: the adapter stopped them"

@@ -1,0 +1,161 @@
+"""The link to the brick: a HIL cycle's telegrams, right for any conforming server and brick.
+
+The NXT's firmware and nxt-python's ``nxt-server`` take one telegram per message: a server
+that reads its socket once per telegram loses a request that TCP joined to the command
+before it. Over a socket the link therefore first asks whether the server splits what it
+reads (a command without reply and a request in one write: the reply comes, or the request
+was lost); if it does not, every telegram asks for its reply, so one telegram is in flight
+at a time (lock-step). USB and Bluetooth carry one telegram per message: commands go
+without reply there.
+
+A cycle sends the fewest telegrams: both wheel motors (ports A and B) in one command
+(the enhanced firmware's port pair A+B, or the firmware's "all ports" when the drive motor
+gets the same power; else one each), the drive motor (port C) only when its power changes;
+then it reads the tacho and, last and so the freshest, the gyro. The cycle's time is
+measured at the start; :meth:`Link.budget_problem` refuses a step it does not fit.
+"""
+
+import socket
+import statistics
+import struct
+import time
+
+from nxt.telegram import Opcode, Telegram
+
+from .protocol import ALL_PORTS, BATTERY_LEVEL, KEEP_ALIVE
+
+A, B, C = 0, 1, 2  # output ports
+PORTS_AB = 3  # set output state: the enhanced firmware's pair A+B (LEGO's refuses it)
+ON_BRAKE, IDLE_REGULATION, RUNNING = 0x03, 0x00, 0x20  # motor on with brake, no speed regulation
+ANGLE, RAW = 0x04, 0x00  # the gyro's sensor type (analog, angle) and mode (raw counts)
+RESERVE = 0.2  # share of a step the cycle's telegrams leave to the master and the jitter
+MEASURED_CYCLES = 5  # cycles timed at the start (motors at 0)
+
+
+def server_splits_reads(raw: socket.socket, timeout: float) -> bool:
+    """Whether the server behind ``raw`` answers a request sent in one write after a command
+    without reply (a keep-alive). A server that takes one telegram per read never answers;
+    one slower than ``timeout`` gets a second ``timeout``, so no late reply is left behind."""
+    raw.sendall(bytes((0x80, KEEP_ALIVE, 0x00, BATTERY_LEVEL)))
+    for _ in range(2):
+        try:
+            return raw.recv(1024)[:2] == bytes((0x02, BATTERY_LEVEL))
+        except TimeoutError:
+            continue
+    return False
+
+
+class Link:
+    """A connected nxt-python brick, driven by the fewest telegrams a cycle needs."""
+
+    def __init__(self, brick):
+        self.brick = brick
+        self.lock_step = True  # every telegram waits for its reply (safe with any server)
+        self.pairs = False  # the firmware takes A+B in one command (see :meth:`start`)
+        self._drive_power = None  # the power port C has, once sent
+        self.cycle_time = 0.0  # s: a cycle's telegrams (median at the start)
+        self.read_time = 0.0  # s: its two reads
+
+    def describe(self) -> str:
+        """How this link sends a cycle, for the log."""
+        wheels = "A+B in one command" if self.pairs else "A and B one each"
+        mode = "every telegram answered (one in flight)" if self.lock_step else "commands without reply"
+        return f"{wheels}, {mode}; a cycle {1000 * self.cycle_time:.1f} ms measured"
+
+    # --- the telegrams --------------------------------------------------------
+
+    def _command(self, opcode, payload: bytes, reply: bool | None = None):
+        """Send a command (with reply in lock-step, or when ``reply`` asks); an error status raises."""
+        reply = self.lock_step if reply is None else reply
+        telegram = Telegram(opcode, reply_req=reply)
+        telegram.add_bytes(payload)
+        if reply:
+            self.brick._cmd(telegram)
+        else:
+            self.brick._cmd_noreply(telegram)
+
+    def _power(self, port: int, power: int, reply: bool | None = None):
+        self._command(Opcode.DIRECT_SET_OUT_STATE,
+                      struct.pack("<BbBBbBI", port, power, ON_BRAKE, IDLE_REGULATION, 0, RUNNING, 0), reply)
+
+    def start(self, timeout: float):
+        """Learn how to talk to this server and brick: whether a socket's server splits its
+        reads (else lock-step stays), whether the firmware takes A+B in one command (asked
+        with power 0: LEGO's answers "out-of-range value")."""
+        import nxt.error
+        raw = getattr(self.brick._sock, "_sock", None)
+        if isinstance(raw, socket.socket):
+            raw.settimeout(timeout)
+            raw.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self.lock_step = not server_splits_reads(raw, timeout)
+        else:  # USB and Bluetooth: one telegram per message
+            self.lock_step = False
+        try:
+            self._power(PORTS_AB, 0, reply=True)
+            self.pairs = True
+        except nxt.error.ProtocolError:
+            self.pairs = False
+
+    def wheel_telegrams(self, wheel_power: int, drive_power: int) -> list:
+        """(port, power) of the commands that give A and B ``wheel_power`` and C ``drive_power``."""
+        if wheel_power == drive_power:
+            return [(ALL_PORTS, wheel_power)]
+        sends = [(PORTS_AB, wheel_power)] if self.pairs else [(A, wheel_power), (B, wheel_power)]
+        return sends + ([(C, drive_power)] if drive_power != self._drive_power else [])
+
+    def drive(self, wheel_power: int, drive_power: int):
+        """Set the motors' powers, with the fewest telegrams."""
+        for port, power in self.wheel_telegrams(wheel_power, drive_power):
+            self._power(port, power)
+            if port in (ALL_PORTS, C):
+                self._drive_power = power
+
+    def set_gyro_mode(self, port: int):
+        self._command(Opcode.DIRECT_SET_IN_MODE, bytes((port, ANGLE, RAW)))
+
+    def reset_tacho(self):
+        self._command(Opcode.DIRECT_RESET_POSITION, bytes((A, 0)), reply=True)
+
+    def battery(self) -> float:
+        """The battery's voltage, V."""
+        return self.brick.get_battery_level() / 1000.0
+
+    def read(self, gyro_port: int) -> tuple[int, int, float]:
+        """(tacho count of A, raw gyro counts, perf_counter time of the gyro's request): the
+        direct calls, never nxt-python's sleeping ones."""
+        import nxt.motor
+        import nxt.sensor
+        tacho = self.brick.get_output_state(nxt.motor.Port.A)[7]
+        requested = time.perf_counter()
+        gyro = self.brick.get_input_values(nxt.sensor.Port(gyro_port))[5]
+        return int(tacho), int(gyro), requested
+
+    # --- the timing budget ------------------------------------------------------
+
+    def measure(self, gyro_port: int) -> tuple[int, int, float]:
+        """Time MEASURED_CYCLES cycles (the drive motor's power unchanged) with every motor at
+        0; the last reading."""
+        self.drive(0, 0)
+        cycles, reads = [], []
+        for _ in range(MEASURED_CYCLES):
+            started = time.perf_counter()
+            for port, _ in self.wheel_telegrams(1, 0):  # a cycle's commands, at power 0
+                self._power(port, 0)
+            reading = time.perf_counter()
+            last = self.read(gyro_port)
+            ended = time.perf_counter()
+            cycles.append(ended - started)
+            reads.append(ended - reading)
+        self.cycle_time, self.read_time = statistics.median(cycles), statistics.median(reads)
+        return last
+
+    def budget_problem(self, step: float, where: str) -> str | None:
+        """Why a step of ``step`` s is too short for the measured cycle (None: it fits)."""
+        usable = (1.0 - RESERVE) * step
+        if self.cycle_time <= usable:
+            return None
+        telegrams = len(self.wheel_telegrams(1, self._drive_power)) + 2
+        return (f"a cycle's {telegrams} telegrams take {1000 * self.cycle_time:.0f} ms on this link (measured at "
+                f"the start), more than the {1000 * usable:.0f} ms a {step:g} s step leaves them; use a step of at "
+                f"least {self.cycle_time / (1.0 - RESERVE):.3g} s (experiment.step), a faster link, or "
+                f"{where}.check_period=false to run late")
