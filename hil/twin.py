@@ -1,8 +1,11 @@
 """A simulated NXT brick: the robot's physics behind the protocol nxt-python speaks.
 
-It serves nxt-server's socket protocol on 127.0.0.1 (raw NXT telegrams, one per message;
-0x98 asks the link type, 0x99 closes), so the real nxt-python client connects to it
-unchanged (``nxt.locator.find(backends=["socket"], server_port=...)``). Behind it the
+It serves nxt-server's socket protocol on 127.0.0.1 (raw NXT telegrams; 0x98 asks the link
+type, 0x99 closes), so the real nxt-python client connects to it unchanged
+(``nxt.locator.find(backends=["socket"], server_port=...)``). Each client has its own thread
+and is closed after ``idle_timeout`` s of silence; telegrams TCP joins in one read are each
+answered, one it cuts is completed by the next read; a client that resets or vanishes ends
+only its own session. A new session finds the robot back on its stand unless ``keep_robot``. Behind it the
 plant FMUs run in real time: the reaction-wheel body, the two wheel motors on ports A and
 B (geared together: the mean of their powers drives them), the HiTechnic gyro on sensor
 port 1 (analog, raw counts) and the wheel motor's tachometer. Port C (the drive motor)
@@ -36,7 +39,7 @@ from fmus.robot import GYRO, MOTOR, STALL_TORQUE, WHEEL_MOTORS
 
 from .protocol import (ALL_PORTS, BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, DEVICE_INFO, GET_INPUT_VALUES, GET_OUTPUT_STATE,
                        INSANE_PACKET, KEEP_ALIVE, LINK_TYPE, MAX_POWER, PLAY_TONE, RESET_POSITION, SET_INPUT_MODE,
-                       SET_OUTPUT_STATE, UNKNOWN_OPCODE, UNPLUGGED_COUNTS, VERSIONS, split_telegrams, volts_for)
+                       SET_OUTPUT_STATE, TYPES, UNKNOWN_OPCODE, UNPLUGGED_COUNTS, VERSIONS, split_telegrams, volts_for)
 
 STEP = 1e-3  # s, the plant's step
 I_MAX = STALL_TORQUE / MOTOR["k_t"]  # A, the current of one motor's stall torque
@@ -62,6 +65,8 @@ class TwinSettings:
     gyro_drift: float = GYRO["bias_random_walk"]
     seed: int = 1
     watchdog: float = 0.5  # s without a command: the brick stops its motors (see the README)
+    idle_timeout: float = 10.0  # s of silence after which a client is closed
+    keep_robot: bool = False  # a new session finds the robot as the last one left it (else: reset)
 
     def __post_init__(self):
         if self.latency is None:
@@ -83,6 +88,7 @@ class Plant:
         self.last_command = None  # plant time of the last motor command (the watchdog's)
         self.tacho_zero = {0: 0, 1: 0, 2: 0}
         self.release_time = None  # plant time of the release: set at the client's first request
+        self.touched = False  # a motor ran or the stand let go: a new session gets a fresh plant
         self.current = 0.0
         self.failure = None  # why the plant stopped, if it did: the link then goes dead
         self._stop = threading.Event()
@@ -104,7 +110,8 @@ class Plant:
 
     def stop(self):
         self._stop.set()
-        self._thread.join(timeout=2)
+        if self._thread.ident is not None:  # started
+            self._thread.join(timeout=2)
         self.execution.close()
 
     def write_history(self, path):
@@ -142,6 +149,7 @@ class Plant:
             self.power = {0: 0, 1: 0, 2: 0}
         if self.release_time is not None and self.time >= self.release_time and self.value("body", "held"):
             execution.set("body", {"held": False})
+            self.touched = True
         battery = self.battery_voltage()
         execution.set("motor", {"U": volts_for((self.power[0] + self.power[1]) / 2, battery)})
         self.current = 2 * abs(self.value("motor", "i")) + 0.05 * abs(self.power[2])
@@ -175,7 +183,11 @@ def _plant_scenario(settings: TwinSettings) -> dict:
 
 
 class Twin:
-    """The server: one client at a time, each telegram answered after the link's latency."""
+    """The server: each client in its own thread, closed after ``idle_timeout`` s of silence or
+    when it goes away (no client takes another down), each telegram answered after the link's
+    latency, in order, however TCP joins or cuts them. A new session (a client connecting
+    while no other is) gets the robot back on its stand, as it was at the start, once the
+    last one moved it, unless ``keep_robot``."""
 
     def __init__(self, settings: TwinSettings):
         self.settings = settings
@@ -188,7 +200,10 @@ class Twin:
         self.plant = Plant(settings)
         self.rng = random.Random(settings.seed)
         self.requests = 0
-        self._connected_at = None
+        self.sessions = 0  # clients served since the start
+        self._connected_at = None  # perf_counter time of the robot's first request (this plant's)
+        self._clients = {}  # open client socket -> its thread
+        self._clients_lock = threading.Lock()  # guards _clients and the plant's replacement
         self._thread = threading.Thread(target=self._serve, name="twin-server", daemon=True)
 
     def start(self):
@@ -197,7 +212,23 @@ class Twin:
         return self
 
     def stop(self):
+        """Stop serving: the listening socket, then every client (their threads end), then the plant."""
+        try:
+            self.server.shutdown(socket.SHUT_RDWR)  # wakes the accept (closing alone does not)
+        except OSError:
+            pass  # never listened
         self.server.close()
+        if self._thread.ident is not None:  # started
+            self._thread.join(timeout=2)
+        with self._clients_lock:
+            clients = dict(self._clients)
+        for client in clients:
+            try:
+                client.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass  # gone already
+        for thread in clients.values():
+            thread.join(timeout=2)
         self.plant.stop()
 
     def write_history(self, path):
@@ -207,19 +238,45 @@ class Twin:
         while True:
             try:
                 client, _ = self.server.accept()
-            except OSError:
+            except OSError:  # closed: the twin stops
                 return
-            with client:
-                self._talk(client)
+            thread = threading.Thread(target=self._session, args=(client,), name="twin-client", daemon=True)
+            with self._clients_lock:
+                if not self._clients and self.plant.touched and not self.settings.keep_robot:
+                    self._reset_robot()
+                self._clients[client] = thread
+                self.sessions += 1
+            thread.start()
+
+    def _reset_robot(self):
+        """The robot back on its stand at the start's lean, its motors and counts at 0."""
+        used, self.plant = self.plant, Plant(self.settings)
+        self._connected_at = None
+        self.plant.start()
+        used.stop()
+
+    def _session(self, client):
+        try:
+            self._talk(client)
+        except OSError:
+            pass  # reset, vanished, timed out: its session ends, nobody else's
+        except Exception as error:  # noqa: BLE001 (a fault of ours: said, and the server serves on)
+            print(f"singletrack twin: a client's session ended on {error!r}", file=sys.stderr)
+        finally:
+            with self._clients_lock:
+                self._clients.pop(client, None)
+            client.close()
 
     def _talk(self, client):
         client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        client.settimeout(self.settings.idle_timeout)
+        cut = b""  # the start of a telegram TCP cut, completed by the next read
         while True:
-            try:
-                data = client.recv(1024)
-            except OSError:
+            data = client.recv(1024)
+            if not data:
                 return
-            for request in split_telegrams(data):
+            requests, cut = split_telegrams(cut + data)
+            for request in requests:
                 if request == bytes((CLOSE,)):
                     return
                 if self._connected_at is None:
@@ -231,15 +288,15 @@ class Twin:
                         time.perf_counter() - self._connected_at >= self.settings.drop_at:
                     return  # the link is gone: no answer, the connection closes
                 if request == bytes((LINK_TYPE,)):
-                    client.send(self.settings.link.encode("ascii"))
+                    client.sendall(self.settings.link.encode("ascii"))
                     continue
+                if request[0] not in TYPES:
+                    continue  # a byte that starts no telegram
                 self.requests += 1
                 reply = self.answer(request)
                 if reply is not None:  # a command without reply costs the client no wait
                     time.sleep(self.settings.latency + self.rng.uniform(0.0, self.settings.jitter))
-                    client.send(reply)
-            if not data:
-                return
+                    client.sendall(reply)
 
     def answer(self, request: bytes) -> bytes | None:
         """The reply telegram to ``request`` (None when no reply is asked for)."""
@@ -266,6 +323,7 @@ class Twin:
             return BAD_PORT, b""
         for each in (0, 1, 2) if port == ALL_PORTS else (port,):
             self.plant.power[each] = max(-MAX_POWER, min(MAX_POWER, power))
+        self.plant.touched |= power != 0
         self.plant.last_command = self.plant.time
         if power and self.plant.release_time is None:  # the robot starts balancing: let go
             self.plant.release_time = self.plant.time

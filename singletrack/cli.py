@@ -190,6 +190,9 @@ def _parser():
     twin.add_argument("--gyro-noise", type=float, help="gyro noise, counts (default: the robot's)")
     twin.add_argument("--gyro-drift", type=float, help="gyro offset random walk, counts after 1 s")
     twin.add_argument("--battery", type=float, help="unloaded battery voltage, V")
+    twin.add_argument("--idle-timeout", type=float, help="s of silence after which a client is closed")
+    twin.add_argument("--keep-robot", action="store_true",
+                      help="a new session finds the robot as the last left it (default: back on its stand)")
     twin.add_argument("--history", type=Path, default=None,
                       help="on exit, write the true lean and motor powers here (CSV)")
     twin.set_defaults(command=_twin)

@@ -1,6 +1,9 @@
 """The simulated brick against the real nxt-python client over its socket backend, on the wall clock."""
 
 import math
+import random
+import signal
+import socket
 import struct
 import subprocess
 import time
@@ -108,3 +111,145 @@ def test_a_port_in_use_is_one_line(twin):
                             text=True, timeout=60)
     assert result.returncode == 1
     assert "cannot serve on 127.0.0.1" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+
+
+# --- a twin that cannot be knocked over --------------------------------------------------------
+
+BATTERY = bytes((0x00, 0x0B))  # get battery level; its reply: 02 0B 00 and the millivolts (u16)
+
+
+def raw_client(server, timeout=2.0):
+    return socket.create_connection(("127.0.0.1", server.port), timeout=timeout)
+
+
+def receive(client, size):
+    data = b""
+    while len(data) < size:
+        more = client.recv(size - len(data))
+        if not more:
+            break
+        data += more
+    return data
+
+
+def test_several_telegrams_in_one_read_are_each_answered_in_order(twin):
+    set_input_mode = bytes((0x80, 0x05, 0x00, 0x04, 0x00))  # no reply wanted
+    unknown = bytes((0x00, 0x77))  # no NXT opcode: its two bytes, answered 0xBE
+    keep_alive = bytes((0x00, 0x0D))
+    with raw_client(twin) as client:
+        client.sendall(set_input_mode + BATTERY + unknown + keep_alive)
+        replies = receive(client, 5 + 3 + 7)
+    assert replies[:3] == bytes((0x02, 0x0B, 0x00)) and struct.unpack("<H", replies[3:5])[0] == 8200
+    assert replies[5:8] == bytes((0x02, 0x77, 0xBE)), "the unknown opcode answered, the rest not swallowed"
+    assert replies[8:11] == bytes((0x02, 0x0D, 0x00))
+
+
+def test_a_telegram_cut_across_reads_is_answered_whole(twin):
+    with raw_client(twin) as client:
+        client.sendall(BATTERY[:1])
+        time.sleep(0.05)
+        client.sendall(BATTERY[1:])
+        assert receive(client, 5)[:3] == bytes((0x02, 0x0B, 0x00))
+
+
+def test_a_half_sent_telegram_blocks_nobody_and_times_out():
+    server = Twin(TwinSettings(port=0, latency=0.001, jitter=0.0, release_at=1e9, idle_timeout=0.5)).start()
+    try:
+        stuck = raw_client(server)
+        stuck.sendall(bytes((0x00, 0x04, 0x00)))  # a set output state cut after its port
+        brick = connect(server)  # a second client, meanwhile
+        assert brick.get_battery_level() == 8200
+        brick.close()
+        stuck.settimeout(5.0)
+        started = time.perf_counter()
+        assert stuck.recv(16) == b"", "the silent client was closed"
+        assert time.perf_counter() - started < 4.0
+        stuck.close()
+    finally:
+        server.stop()
+
+
+@pytest.fixture
+def twin_process():
+    """``singletrack twin`` in its own process, as its owner runs it: its port."""
+    brick = subprocess.Popen([console_script("singletrack"), "twin", "--port", "0", "--latency", "0.002"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        yield brick, int(brick.stdout.readline().split("127.0.0.1:")[1].split()[0])
+    finally:
+        brick.kill()
+        brick.communicate()
+
+
+def test_fuzz_then_a_real_nxt_python_session(twin_process):
+    """Random bytes, cut telegrams, resets with replies pending, a thousand connects (about 7 ms
+    each for the twin to accept on this loaded machine): then the same server, not restarted,
+    serves nxt-python as if nothing happened."""
+    brick_process, port = twin_process
+    rng = random.Random(16)
+
+    def client():
+        return socket.create_connection(("127.0.0.1", port), timeout=10)
+    for _ in range(60):  # random bytes, then close
+        with client() as each:
+            each.sendall(rng.randbytes(rng.randint(1, 300)))
+    for length in range(1, 12):  # a set output state cut short, then close
+        with client() as each:
+            each.sendall(bytes((0x00, 0x04, 0x00, 50, 0x03, 0x00, 0x00, 0x20, 0, 0, 0, 0))[:length])
+    for _ in range(30):  # requests, then a reset (RST) while their replies are pending
+        each = client()
+        each.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+        each.sendall(BATTERY * 20)
+        each.close()
+    for index in range(1000):  # connect and hang up; every tenth with a request it never reads
+        with client() as each:
+            if index % 10 == 0:
+                each.sendall(BATTERY)
+    brick = nxt.locator.find(backends=["socket"], server_port=port, config=None)  # the normal session
+    brick._sock._sock.settimeout(30)  # behind the connects still queued
+    assert brick.get_device_info()[0] == "NXT-twin"
+    assert brick.get_battery_level() > 8000
+    brick.set_input_mode(nxt.sensor.Port.S1, nxt.sensor.Type.ANGLE, nxt.sensor.Mode.RAW)
+    readings = [brick.get_input_values(nxt.sensor.Port.S1)[5] for _ in range(10)]
+    assert abs(sum(readings) / len(readings) - 595) < 5, "the gyro at rest reads its offset"
+    run_motors(brick, 100)
+    time.sleep(0.3)
+    assert brick.get_output_state(nxt.motor.Port.A)[7] > 30, "the wheel turns"
+    run_motors(brick, 0)
+    brick.close()
+    assert brick_process.poll() is None, "the twin still runs"
+
+
+@pytest.mark.parametrize("keep", [False, True], ids=["reset", "kept"])
+def test_a_new_session_finds_the_robot_on_its_stand_unless_kept(keep):
+    server = Twin(TwinSettings(port=0, latency=0.001, jitter=0.0, watchdog=30.0, keep_robot=keep)).start()
+    try:
+        first = connect(server)
+        run_motors(first, 100)  # the stand lets go at the first motor command
+        time.sleep(0.4)
+        assert first.get_output_state(nxt.motor.Port.A)[7] > 45
+        first.close()
+        time.sleep(0.1)  # the first session ends
+        second = connect(server)
+        tacho = second.get_output_state(nxt.motor.Port.A)[7]
+        power = second.get_output_state(nxt.motor.Port.A)[1]
+        second.close()
+        if keep:
+            assert tacho > 45 and power == 100 and server.plant.release_time is not None
+        else:
+            assert tacho == 0 and power == 0 and server.plant.release_time is None
+    finally:
+        server.stop()
+
+
+def test_stopped_while_clients_talk_it_exits_cleanly(twin_process):
+    brick, port = twin_process
+    clients = [socket.create_connection(("127.0.0.1", port)) for _ in range(5)]
+    for client in clients:
+        client.sendall(BATTERY * 40)  # replies pending while it stops
+    time.sleep(0.05)
+    brick.send_signal(signal.SIGINT)
+    _, stderr = brick.communicate(timeout=30)
+    assert brick.returncode == 0 and stderr == "", stderr
+    for client in clients:
+        client.close()
