@@ -13,6 +13,11 @@ A cycle sends the fewest telegrams: both wheel motors (ports A and B) in one com
 gets the same power; else one each), the drive motor (port C) only when its power changes;
 then it reads the tacho and, last and so the freshest, the gyro. The cycle's time is
 measured at the start; :meth:`Link.budget_problem` refuses a step it does not fit.
+
+Every backend is bounded by the link's ``timeout``: the socket's own timeout, USB transfers
+with pyusb's timeout argument (nxt-python leaves pyusb's default, 1 s), Bluetooth on
+Python's own RFCOMM socket to the brick's address (no discovery scan; PyBluez, which
+nxt-python wants, does not install on Python 3.11) with a socket timeout.
 """
 
 import socket
@@ -28,8 +33,106 @@ A, B, C = 0, 1, 2  # output ports
 PORTS_AB = 3  # set output state: the enhanced firmware's pair A+B (LEGO's refuses it)
 ON_BRAKE, IDLE_REGULATION, RUNNING = 0x03, 0x00, 0x20  # motor on with brake, no speed regulation
 ANGLE, RAW = 0x04, 0x00  # the gyro's sensor type (analog, angle) and mode (raw counts)
+NXT_USB = {"idVendor": 0x0694, "idProduct": 0x0002}  # LEGO's vendor, the NXT
+RFCOMM_CHANNEL = 1  # the NXT's serial port profile
 RESERVE = 0.2  # share of a step the cycle's telegrams leave to the master and the jitter
 MEASURED_CYCLES = 5  # cycles timed at the start (motors at 0)
+
+
+class BrickMissing(Exception):
+    """No brick where the settings point; the message says where and what to check."""
+
+
+def connect(backend: str, timeout: float, where: str, *, server_host="localhost", server_port=2727, name="",
+            bluetooth_address=""):
+    """An nxt-python Brick over ``backend`` (socket, usb, bluetooth; ``where`` names it in
+    messages), every call bounded by ``timeout`` s."""
+    import nxt.locator
+    if backend == "bluetooth":
+        return RFCOMMSock(bluetooth_address, timeout).connect()
+    options = {"backends": [backend], "config": None, **({"name": name} if name else {})}
+    if backend == "socket":
+        options.update(server_host=server_host, server_port=server_port)
+    try:
+        brick = nxt.locator.find(**options)
+    except nxt.locator.BrickNotFoundError:
+        raise BrickMissing(f"no NXT brick found ({where}); is it on and connected?") from None
+    if backend == "usb":
+        brick._sock = BoundedUSBSock(brick._sock, timeout)
+    return brick
+
+
+class BoundedUSBSock:
+    """nxt-python's USB link with every transfer bounded (pyusb's ``timeout``, in ms)."""
+
+    bsize, type = 60, "usb"
+
+    def __init__(self, sock, timeout: float):
+        self._usb = sock
+        self._epout, self._epin = sock._epout, sock._epin
+        self._timeout_ms = max(1, round(1000 * timeout))
+
+    def send(self, data: bytes):
+        self._epout.write(data, self._timeout_ms)
+
+    def recv(self) -> bytes:
+        return self._epin.read(64, self._timeout_ms).tobytes()
+
+    def close(self):
+        self._usb.close()
+
+
+class RFCOMMSock:
+    """The NXT's Bluetooth link on Python's own RFCOMM socket: each telegram behind its
+    length (2 bytes, little-endian), as nxt-python's Bluetooth backend frames it."""
+
+    bsize, type = 118, "bluetooth"
+
+    def __init__(self, address: str, timeout: float, stream=None):
+        self.address, self.timeout = address, timeout
+        self._sock = stream  # an already connected stream (tests); else connect() opens one
+
+    def connect(self):
+        import nxt.brick
+        if self._sock is None:
+            if not self.address:
+                raise BrickMissing("the Bluetooth backend needs the brick's address: set bluetooth_address "
+                                   "(bluetoothctl devices lists the paired ones, 00:16:53:...)")
+            if not hasattr(socket, "AF_BLUETOOTH"):
+                raise BrickMissing("this Python has no Bluetooth sockets (built without libbluetooth); use "
+                                   "Debian's python3, or rebuild it after apt install libbluetooth-dev")
+            channel = socket.socket(socket.AF_BLUETOOTH, socket.SOCK_STREAM, socket.BTPROTO_RFCOMM)
+            channel.settimeout(self.timeout)
+            try:
+                channel.connect((self.address, RFCOMM_CHANNEL))
+            except OSError as error:
+                channel.close()
+                raise BrickMissing(f"no NXT brick answers at Bluetooth address {self.address} "
+                                   f"({error.strerror or error}); is it on, paired and in range?") from None
+            self._sock = channel
+        self._sock.settimeout(self.timeout)
+        return nxt.brick.Brick(self)
+
+    def send(self, data: bytes):
+        self._sock.sendall(struct.pack("<H", len(data)) + data)
+
+    def recv(self) -> bytes:
+        (size,) = struct.unpack("<H", self._exactly(2))
+        return self._exactly(size)
+
+    def _exactly(self, size: int) -> bytes:
+        data = b""
+        while len(data) < size:
+            more = self._sock.recv(size - len(data))
+            if not more:
+                raise ConnectionResetError("the brick closed the Bluetooth link")
+            data += more
+        return data
+
+    def close(self):
+        if self._sock is not None:
+            self._sock.close()
+            self._sock = None
 
 
 def server_splits_reads(raw: socket.socket, timeout: float) -> bool:
@@ -83,8 +186,8 @@ class Link:
         reads (else lock-step stays), whether the firmware takes A+B in one command (asked
         with power 0: LEGO's answers "out-of-range value")."""
         import nxt.error
-        raw = getattr(self.brick._sock, "_sock", None)
-        if isinstance(raw, socket.socket):
+        if self.brick._sock.type.startswith("ip"):  # nxt-python's socket backend: "ip" and the link
+            raw = self.brick._sock._sock
             raw.settimeout(timeout)
             raw.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             self.lock_step = not server_splits_reads(raw, timeout)

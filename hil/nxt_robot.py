@@ -18,8 +18,9 @@ before the step does, leaving the master its time, so the controller gets measur
 that much old rather than most of a step. At the start it times a few cycles; with
 ``check_period`` it refuses a step they do not fit, before any motor runs.
 
-It connects at initialisation (``nxt.locator.find``: the socket backend of nxt-server or the
-simulated brick, USB or Bluetooth), refuses a battery below ``min_battery``, and stops the
+It connects at initialisation (:func:`hil.link.connect`: nxt-python's socket backend to
+nxt-server or the simulated brick, USB, or Bluetooth by ``bluetooth_address``; every call
+bounded by ``timeout``), refuses a battery below ``min_battery``, and stops the
 motors whenever it stops: at termination, on a lost link (no answer within ``timeout``),
 on any error. ``round_trip`` is the time the step's sensor telegrams took (its waiting
 excluded); ``command_delay`` the time from the gyro read's request to the motor command of
@@ -61,15 +62,17 @@ class NXTRobot(SingletrackSlave):
                               "bluetooth")
         self.string_parameter("server_host", "localhost", "nxt-server host (socket backend)")
         self.integer_parameter("server_port", 2727, "nxt-server port (socket backend)", minimum=0, maximum=65535)
-        self.string_parameter("brick_name", "", "the brick's name to look for (empty: any)")
+        self.string_parameter("brick_name", "", "the brick's name to look for (empty: any; socket and usb)")
+        self.string_parameter("bluetooth_address", "", "the brick's Bluetooth address, 00:16:53:..: the "
+                              "bluetooth backend connects to it, no discovery scan")
         self.integer_parameter("gyro_port", 1, "sensor port of the HiTechnic gyro", minimum=1, maximum=4)
         self.parameter("timeout", 0.5, "s", "a reply later than this is a lost link", above=0.0)
         self.parameter("min_battery", 6.5, "V", "refuse to start below this battery voltage", minimum=0.0)
         self.integer_parameter("battery_every", 25, "read the battery every n steps", minimum=1)
         self.boolean_parameter("check_period", True, "refuse at the start a step shorter than the cycle's "
                                "telegrams measured then (with the master's reserve); false: run late")
-        self.boolean_parameter("read_late", True, "read the sensors at the end of the step, just before the "
-                               "controller needs them (shortest measurement-to-actuation delay)")
+        self.boolean_parameter("read_late", True, "read the sensors as late as the step allows (a fifth of it "
+                               "left to the master): the shortest measurement-to-actuation delay")
         self.input("U", 0.0, "V", "voltage of the reaction-wheel motors (ports A and B)")
         self.input("U_drive", 0.0, "V", "voltage of the drive motor (port C)")
         discrete = dict(variability=Fmi2Variability.discrete)
@@ -90,19 +93,15 @@ class NXTRobot(SingletrackSlave):
 
     def initialize(self):
         import nxt.error
-        import nxt.locator
-        from .link import Link
-        options = {"backends": [self.backend], "config": None}
-        if self.backend == "socket":
-            options.update(server_host=self.server_host, server_port=self.server_port)
-        if self.brick_name:
-            options["name"] = self.brick_name
+        from .link import BrickMissing, Link, connect
         quiet = logging.getLogger("nxt")
         level, quiet.level = quiet.level, logging.CRITICAL  # nxt-python logs a traceback per failed try
         try:
-            self._brick = nxt.locator.find(**options)
-        except nxt.locator.BrickNotFoundError:
-            self._broken = f"no NXT brick found ({self._where()}); is it on and connected?"
+            self._brick = connect(self.backend, self.timeout, self._where(), server_host=self.server_host,
+                                  server_port=self.server_port, name=self.brick_name,
+                                  bluetooth_address=self.bluetooth_address)
+        except BrickMissing as error:
+            self._broken = str(error)
             self.log(self._broken, Fmi2Status.error)
             return
         except Exception as error:  # noqa: BLE001 (pyusb's, without libusb, is no nxt-python error)
@@ -175,7 +174,9 @@ class NXTRobot(SingletrackSlave):
         self._stop(None)
 
     def _where(self):
-        return f"{self.backend} {self.server_host}:{self.server_port}" if self.backend == "socket" else self.backend
+        if self.backend == "socket":
+            return f"socket {self.server_host}:{self.server_port}"
+        return f"bluetooth {self.bluetooth_address}" if self.backend == "bluetooth" else self.backend
 
     def _stop(self, reason):
         """Stop every motor (as well as the link allows), close the link, log the reason."""
