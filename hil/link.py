@@ -33,8 +33,8 @@ A, B, C = 0, 1, 2  # output ports
 PORTS_AB = 3  # set output state: the enhanced firmware's pair A+B (LEGO's refuses it)
 ON_BRAKE, IDLE_REGULATION, RUNNING = 0x03, 0x00, 0x20  # motor on with brake, no speed regulation
 ANGLE, RAW = 0x04, 0x00  # the gyro's sensor type (analog, angle) and mode (raw counts)
-NXT_USB = {"idVendor": 0x0694, "idProduct": 0x0002}  # LEGO's vendor, the NXT
 RFCOMM_CHANNEL = 1  # the NXT's serial port profile
+BLUETOOTH_CONNECT = 10.0  # s: paging a brick takes seconds; every call after it has the link's timeout
 RESERVE = 0.2  # share of a step the cycle's telegrams leave to the master and the jitter
 MEASURED_CYCLES = 5  # cycles timed at the start (motors at 0)
 
@@ -102,7 +102,7 @@ class RFCOMMSock:
                 raise BrickMissing("this Python has no Bluetooth sockets (built without libbluetooth); use "
                                    "Debian's python3, or rebuild it after apt install libbluetooth-dev")
             channel = socket.socket(socket.AF_BLUETOOTH, socket.SOCK_STREAM, socket.BTPROTO_RFCOMM)
-            channel.settimeout(self.timeout)
+            channel.settimeout(max(self.timeout, BLUETOOTH_CONNECT))
             try:
                 channel.connect((self.address, RFCOMM_CHANNEL))
             except OSError as error:

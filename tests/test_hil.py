@@ -107,7 +107,7 @@ def assert_balanced_for_10_s(released):
     released = released[released["time"] < released["time"][0] + 9.0]
     assert not released["on_ground"].any(), "it never fell"
     # measured over runs on this machine: at most 0.053 rad (it leans on for one delay after the
-    # release, then comes back), rms 0.007 (USB) and 0.011-0.014 (Bluetooth)
+    # release, then comes back), rms 0.007 (USB) and 0.008 (Bluetooth)
     assert np.abs(released["phi_B"]).max() < 0.12
     assert np.sqrt(np.mean(released["phi_B"] ** 2)) < 0.04
 
