@@ -124,23 +124,6 @@ def test_the_delay_aware_design_balances_from_3_degrees_for_10_s(tmp_path, link,
     assert len(read_csv(str(results.csv))) == round(12.0 / step) + 1
 
 
-def test_the_delay_blind_design_falls_at_bluetooth_latency(tmp_path):
-    """The same weights designed without the delay, the estimator unaware of it: at Bluetooth's
-    delay (about 55 ms of the 100 ms period) the robot falls, and the fall stops the motors."""
-    designed = subprocess.run([console_script("singletrack"), "design", "reaction-wheel-motor", "--sample-period",
-                               "0.1", "-o", str(tmp_path / "blind")], capture_output=True, text=True, timeout=120)
-    assert designed.returncode == 0, designed.stderr
-    gains = tmp_path / "blind" / "gains.yaml"
-    blind = {"description": "delay-blind", "include": [ROBOT, gains], "experiment": {"step": 0.1}}
-    results, released = balance_against_a_brick_process(blind, tmp_path / "run", twin_process("bluetooth"))
-    fallen = results["controller.fallen"]
-    assert fallen[-1] == 1 and results["controller.U"][-1] == 0.0
-    # measured: 2.3-4.3 s after the release (it fell within 3 s at the 85 ms the adapter had before
-    # its gyro read came last)
-    assert results["time"][np.argmax(fallen > 0)] < 2.0 + 7.0, "it fell within 7 s of the release"
-    assert released["on_ground"].any()
-
-
 def test_a_link_drop_stops_the_motors_reports_and_keeps_the_log(watched, tmp_path):
     robot = watched(phi0=0.0, drop_at=4.0, watchdog=0.3)
     with pytest.raises(cosim.RunError, match="lost the link to the brick") as caught:

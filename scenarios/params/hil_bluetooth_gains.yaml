@@ -2,9 +2,9 @@
 components:
   controller:
     parameters:
-      K_omega_B: -1.2242028661764308
-      K_omega_W: -0.16887451113537275
-      K_phi_B: -17.630165486308478
-      K_u_previous: 0.9627481292856299
-      input_delay: 0.08670043949950923
+      K_omega_B: -1.0975546846597992
+      K_omega_W: -0.14665682823696854
+      K_phi_B: -15.701980773179647
+      K_u_previous: 0.5719469584339945
+      input_delay: 0.05188430799898924
       sample_period: 0.1
