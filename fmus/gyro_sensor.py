@@ -2,13 +2,14 @@
 
 The brick samples the sensor every ``sample_period`` and holds the value. A sample is
 
-    counts = clip(round(offset + bias + load_sensitivity * load
+    counts = clip(round(offset + bias + load_sensitivity * |load|
                         + sensitivity * clip(omega, +-omega_range) + noise), 0, 1023)
 
 ``bias`` is a random walk (its spread after 1 s is ``bias_random_walk`` counts),
 the drift the thesis fought with; ``load`` is the motors' current, whose battery sag
-moves the offset (thesis Fig. 16); ``noise`` is white and Gaussian. ``seed`` makes the
-noise repeatable. The sensitivity of 1 count per deg/s is 180/pi counts per rad/s.
+moves the offset (thesis Fig. 16) whichever way the current flows; ``noise`` is white
+and Gaussian. ``seed`` makes the noise repeatable. The sensitivity of 1 count per deg/s
+is 180/pi counts per rad/s.
 """
 
 import math
@@ -43,13 +44,13 @@ class GyroSensor(SingletrackSlave):
         self.parameter("bias_random_walk", GYRO["bias_random_walk"], "1", "random walk of the offset: standard deviation "
                        "of its drift after 1 s, in counts (it grows with the square root of time)",
                        minimum=0.0)
-        self.parameter("load_sensitivity", -2.0, "1/A", "offset change per ampere of motor current, "
-                       "in counts (battery sag)")
+        self.parameter("load_sensitivity", -2.0, "1/A", "offset change per ampere of motor current "
+                       "either way, in counts (battery sag)")
         self.parameter("sample_period", 0.003, "s", "period at which the brick samples the sensor",
                        above=0.0)
         self.integer_parameter("seed", 1, "seed of the noise and drift generator", minimum=0)
         self.input("omega", 0.0, "rad/s", "true lean rate of the body about the sensor's axis")
-        self.input("load", 0.0, "A", "motor current drawn from the battery")
+        self.input("load", 0.0, "A", "motor current drawn from the battery (its magnitude sags the supply)")
         self.output("counts", None, "raw sensor reading (10-bit ADC counts), held between samples",
                     kind=Integer, variability=Fmi2Variability.discrete, getter=lambda: self._counts)
         self.output("offset_actual", "1", "present offset of the sensor in counts (offset + drift + "
@@ -75,6 +76,6 @@ class GyroSensor(SingletrackSlave):
 
     def _sample(self):
         rate = min(max(self.omega, -self.omega_range), self.omega_range)
-        self._offset_actual = self.offset + self._bias + self.load_sensitivity * self.load
+        self._offset_actual = self.offset + self._bias + self.load_sensitivity * abs(self.load)
         reading = self._offset_actual + self.sensitivity * rate + self.noise_std * self._rng.gauss(0.0, 1.0)
         self._counts = min(max(round(reading), 0), ADC_MAX)

@@ -40,9 +40,11 @@ def test_drift_is_a_random_walk_of_the_stated_intensity(load):
     assert abs(increments.mean()) < 4 * 0.5 * math.sqrt(3e-3) / math.sqrt(len(increments))
 
 
-def test_motor_load_moves_the_offset(load):
+@pytest.mark.parametrize("current", [1.5, -1.5])
+def test_motor_load_moves_the_offset(load, current):
+    """The battery sags whichever way the current flows: the offset moves with |load|."""
     sensor = load("GyroSensor", bias_random_walk=0.0, noise_std=0.0)
-    assert counts(sensor, 0.01, {"load": 1.5})[-1, 1] == pytest.approx(595.0 - 2.0 * 1.5)
+    assert counts(sensor, 0.01, {"load": current})[-1, 1] == pytest.approx(595.0 - 2.0 * 1.5)
 
 
 def test_sample_and_hold(load):
