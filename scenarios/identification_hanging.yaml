@@ -1,6 +1,8 @@
 description: The robot hanging upside down, the wheel driven by a PRBS voltage (thesis 3.4, Fig. 18)
 include: params/robot.yaml
 components:
+  motor:
+    parameters: {torque_law: dc_inductance}   # a real motor's current lags its voltage (L/R about 1 ms)
   body:
     parameters: {ground_contact: false}
     start: {phi_B: 3.141592653589793, tau_ext: 0.0, v: 0.0, alpha: 0.0, alpha_dot: 0.0}

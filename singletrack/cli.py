@@ -140,20 +140,29 @@ def _parser():
     ident = commands.add_parser("identify", help="identify a model from recorded data (thesis 3)")
     ident.add_argument("data", type=Path, help="a CSV with a header row (a result or HIL log)")
     ident.add_argument("--model", required=True, help="arx, greybox, pendulum, motor-stall or motor-no-load")
-    ident.add_argument("--tacho", default="encoder.count", help="tacho column (greybox)")
+    ident.add_argument("--input", help="input column (arx, greybox: the motor voltage, e.g. motor.U; motor-stall: "
+                                       "torque; motor-no-load: voltage)")
+    ident.add_argument("--output-column", help="output column (arx: e.g. body.omega_W; pendulum: the swing angle "
+                                               "or rate; motor-stall: voltage; motor-no-load: speed)")
+    ident.add_argument("--gyro", default="gyro.counts", help="greybox: the gyro's column, in counts")
+    ident.add_argument("--tacho", default="encoder.count", help="greybox: the tacho's column, in counts")
+    ident.add_argument("--parameters", action="append", type=Path, metavar="FILE",
+                       help="greybox, arx --physical: given parameters from a parameter file (what identify "
+                            "writes, e.g. the motor curves' s1 and c1); repeatable, later files win")
+    ident.add_argument("--set", action="append", metavar="NAME=VALUE", help="greybox, arx --physical: a given "
+                       "parameter (m_B, m_W, k_e, k_t, R, L, ...); repeatable, wins over --parameters")
+    ident.add_argument("--fit", help="greybox: the parameters to fit, comma-separated (default J_B,J_W,k_B,k_W,l_1)")
     ident.add_argument("--validation", type=Path, help="greybox: a second recording (the step) to validate on")
-    ident.add_argument("--input", help="input column (arx: e.g. motor.U; motor-stall: torque; motor-no-load: voltage)")
-    ident.add_argument("--output", help="output column (arx: e.g. body.omega_W; pendulum: the swing angle or rate; "
-                                        "greybox: the gyro counts, default gyro.counts)")
     ident.add_argument("--orders", help="ARX orders na,nb,nk (default: chosen by AIC)")
-    ident.add_argument("--physical", help="arx: convert to J_B, J_W, k_B, l; the output measures "
+    ident.add_argument("--physical", help="arx: convert to J_B, J_W, k_B, l_1; the output measures "
                                           "wheel-speed or gyro-counts")
     ident.add_argument("--split", type=float, default=0.7, help="share of the data for identification")
-    ident.add_argument("--every", type=int, default=1, help="use every n-th sample")
+    ident.add_argument("--every", type=int, default=1, help="use every n-th sample (default: all)")
     ident.add_argument("--g", type=float, default=G, help="gravitational acceleration (pendulum)")
     ident.add_argument("--inertia", type=float, help="J_B about the pivot, for the physical pendulum")
     ident.add_argument("--mass", type=float, help="total mass, for the physical pendulum")
-    ident.add_argument("--component", default="body", help="component name in the parameter file")
+    ident.add_argument("--component", default="body", help="component name in the parameter file (pendulum, "
+                                                           "motor curves)")
     ident.add_argument("-o", "--output-folder", dest="output_dir", type=Path, help="report folder")
     ident.set_defaults(command=_identify)
 

@@ -35,7 +35,7 @@ class Arx:
     def predict(self, u, y):
         """One-step-ahead prediction from measured outputs."""
         u, y = np.asarray(u, float), np.asarray(y, float)
-        start = self._start()
+        start = self.first()
         prediction = y.copy()
         for k in range(start, len(y)):
             prediction[k] = self._step(u, y, k)
@@ -44,14 +44,15 @@ class Arx:
     def simulate(self, u, y_initial):
         """Simulation from the input alone (the first outputs taken from ``y_initial``)."""
         u = np.asarray(u, float)
-        start = self._start()
+        start = self.first()
         y = np.zeros(len(u))
         y[:start] = np.asarray(y_initial, float)[:start]
         for k in range(start, len(u)):
             y[k] = self._step(u, y, k)
         return y
 
-    def _start(self):
+    def first(self) -> int:
+        """The first sample the model predicts (the earlier ones start it)."""
         return max(self.na, self.nk + self.nb - 1)
 
     def _step(self, u, y, k):

@@ -9,15 +9,16 @@ import yaml
 from cosim.errors import UserError
 from cosim.plotting import plot_comparison
 from cosim.result_folder import make_folder
-from fmus.robot import BODY
 
-from . import arx, physical
+from . import arx, convert, physical
+from .analysis import bode_figure, whiteness, whiteness_figure
+from .arx import fit_percent
 from .data import load_columns, sample_period
+from .greybox import COMPONENT, FITTED, Experiment, defaults, fit
+from .physical import motor_from_curves
 
 MODELS = ("arx", "greybox", "pendulum", "motor-stall", "motor-no-load")
-
-#: Where fits start: the robot's parameters (l is l_1, the wheel at the centre of mass).
-INITIAL = {**{k: BODY[k] for k in ("J_B", "J_W", "k_B", "k_W")}, "l": BODY["l_1"]}
+CURVES = ("s1", "c1")  # the motor curves' coefficients a parameter file may give the DC motor's constants by
 
 
 def run_identify(args) -> int:
@@ -40,10 +41,60 @@ def _need(args, *options):
             raise UserError(f"--model {args.model} needs --{option} (a column of {args.data})")
 
 
+def given_parameters(args) -> dict:
+    """Every parameter of the robot's model: our defaults (fmus.robot), then those of the
+    ``--parameters`` files (a later file wins; the motor curves' s1 and c1 give the DC motor's
+    constants once all are read), then each ``--set NAME=VALUE``."""
+    found = {}
+    for path in args.parameters or []:
+        found.update(_from_file(path))
+    curves = {name: found.pop(name) for name in CURVES if name in found}
+    values = {**defaults(), **found}
+    values.update(motor_from_curves(curves, values))
+    for setting in args.set or []:
+        name, _, text = setting.partition("=")
+        if name not in COMPONENT:
+            raise UserError(f"--set {setting}: {name!r} is no parameter of the model; use one of {', '.join(COMPONENT)}")
+        try:
+            values[name] = float(text)
+        except ValueError:
+            raise UserError(f"--set {setting}: write NAME=NUMBER, e.g. --set m_B=1.2") from None
+        if not values[name] > 0:
+            raise UserError(f"--set {setting}: the value must be > 0")
+    return values
+
+
+def _from_file(path) -> dict:
+    """The model's parameters and the motor curves' coefficients in a parameter file (one
+    ``identify`` writes, or a scenario's), of any component."""
+    try:
+        document = yaml.safe_load(Path(path).read_text())
+    except OSError as error:
+        raise UserError(f"--parameters {path}: cannot read it: {error.strerror}") from None
+    except yaml.YAMLError as error:
+        raise UserError(f"--parameters {path}: not YAML: {str(error).splitlines()[0]}") from None
+    components = document.get("components") if isinstance(document, dict) else None
+    if not isinstance(components, dict):
+        raise UserError(f"--parameters {path}: no 'components' mapping; give a parameter file as "
+                        f"singletrack identify writes it")
+    found = {}
+    for spec in components.values():
+        for name, value in ((spec or {}).get("parameters") or {}).items() if isinstance(spec, dict) else ():
+            if name in COMPONENT or name in CURVES:
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
+                    raise UserError(f"--parameters {path}: {name} = {value!r}: give a number > 0")
+                found[name] = float(value)
+    if not found:
+        raise UserError(f"--parameters {path}: none of the model's parameters ({', '.join(COMPONENT)}) nor a "
+                        f"motor curve's ({', '.join(CURVES)}) in it")
+    return found
+
+
 def _arx(args, folder):
-    _need(args, "input", "output")
-    data = load_columns(args.data, [args.input, args.output])
-    t, u, y = data["time"], data[args.input], data[args.output]
+    _need(args, "input", "output-column")
+    output = args.output_column
+    data = load_columns(args.data, [args.input, output])
+    t, u, y = data["time"], data[args.input], data[output]
     every = max(1, args.every)
     t, u, y = t[::every], u[::every], y[::every]
     split = int(len(y) * args.split)
@@ -65,76 +116,140 @@ def _arx(args, folder):
     predicted = model.predict(u[validation], y[validation])
     fit_sim = arx.fit_percent(y[validation], simulated)
     fit_pred = arx.fit_percent(y[validation], predicted)
-    plot_comparison(t[validation], {args.output: {"measured": y[validation] + y_mean,
-                                                  "ARX simulated": simulated + y_mean,
-                                                  "ARX one step ahead": predicted + y_mean}},
+    plot_comparison(t[validation], {output: {"measured": y[validation] + y_mean,
+                                             "ARX simulated": simulated + y_mean,
+                                             "ARX one step ahead": predicted + y_mean}},
                     {}, folder / "arx_validation.png",
-                 title=f"ARX({model.na},{model.nb},{model.nk}) on validation data: fit {fit_sim:.1f} % "
-                       f"(simulated), {fit_pred:.1f} % (one step)")
-    result = {"model": "arx", "input": args.input, "output": args.output, "na": model.na, "nb": model.nb,
+                    title=f"ARX({model.na},{model.nb},{model.nk}) on validation data: fit {fit_sim:.1f} % "
+                          f"(simulated), {fit_pred:.1f} % (one step)")
+    first = model.first()
+    white = whiteness(y[validation][first:] - predicted[first:], u[validation][first:])
+    whiteness_figure({output: white}, args.input, folder / "arx_resid.png",
+                     f"ARX({model.na},{model.nb},{model.nk}): one-step prediction errors on validation data")
+    outside = white.outside()
+    result = {"model": "arx", "input": args.input, "output": output, "na": model.na, "nb": model.nb,
               "nk": model.nk, "a": model.a.tolist(), "b": model.b.tolist(), "sample_period": period,
               "input_mean": u_mean, "output_mean": y_mean,
               "fit_simulated_percent": fit_sim, "fit_one_step_percent": fit_pred,
               "aic": model.aic(split), "identification_samples": split,
-              "validation_samples": len(y) - split}
-    text = (f"ARX({model.na},{model.nb},{model.nk}) of {args.output} from {args.input}, T = {period:g} s\n"
+              "validation_samples": len(y) - split,
+              "residuals": {"band": white.band, "autocorrelation": white.autocorrelation.tolist(),
+                            "cross_correlation": white.cross_correlation.tolist(), "outside_band": outside}}
+    text = (f"ARX({model.na},{model.nb},{model.nk}) of {output} from {args.input}, T = {period:g} s\n"
             f"  a = {np.array2string(model.a, precision=6)}\n  b = {np.array2string(model.b, precision=6)}\n"
             f"  validation fit: {fit_sim:.2f} % simulated, {fit_pred:.2f} % one step ahead\n"
-            f"  written {folder / 'arx.json'} and {folder / 'arx_validation.png'}")
+            f"  {_whiteness_line({output: white}, args.input)}\n"
+            f"  written {folder / 'arx.json'}, {folder / 'arx_validation.png'} and {folder / 'arx_resid.png'}")
     if args.physical:
-        from .convert import arx_to_physical
-        physical_values = arx_to_physical(model, args.physical, {k: INITIAL[k] for k in ("J_B", "J_W", "k_B", "l")})
-        result["physical"] = physical_values
-        _write_parameters(folder, args.component, {("l_1" if k == "l" else k): v for k, v in physical_values.items()
-                                                   if k != "relative_misfit"})
-        text += ("\n  as the hanging robot's physical model (" + args.physical + "): " +
-                 ", ".join(f"{k} = {v:.5g}" for k, v in physical_values.items()) +
-                 f"\n  written {folder / 'parameters.yaml'}")
+        text += "\n" + _arx_physical(args, folder, model, result)
     (folder / "arx.json").write_text(json.dumps(result, indent=2) + "\n")
     return text
+
+
+def _arx_physical(args, folder, model, result):
+    """The ARX model as the hanging robot's physical parameters, and their Bode plots."""
+    given = given_parameters(args)
+    physical_values = convert.arx_to_physical(model, args.physical, given)
+    result["physical"] = physical_values
+    _write_parameters(folder, {"body": {k: v for k, v in physical_values.items() if k in convert.FITTED}})
+    omega = convert.frequencies(model)
+    responses = {  # column in bode.csv: (label in the figure, frequency response)
+        "arx": (f"ARX({model.na},{model.nb},{model.nk})", convert.arx_response(model, omega)),
+        "identified": ("physical model, identified", convert.physical_response(
+            {**given, **physical_values}, args.physical, model.sample_period, omega)),
+        "given": ("physical model, given values", convert.physical_response(given, args.physical,
+                                                                             model.sample_period, omega))}
+    unit = {"wheel-speed": "rad/(s V)", "gyro-counts": "count/V"}[args.physical]
+    bode_figure(omega, dict(responses.values()), folder / "bode.png", f"{args.output_column} from {args.input}: "
+                f"ARX against the discretised physical model (T = {model.sample_period:g} s)", unit)
+    columns = ["omega"] + [f"{name}_{part}" for name in responses for part in ("magnitude", "phase_deg")]
+    table = np.column_stack([omega] + [f(values) for _, values in responses.values()
+                                       for f in (np.abs, lambda v: np.degrees(np.angle(v)))])
+    np.savetxt(folder / "bode.csv", table, delimiter=",", header=",".join(columns), comments="")
+    return ("  as the hanging robot's physical model (" + args.physical + "): " +
+            ", ".join(f"{k} = {v:.5g}" for k, v in physical_values.items()) +
+            f"\n  written {folder / 'parameters.yaml'}, {folder / 'bode.png'} and {folder / 'bode.csv'}")
+
+
+def _whiteness_line(analyses: dict, input_name: str) -> str:
+    """How white the residuals are, in one line."""
+    return "residuals outside the 99 % band: " + "; ".join(
+        f"{name}: autocorrelation {100 * share['autocorrelation']:.0f} % of lags, cross-correlation with "
+        f"{input_name} {100 * share['cross_correlation']:.0f} %"
+        for name, share in ((name, analysis.outside()) for name, analysis in analyses.items()))
 
 
 def _greybox(args, folder):
     """Output-error fit of body and motor to the voltage, gyro and tacho columns of the hanging
     experiment; with --validation, the fitted model against a second recording (the step)."""
-    from .greybox import NAMES, Experiment, fit
     _need(args, "input")
-    gyro, tacho = args.output or "gyro.counts", args.tacho
     every = max(1, args.every)
-    data = {k: v[::every] for k, v in load_columns(args.data, [args.input, gyro, tacho]).items()}
-    initial = {name: INITIAL[name] for name in NAMES}
-    with Experiment(data["time"], data[args.input], data[gyro], data[tacho]) as experiment:
-        result = fit(experiment, initial)
-    parameters = {("l_1" if name == "l" else name): result.values[name] for name in NAMES}
-    _write_parameters(folder, args.component, parameters)
-    plot_comparison(data["time"],
-                    {"lean rate": {"gyro": result.measured["rate"], "fitted model": result.fitted["rate"]},
-                     "wheel angle to body": {"tacho": result.measured["angle"], "fitted model": result.fitted["angle"]}},
+    data = {k: v[::every] for k, v in load_columns(args.data, [args.input, args.gyro, args.tacho]).items()}
+    start, free = given_parameters(args), _free(args)
+    with Experiment(data["time"], data[args.input], data[args.gyro], data[args.tacho]) as experiment:
+        result = fit(experiment, start, free)
+        steps = experiment.steps
+    _write_parameters(folder, {
+        **{component: {k: result.values[k] for k in result.standard_errors if COMPONENT[k] == component}
+           for component in ("body", "motor")},
+        "gyro": {"offset": result.gyro["offset"], "load_sensitivity": result.gyro["load"]}})
+    signals = {"lean rate": "rate", "wheel angle to body": "angle"}
+    plot_comparison(data["time"], {panel: {"sensor": result.measured[key], "fitted model": result.fitted[key]}
+                                   for panel, key in signals.items()},
                     {"lean rate": "rad/s", "wheel angle to body": "rad"}, folder / "greybox_fit.png",
                     title="Grey-box fit: the sensors against the co-simulated model")
-    rows = [f"| {name} | {result.values[name]:.6g} | "
-            f"{'not identifiable from this data: kept at its initial value' if name in result.fixed else format(result.standard_errors[name], '.2g')} |"
-            for name in NAMES]
-    lines = [f"grey-box fit of {args.data} ({result.evaluations} co-simulations, residual rms "
-             f"{result.rms_residual:.3g} of the signals' spread)", "| parameter | estimate | standard error |",
-             "| --- | --- | --- |", *rows, f"written {folder / 'parameters.yaml'} and {folder / 'greybox_fit.png'}"]
+    analyses = {panel: whiteness(result.measured[key] - result.fitted[key], data[args.input])
+                for panel, key in signals.items()}
+    whiteness_figure(analyses, args.input, folder / "greybox_resid.png", "Grey-box fit: output errors")
+    fits = {panel: fit_percent(result.measured[key], result.fitted[key]) for panel, key in signals.items()}
+    rows = [f"| {name} | {result.values[name]:.6g} | {error:.2g} | {low:.6g} .. {high:.6g} | "
+            f"{result.naive_errors[name]:.2g} |"
+            for name, error in result.standard_errors.items() for low, high in [result.intervals[name]]]
+    given = [name for name in COMPONENT if name not in result.standard_errors]
+    lines = [f"grey-box fit of {args.data}: {len(data['time'])} samples, co-simulated at {steps[0]:g} s and "
+             f"{steps[1]:g} s (Richardson); {result.evaluations} evaluations; residual rms "
+             f"{result.rms_residuals['rate']:.3g} rad/s (lean rate), {result.rms_residuals['angle']:.3g} rad (wheel angle)",
+             "| parameter | estimate | standard error | 95 % interval | white-residual error |",
+             "| --- | --- | --- | --- | --- |", *rows,
+             "given: " + ", ".join(f"{name} = {result.values[name]:.5g}" for name in given)]
+    if result.fixed:
+        lines.append("not identifiable from this data, kept at the given value: " + ", ".join(result.fixed))
+    lines += [f"gyro (nuisance parameters): offset {result.gyro['offset']:.2f} counts, battery sag "
+              f"{result.gyro['load']:.3g} counts per A of the motors' |current|",
+              "fit (MATLAB's compare): " + ", ".join(f"{panel} {value:.1f} %" for panel, value in fits.items()),
+              _whiteness_line(analyses, args.input),
+              f"written {folder / 'parameters.yaml'}, {folder / 'greybox_fit.png'} and {folder / 'greybox_resid.png'}"]
     if args.validation:
-        lines.append(_step_validation(args, folder, result.values, gyro, tacho))
+        lines.append(_step_validation(args, folder, result))
     return "\n".join(lines)
 
 
-def _step_validation(args, folder, values, gyro, tacho):
-    """The fitted model on the standing robot's step (Fig. 19): from rest upright, it falls."""
-    from .greybox import Experiment
-    data = load_columns(args.validation, [args.input, gyro, tacho])
+def _free(args) -> list:
+    if not args.fit:
+        return list(FITTED)
+    names = [name.strip() for name in args.fit.split(",") if name.strip()]
+    for name in names:
+        if name not in COMPONENT:
+            raise UserError(f"--fit {args.fit}: {name!r} is no parameter of the model; use some of {', '.join(COMPONENT)}")
+    return names
+
+
+def _step_validation(args, folder, result):
+    """The fitted model on the standing robot's step (Fig. 19): from rest upright, it falls.
+    The gyro's offset is the mean of its counts at rest before the step, its battery sag
+    the fit's."""
+    data = load_columns(args.validation, [args.input, args.gyro, args.tacho])
     at_rest = data[args.input] == data[args.input][0]
-    offset = float(np.mean(data[gyro][: max(1, int(np.argmin(at_rest)) if not at_rest.all() else len(at_rest))]))
-    with Experiment(data["time"], data[args.input], data[gyro], data[tacho], phi0=0.0, ground_contact=True,
-                    offset=offset) as experiment:
-        rate, angle = experiment.simulate(values)
-        fits = experiment.fit_percent(values)
-    plot_comparison(data["time"], {"lean rate": {"gyro": experiment.rate, "identified model": rate},
-                                   "wheel angle to body": {"tacho": experiment.angle, "identified model": angle}},
+    rest = int(np.argmin(at_rest)) if not at_rest.all() else len(at_rest)
+    gyro = (float(np.mean(data[args.gyro][:max(1, rest)])), result.gyro["load"])
+    with Experiment(data["time"], data[args.input], data[args.gyro], data[args.tacho], phi0=0.0,
+                    ground_contact=True, gyro=gyro) as experiment:
+        model, _, shift, _ = experiment.compare(result.values)
+        fits = experiment.fit_percent(result.values)
+    measured_rate = experiment.measured_rate(gyro, model["load"])
+    plot_comparison(data["time"], {"lean rate": {"gyro": measured_rate, "identified model": model["rate"]},
+                                   "wheel angle to body": {"tacho": experiment.angle,
+                                                           "identified model": model["angle"] + shift}},
                     {"lean rate": "rad/s", "wheel angle to body": "rad"}, folder / "step_validation.png",
                     title="Validation on the 8 V step (Fig. 19)")
     return (f"validation on {args.validation}: fit {fits['rate']:.1f} % (lean rate), {fits['angle']:.1f} % "
@@ -142,13 +257,13 @@ def _step_validation(args, folder, values, gyro, tacho):
 
 
 def _pendulum(args, folder):
-    _need(args, "output")
-    data = load_columns(args.data, [args.output])
-    fit = physical.swing(data["time"], data[args.output])
+    _need(args, "output-column")
+    data = load_columns(args.data, [args.output_column])
+    fit = physical.swing(data["time"], data[args.output_column])
     period = fit["period"]
     point_mass, pendulum = physical.centre_of_gravity(period, args.g, args.inertia, args.mass)
     parameters = {"l_1": pendulum if pendulum is not None else point_mass}
-    _write_parameters(folder, args.component, parameters)
+    _write_parameters(folder, {args.component: parameters})
     lines = [f"undamped swing period {period:.5f} s (damped {fit['damped_period']:.5f} s, decay "
              f"{fit['decay']:.4f} 1/s, residual rms {fit['rms_residual']:.2e})",
              f"  l by eq. 37 (point mass): {point_mass:.5f} m"]
@@ -168,14 +283,16 @@ def _no_load(args, folder):
 
 def _motor_curve(args, folder, fit_curve, formula):
     """Fit a motor curve to the input and output columns; write and report its coefficients."""
-    _need(args, "input", "output")
-    data = load_columns(args.data, [args.input, args.output], time_column=None)
-    fit = fit_curve(data[args.input], data[args.output])
-    _write_parameters(folder, args.component, {k: v.value for k, v in fit.items()})
+    _need(args, "input", "output-column")
+    data = load_columns(args.data, [args.input, args.output_column], time_column=None)
+    fit = fit_curve(data[args.input], data[args.output_column])
+    _write_parameters(folder, {args.component: {k: v.value for k, v in fit.items()}})
     figures = ", ".join(f"{name} = {e.value:.4f} +- {e.standard_error:.4f}" for name, e in fit.items())
     return f"{formula}: {figures}\n  written {folder / 'parameters.yaml'}"
 
 
-def _write_parameters(folder, component, parameters):
-    document = {"components": {component: {"parameters": {k: float(v) for k, v in parameters.items()}}}}
+def _write_parameters(folder, components: dict):
+    """A parameter file scenarios include: {component: {parameter: value}}, empty ones left out."""
+    document = {"components": {name: {"parameters": {k: float(v) for k, v in parameters.items()}}
+                               for name, parameters in components.items() if parameters}}
     (folder / "parameters.yaml").write_text("# written by singletrack identify\n" + yaml.safe_dump(document))

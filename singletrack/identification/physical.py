@@ -5,7 +5,8 @@
   pendulum T = 2 pi sqrt(J_B / (m g l)), so with the inertia about the pivot known
   l = 4 pi^2 J_B / (m g T^2); both are reported.
 - The motor's stall curve U = c3 tau^3 + c1 tau (eq. 43) and its no-load speed
-  omega = s1 U - s0 (eq. 42), by linear least squares with standard errors.
+  omega = s1 U - s0 (eq. 42), by linear least squares with standard errors; from them the
+  DC motor's constants (:func:`motor_from_curves`).
 """
 
 import math
@@ -83,3 +84,17 @@ def no_load_speed(voltage, speed) -> dict:
     voltage, speed = np.asarray(voltage, float), np.asarray(speed, float)
     s1, minus_s0 = _least_squares(np.column_stack([voltage, np.ones_like(voltage)]), speed)
     return {"s1": s1, "s0": Estimate(-minus_s0.value, minus_s0.standard_error)}
+
+
+def motor_from_curves(curves: dict, given: dict) -> dict:
+    """The DC motor's k_e, k_t, R from the curves' coefficients in ``curves`` (s1 and/or c1),
+    the rest from ``given``. At no load the back-EMF meets the voltage, omega = U / k_e, so
+    k_e = 1 / s1 (and k_t = k_e in SI units); at stall tau = k_t U / R, the small-torque slope
+    of eq. 43, so R = c1 k_t. s0 (friction) and c3 (the driver's drop at high current) are
+    not in the DC model."""
+    motor = {name: given[name] for name in ("k_e", "k_t", "R")}
+    if "s1" in curves:
+        motor["k_e"] = motor["k_t"] = 1.0 / curves["s1"]
+    if "c1" in curves:
+        motor["R"] = curves["c1"] * motor["k_t"]
+    return motor
