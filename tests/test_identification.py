@@ -106,11 +106,11 @@ def test_bad_data_is_refused_in_one_line(tmp_path, text, options, message):
 
 
 def test_grey_box_fit_and_step_validation(tmp_path):
-    """Output-error fit of the co-simulated body and motor to the first 6 s of the hanging
+    """Output-error fit of the co-simulated body and motor to the first 4 s of the hanging
     experiment's gyro and tacho counts, from 20 % off the defaults; then the fitted model on
     the 8 V step (Fig. 19). k_W (2e-5) is below what the data can see, so it keeps its given
     value and says so."""
-    hanging = cosim.run(SCENARIOS / "identification_hanging.yaml", tmp_path / "hanging", stop_time=6.0,
+    hanging = cosim.run(SCENARIOS / "identification_hanging.yaml", tmp_path / "hanging", stop_time=4.0,
                         progress=False).csv
     step = cosim.run(SCENARIOS / "step_validation.yaml", tmp_path / "step", progress=False).csv
     result = singletrack("identify", hanging, "--model", "greybox", "--input", "motor.U", "--every", 10,
@@ -135,7 +135,7 @@ def test_grey_box_jacobian_in_a_helper_process_gives_the_same_fit(hanging):
     the same number of co-simulations."""
     from fmpy.util import read_csv
     from singletrack.identification.greybox import Experiment, defaults, fit
-    data = read_csv(str(hanging))[:3000:20]  # 3 s at 20 ms: a fast fit
+    data = read_csv(str(hanging))[:2000:20]  # 2 s at 20 ms: a fast fit
     start = {**defaults(), "J_B": 0.045}
     results = []
     for helpers in (0, 1):

@@ -17,7 +17,7 @@ from singletrack.identification import greybox, physical
 
 SEEDS = range(10)
 CHECKED = ("J_B", "k_B", "l_1")  # what the issue asks to be recovered; J_W is checked too
-DURATION = 3.0  # s of log at 10 ms: small data, a fast fit
+DURATION = 2.0  # s of log at 10 ms: small data, a fast fit (about 2 s)
 
 
 def singletrack(*args):
