@@ -80,7 +80,8 @@ def test_arx_to_physics_with_the_motors_inductance_and_its_bode_plot(wheel_speed
     np.testing.assert_allclose(table["arx_magnitude"], np.abs(independent.complex).ravel(), rtol=1e-9)
     np.testing.assert_allclose(np.exp(1j * np.radians(table["arx_phase_deg"])),
                                np.exp(1j * np.angle(independent.complex)).ravel(), atol=1e-9)
-    assert np.max(np.abs(table["identified_magnitude"] / table["arx_magnitude"] - 1)) < 0.05, "the identified physical model meets the ARX"
+    assert np.max(np.abs(table["identified_magnitude"] / table["arx_magnitude"] - 1)) < 0.05, \
+        "the identified physical model meets the ARX"
     assert np.max(np.abs(table["given_magnitude"] / table["arx_magnitude"] - 1)) > 0.2, "our defaults do not"
     assert (tmp_path / "bode.png").stat().st_size > 5000 and (tmp_path / "arx_resid.png").stat().st_size > 5000
     assert set(report["residuals"]["outside_band"]) == {"autocorrelation", "cross_correlation"}

@@ -54,7 +54,8 @@ def given_parameters(args) -> dict:
     for setting in args.set or []:
         name, _, text = setting.partition("=")
         if name not in COMPONENT:
-            raise UserError(f"--set {setting}: {name!r} is no parameter of the model; use one of {', '.join(COMPONENT)}")
+            raise UserError(f"--set {setting}: {name!r} is no parameter of the model; use one of "
+                            f"{', '.join(COMPONENT)}")
         try:
             values[name] = float(text)
         except ValueError:
@@ -208,7 +209,8 @@ def _greybox(args, folder):
     given = [name for name in COMPONENT if name not in result.standard_errors]
     lines = [f"grey-box fit of {args.data}: {len(data['time'])} samples, co-simulated at {steps[0]:g} s and "
              f"{steps[1]:g} s (Richardson); {result.evaluations} evaluations; residual rms "
-             f"{result.rms_residuals['rate']:.3g} rad/s (lean rate), {result.rms_residuals['angle']:.3g} rad (wheel angle)",
+             f"{result.rms_residuals['rate']:.3g} rad/s (lean rate), {result.rms_residuals['angle']:.3g} rad "
+             f"(wheel angle)",
              "| parameter | estimate | standard error | 95 % interval | white-residual error |",
              "| --- | --- | --- | --- | --- |", *rows,
              "given: " + ", ".join(f"{name} = {result.values[name]:.5g}" for name in given)]
@@ -230,7 +232,8 @@ def _free(args) -> list:
     names = [name.strip() for name in args.fit.split(",") if name.strip()]
     for name in names:
         if name not in COMPONENT:
-            raise UserError(f"--fit {args.fit}: {name!r} is no parameter of the model; use some of {', '.join(COMPONENT)}")
+            raise UserError(f"--fit {args.fit}: {name!r} is no parameter of the model; use some of "
+                            f"{', '.join(COMPONENT)}")
     return names
 
 

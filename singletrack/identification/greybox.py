@@ -19,10 +19,13 @@ recording (the 8 V step, Fig. 19).
   evaluation runs at the step h and h/2 and takes 2 y(h/2) - y(h) (Richardson), second
   order, so a fit at the data's own period (or ``--every n`` of it) is not biased by it
   (across the ground contact, an event, the h/2 run's value).
+- Weights: a first fit in the signals' spreads finds each signal's residual rms; the fit
+  then goes on with each signal in its own (the tacho, far more precise than the gyro,
+  counts for what it holds).
 - Intervals: the residuals of a real log are not white (the gyro drifts), so the covariance
   is the sandwich (J'J)^-1 J' S J (J'J)^-1, S the residuals' covariance from an
   autoregressive model of each signal's residuals (order by AIC). Naive standard errors
-  (white residuals) understate the error many times on a drifting gyro.
+  (white residuals) understate the error by 10 to 45 % on the tests' logs.
 
 Parameters are fitted as logarithms. The finite-difference Jacobian's columns (one
 evaluation each) are shared by this process and a helper process per further core, each
@@ -96,7 +99,8 @@ class Experiment:
                        {"phi0": phi0, "ground_contact": ground_contact, "gyro": gyro, "n_motors": n_motors,
                         "sensitivity": sensitivity, "counts_per_revolution": counts_per_revolution})
         self.time = np.asarray(time, float) - float(time[0])
-        self.counts, self.sensitivity, self.gyro, self.n_motors = np.asarray(gyro_counts, float), sensitivity, gyro, n_motors
+        self.counts, self.sensitivity = np.asarray(gyro_counts, float), sensitivity
+        self.gyro, self.n_motors = gyro, n_motors
         tacho = np.asarray(tacho, float)
         self.angle = (tacho - tacho[0]) * 2 * math.pi / counts_per_revolution
         period = float(np.mean(np.diff(self.time)))
@@ -198,8 +202,7 @@ def fit(experiment: Experiment, start: dict, free=FITTED, helpers: int | None = 
             solution = least_squares(lambda values: model.residuals(full(values)), point,
                                      jac=lambda values: model.jacobian(full(values), seen), xtol=tolerance, ftol=FTOL)
             point = solution.x
-            model.scale = model.scale * np.repeat([np.sqrt(np.mean(half ** 2)) for half in np.split(solution.fun, 2)],
-                                                  samples)
+            model.scale = model.scale * np.repeat(list(_rms_by_signal(solution.fun).values()), samples)
         evaluations = model.evaluations
     estimates = dict(zip(free, np.exp(full(solution.x))))
     values = {**start, **{name: float(estimates[name]) for name in free}}
@@ -217,10 +220,15 @@ def fit(experiment: Experiment, start: dict, free=FITTED, helpers: int | None = 
     signals, gyro, shift, residuals = experiment.compare(values)
     return GreyBox(values, errors, intervals, naive_errors, [name for name in free if name not in names],
                    {"offset": float(gyro[0]), "load": float(gyro[1])},
-                   dict(zip(("rate", "angle"), (float(np.sqrt(np.mean(half ** 2))) for half in np.split(residuals, 2)))),
+                   _rms_by_signal(residuals),
                    evaluations,
                    {"rate": experiment.measured_rate(gyro, signals["load"]), "angle": experiment.angle},
                    {"rate": signals["rate"], "angle": signals["angle"] + shift})
+
+
+def _rms_by_signal(residuals) -> dict:
+    """The rms of the rate's residuals (the first half) and of the angle's."""
+    return dict(zip(("rate", "angle"), (float(np.sqrt(np.mean(half ** 2))) for half in np.split(residuals, 2))))
 
 
 def _refuse_confounded(names, jacobian):
