@@ -92,3 +92,9 @@ def test_arx_one_order_short_of_the_inductance_is_refused(wheel_speed_log, tmp_p
                          "--orders", "3,3,1", "--physical", "wheel-speed", *given(), "-o", tmp_path)
     assert result.returncode == 1
     assert len(result.stderr.strip().splitlines()) == 1 and "give --orders 4,4,1" in result.stderr, result.stderr
+
+
+def test_fit_percent_is_matlabs_compare():
+    """NRMSE fit, 100 (1 - |y - yhat| / |y - mean(y)|): 1 off in 4 samples of 1..4 is 55.28 %."""
+    assert arx.fit_percent([1, 2, 3, 4], [1, 2, 3, 5]) == pytest.approx(100 * (1 - 1 / np.sqrt(5)))
+    assert arx.fit_percent([1, 2, 3, 4], [2.5] * 4) == 0.0
