@@ -16,7 +16,14 @@ GEOMETRY = {"a": 0.25, "b": 0.12}
 #: with Table 5's supply limit U_max and winding inductance L.
 MEASURED_MOTOR = {"c3": 48.6606, "c1": 18.6752, "s1": 1.7793, "s0": 0.1545, "U_max": 8.17, "L": 0.0047}
 NO_LOAD_SPEED = MEASURED_MOTOR["s1"] * MEASURED_MOTOR["U_max"] - MEASURED_MOTOR["s0"]  # 14.3824 rad/s at U_max
-_K = MEASURED_MOTOR["U_max"] / NO_LOAD_SPEED  # V s/rad = N m/A
+
+
+def back_emf_constant(s1, s0, U_max):
+    """k_e = k_t (V s/rad = N m/A) that puts the no-load speed U / k_e on eq. 42's at U_max."""
+    return U_max / (s1 * U_max - s0)
+
+
+_K = back_emf_constant(MEASURED_MOTOR["s1"], MEASURED_MOTOR["s0"], MEASURED_MOTOR["U_max"])
 #: One NXT motor, calibrated to those measurements (docs/thesis-errata.md, erratum 10): a DC
 #: motor, L di/dt = U - k_e w - R i - c3 (k_t i)^3, whose back-EMF constant puts the no-load
 #: speed at U_max on eq. 42's 14.38 rad/s, whose resistance (winding, driver and battery) is

@@ -8,7 +8,10 @@ read when the log is written; a tacho counting whole degrees from 0 at the first
 
 States: phi_B, omega_B, phi_W, omega_W (absolute, as eq. 9) and one current a motor:
 
-    L di_k/dt = U - k_e (omega_W - omega_B) - R i_k,      tau = sum_k k_t i_k
+    L di_k/dt = U - k_e (omega_W - omega_B) - R i_k - c3 (k_t i_k)^3,      tau = sum_k k_t i_k
+
+(the NXT motor as the thesis measured it: ``c3 (k_t i)^3`` the driver's drop that bends its
+stall curve, eq. 43)
     J_B omega_B' = (m_B + m_W) l_1 g sin(phi_B) - tau + k_W omega_W - (k_W + k_B) omega_B
     J_W omega_W' = tau - k_W (omega_W - omega_B)
 """
@@ -36,7 +39,7 @@ def true_motor() -> dict:
     """One NXT motor 20 % off our model's (fmus.robot.MOTOR, read now: it is being recalibrated)."""
     m = robot.MOTOR
     k = m["k_e"] * (1 + OFF)  # k_t = k_e in SI units
-    return {"k_e": k, "k_t": k, "R": m["R"] * (1 - OFF), "L": m["L"] * (1 + OFF)}
+    return {"k_e": k, "k_t": k, "R": m["R"] * (1 - OFF), "L": m["L"] * (1 + OFF), "c3": m["c3"] * (1 + OFF)}
 
 
 @dataclass
@@ -94,7 +97,8 @@ def hanging_log(seed: int, duration=6.0, period=0.01, bit_time=0.2, amplitude=4.
                 / body["J_B"],
                 omega_W,
                 (tau - body["k_W"] * relative) / body["J_W"],
-                *[(U - m["k_e"] * relative - m["R"] * i) / m["L"] for m, i in zip(motors, currents)]]
+                *[(U - m["k_e"] * relative - m["R"] * i - m["c3"] * (m["k_t"] * i) ** 3) / m["L"]
+                  for m, i in zip(motors, currents)]]
 
     state = [math.pi, 0.0, 1.234, 0.0] + [0.0] * len(motors)  # the wheel's angle is anywhere
     states = [state]
@@ -118,6 +122,9 @@ def motor_curves(motor: dict, seed: int, noise_torque=0.002, noise_speed=0.02):
     """One motor's stall torques and no-load speeds at 1..8 V, measured with noise (thesis 3.2)."""
     rng = np.random.default_rng(seed)
     volts = np.linspace(1.0, 8.0, 15)
-    stall = motor["k_t"] * volts / motor["R"] + rng.normal(0.0, noise_torque, volts.size)
+    # at stall U = c3 tau^3 + (R / k_t) tau: the one real root of each
+    roots = [np.roots([motor["c3"], 0.0, motor["R"] / motor["k_t"], -u]) for u in volts]
+    stall = np.array([r[np.abs(r.imag) < 1e-9].real[0] for r in roots])
+    stall = stall + rng.normal(0.0, noise_torque, volts.size)
     no_load = volts / motor["k_e"] + rng.normal(0.0, noise_speed, volts.size)
     return volts, stall, no_load

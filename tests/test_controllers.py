@@ -232,11 +232,11 @@ def test_state_feedback_law_and_sampling(load):
 
 
 def test_on_a_drifting_gyro_the_kalman_filter_keeps_the_robot_up(tmp_path):
-    """scenarios/drift_120s.yaml for 40 s: the thesis's high-pass estimator loses its zero and
-    the robot falls (at 36.8 s); the Kalman filter follows the drift and the lean error stays small."""
+    """scenarios/drift_120s.yaml for 35 s: the thesis's high-pass estimator loses its zero and
+    the robot falls (at 31.8 s); the Kalman filter follows the drift and the lean error stays small."""
     from cosim import run as run_scenario
     from helpers import cosim_root
-    data = run_scenario(cosim_root() / "scenarios" / "drift_120s.yaml", tmp_path, stop_time=40.0,
+    data = run_scenario(cosim_root() / "scenarios" / "drift_120s.yaml", tmp_path, stop_time=35.0,
                         progress=False).data
     assert data["body_hp.on_ground"].any(), "the high-pass estimator drifts until the robot falls"
     assert not data["body_kf.on_ground"].any()

@@ -28,8 +28,9 @@ def singletrack(*args):
 def motor_from_its_curves(seed=0) -> dict:
     """k_e, k_t, R as the motor's own identification gives them (L stays our model's)."""
     volts, stall, no_load = motor_curves(true_motor(), seed)
-    curves = {"c1": physical.stall_curve(stall, volts)["c1"].value,
-              "s1": physical.no_load_speed(volts, no_load)["s1"].value}
+    no_load_curve, stall_curve = physical.no_load_speed(volts, no_load), physical.stall_curve(stall, volts)
+    curves = {"c1": stall_curve["c1"].value, "c3": stall_curve["c3"].value,
+              "s1": no_load_curve["s1"].value, "s0": no_load_curve["s0"].value}
     return physical.motor_from_curves(curves, greybox.defaults())
 
 
@@ -40,8 +41,9 @@ def start_values() -> dict:
 
 def test_the_motor_curves_give_the_dc_motor():
     truth, motor = true_motor(), motor_from_its_curves()
-    for name in ("k_e", "k_t", "R"):
-        assert motor[name] == pytest.approx(truth[name], rel=0.01), name
+    for name in ("k_e", "k_t", "R", "c3"):
+        # the stall curve's linear and cubic terms share its noise: R (from c1) within 3 %
+        assert motor[name] == pytest.approx(truth[name], rel={"R": 0.03, "c3": 0.1}.get(name, 0.01)), name
 
 
 def test_intervals_cover_the_truth_and_every_n_does_not_bias():
@@ -103,7 +105,7 @@ def test_grey_box_command_on_a_real_log(tmp_path, motor_files):
     gyro = written["gyro"]["parameters"]
     assert gyro["offset"] == pytest.approx(601.3, abs=1.5) and gyro["load_sensitivity"] == pytest.approx(-3.0, abs=1.0)
     given_R = float(re.search(r"given: .*\bR = ([0-9.]+)", result.stdout)[1])
-    assert given_R == pytest.approx(true_motor()["R"], rel=0.01), "the motor from its curves"
+    assert given_R == pytest.approx(true_motor()["R"], rel=0.03), "the motor from its curves"
     row = re.search(r"\| l_1 \| ([0-9.]+) \| ([0-9.e-]+) \| ([0-9.]+) \.\. ([0-9.]+) \|", result.stdout)
     assert row and float(row[3]) < float(row[1]) < float(row[4]), result.stdout
     fits = [float(f) for f in re.findall(r"(?:lean rate|wheel angle to body) ([0-9.]+) %", result.stdout)]

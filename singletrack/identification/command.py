@@ -1,6 +1,7 @@
 """``singletrack identify DATA.csv --model ...``: fit, report, and write a parameter file."""
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,7 @@ from .greybox import COMPONENT, FITTED, Experiment, defaults, fit
 from .physical import motor_from_curves
 
 MODELS = ("arx", "greybox", "pendulum", "motor-stall", "motor-no-load")
-CURVES = ("s1", "c1")  # the motor curves' coefficients a parameter file may give the DC motor's constants by
+CURVES = ("s1", "s0", "c1", "c3")  # the motor curves' coefficients a parameter file may give the DC motor's constants by
 
 
 def run_identify(args) -> int:
@@ -82,8 +83,10 @@ def _from_file(path) -> dict:
     for spec in components.values():
         for name, value in ((spec or {}).get("parameters") or {}).items() if isinstance(spec, dict) else ():
             if name in COMPONENT or name in CURVES:
-                if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-                    raise UserError(f"--parameters {path}: {name} = {value!r}: give a number > 0")
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                        not (math.isfinite(value) if name == "s0" else value >= 0 if name == "c3" else value > 0):
+                    bound = {"s0": "", "c3": " >= 0"}.get(name, " > 0")
+                    raise UserError(f"--parameters {path}: {name} = {value!r}: give a number{bound}")
                 found[name] = float(value)
     if not found:
         raise UserError(f"--parameters {path}: none of the model's parameters ({', '.join(COMPONENT)}) nor a "

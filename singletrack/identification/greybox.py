@@ -50,7 +50,7 @@ from .arx import fit_percent
 
 #: The physical parameters of the model, by the component that holds them.
 COMPONENT = {"J_B": "body", "J_W": "body", "k_B": "body", "k_W": "body", "l_1": "body", "m_B": "body",
-             "m_W": "body", "k_e": "motor", "k_t": "motor", "R": "motor", "L": "motor"}
+             "m_W": "body", "k_e": "motor", "k_t": "motor", "R": "motor", "L": "motor", "c3": "motor"}
 FITTED = ("J_B", "J_W", "k_B", "k_W", "l_1")  # fitted unless the caller says otherwise
 VISIBLE = 1e-3  # rms change of the signals, in their spreads, from doubling a parameter: identifiable above
 DISTINCT = 1e-2  # smallest singular value of the column-normalised Jacobian, relative: below, confounded

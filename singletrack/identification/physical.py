@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fmus import robot
+
 from cosim.errors import UserError
 
 
@@ -87,14 +89,16 @@ def no_load_speed(voltage, speed) -> dict:
 
 
 def motor_from_curves(curves: dict, given: dict) -> dict:
-    """The DC motor's k_e, k_t, R from the curves' coefficients in ``curves`` (s1 and/or c1),
-    the rest from ``given``. At no load the back-EMF meets the voltage, omega = U / k_e, so
-    k_e = 1 / s1 (and k_t = k_e in SI units); at stall tau = k_t U / R, the small-torque slope
-    of eq. 43, so R = c1 k_t. s0 (friction) and c3 (the driver's drop at high current) are
-    not in the DC model."""
-    motor = {name: given[name] for name in ("k_e", "k_t", "R")}
+    """The motor's k_e, k_t, R from the curves' coefficients in ``curves`` (s1 with s0, and/or
+    c1), the rest from ``given``, as ``fmus/robot.py`` calibrates its motor: k_e = k_t puts the
+    no-load speed U / k_e on the measured one at U_max, and R = c1 k_t is the stall curve's
+    slope at zero torque and c3 its cubic, the driver's drop (eq. 43)."""
+    motor = {name: given[name] for name in ("k_e", "k_t", "R", "c3")}
     if "s1" in curves:
-        motor["k_e"] = motor["k_t"] = 1.0 / curves["s1"]
+        s0 = curves.get("s0", robot.MEASURED_MOTOR["s0"])
+        motor["k_e"] = motor["k_t"] = robot.back_emf_constant(curves["s1"], s0, robot.MOTOR["U_max"])
     if "c1" in curves:
         motor["R"] = curves["c1"] * motor["k_t"]
+    if "c3" in curves:
+        motor["c3"] = curves["c3"]
     return motor
