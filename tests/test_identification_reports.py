@@ -52,8 +52,12 @@ def test_whiteness_tells_a_right_model_from_a_short_one():
 
 @pytest.fixture(scope="module")
 def wheel_speed_log(tmp_path_factory):
-    """20 s of the independent generator's robot at 10 ms, its wheel speed noise-free."""
-    return hanging_log(2, duration=20.0).csv(tmp_path_factory.mktemp("log") / "log.csv", "omega_W")
+    """20 s of the independent generator's robot at 10 ms, its wheel speed noise-free, its motors
+    linear (without the driver drop), as ARX and the conversion's model are: with the NXT's drop
+    the conversion is far off (J_B +57 % under a 1 V PRBS, the README says)."""
+    linear = dict(true_motor(), c3=0.0)
+    return hanging_log(2, duration=20.0, motors=(linear, linear)).csv(tmp_path_factory.mktemp("log") / "log.csv",
+                                                                      "omega_W")
 
 
 def given(motor=None):
