@@ -136,9 +136,17 @@ def _parser():
                      "default: both)")
     roa.add_argument("--motors", type=int, default=WHEEL_MOTORS, choices=range(1, 9), metavar="N",
                      help=f"NXT motors on the wheel, {STALL_TORQUE} N m each (default {WHEEL_MOTORS}, the robot's)")
-    roa.add_argument("--tolerance", type=float, default=1e-4, help="bisection tolerance, rad")
+    roa.add_argument("--tolerance", type=float, default=1e-4, help="bisection tolerance from rest, rad")
+    roa.add_argument("--rates", type=int, default=9, metavar="N",
+                     help="initial lean rates in the phase portrait's grid, from -W to W (default 9)")
+    roa.add_argument("--max-rate", type=float, default=3.0, metavar="W", help="largest initial lean rate, rad/s "
+                     "(default 3)")
+    roa.add_argument("--boundary-tolerance", type=float, default=1e-3, metavar="TOL",
+                     help="bisection tolerance of the portrait's edges, rad (default 1e-3)")
     roa.add_argument("--thesis", action="store_true", help="the thesis's gain (eq. 52)")
     roa.add_argument("--json", action="store_true", help="print JSON")
+    roa.add_argument("-o", "--output", type=Path, default=Path("results/roa"), metavar="DIR",
+                     help="the folder for roa.json, roa.txt and roa.png, the phase portrait (default results/roa)")
     roa.set_defaults(command=_roa)
 
     study = commands.add_parser("study", help="design studies: wheel-position (thesis Fig. 5)")

@@ -13,6 +13,7 @@ import numpy as np
 import cosim
 from cosim.errors import UserError
 from cosim.observers import Progress
+from cosim.result_folder import make_folder
 from cosim.scenario import load_scenario
 from . import models, report
 from .analysis import analyse
@@ -131,13 +132,18 @@ def gains_file(component: str, result) -> dict:
 
 
 def run_roa(args) -> int:
-    """``singletrack roa``: the maximal recoverable lean per saturation model."""
-    from .roa import SATURATIONS, closed_loop, max_recoverable
+    """``singletrack roa``: the maximal recoverable lean per saturation model, and the phase
+    portrait with the recoverable set's edges (written into ``-o DIR``)."""
+    from . import roa_portrait
+    from .roa import SATURATIONS, closed_loop, edge, static_bound
     if args.saturation and args.saturation not in SATURATIONS:
         raise UserError(f"--saturation {args.saturation}: use one of {', '.join(SATURATIONS)}")
     if args.thesis == bool(args.gain):
         raise UserError("roa: give the gain, --thesis (eq. 52's) or --gain=K_omega_B,K_phi_B,K_omega_W "
                         "(for u = -K x, e.g. from singletrack design)")
+    if args.rates < 2 or not args.max_rate > 0:
+        raise UserError(f"--rates {args.rates} --max-rate {args.max_rate:g}: give at least 2 lean rates and a "
+                        f"positive largest rate, rad/s (e.g. --rates 9 --max-rate 3)")
     if args.thesis:
         gain = models.THESIS_GAIN
     else:
@@ -145,37 +151,47 @@ def run_roa(args) -> int:
         if gain.size != 3:
             raise UserError(f"--gain {args.gain}: give 3 gains (omega_B, phi_B, omega_W), not {gain.size}")
     _, body = body_parameters(args.model)
+    make_folder(args.output)  # before a minute of searching, not after
     saturations = [args.saturation] if args.saturation else list(SATURATIONS)
-    search = partial(max_recoverable, gain, tolerance=args.tolerance, motors=args.motors, body=body)
+    rates = roa_portrait.lean_rates(args.max_rate, args.rates)
+    searches = [{"saturation": s, "tolerance": args.tolerance} for s in saturations]
+    searches += [{"saturation": s, "rate": rate, "side": side, "tolerance": args.boundary_tolerance}
+                 for s in saturations for rate in rates for side in (1, -1)]
     for saturation in saturations:  # the FMUs built here, once, before the workers need them
         cosim.prepare(closed_loop(gain, saturation, motors=args.motors, body=body)).close()
-    angles = _on_every_core(search, saturations, "saturations searched")
+    found = _on_every_core(partial(edge, gain, motors=args.motors, body=body), searches, "edges searched")
     results = [{"max_angle_rad": angle, "max_angle_deg": float(np.degrees(angle)), "saturation": saturation,
                 "gain": [float(k) for k in gain], "motors": args.motors}
-               for saturation, angle in zip(saturations, angles)]
+               for saturation, angle in zip(saturations, (f["lean"] for f in found))]
+    edges = {(s["saturation"], s["rate"], s["side"]): f for s, f in zip(searches[len(saturations):],
+                                                                         found[len(saturations):])}
+    document = roa_portrait.document(results, edges, rates, args.boundary_tolerance,
+                                     static_bound(args.motors, body))
+    # the figures first: on the screen even when the folder cannot be written
     if args.json:
-        print(json.dumps(results[0] if len(results) == 1 else results))
+        print(json.dumps(results[0] if len(results) == 1 else results), flush=True)
     else:
-        for result in results:
-            print(f"{result['saturation']:<9} max recoverable lean {result['max_angle_rad']:.4f} rad "
-                  f"({result['max_angle_deg']:.2f} deg), {args.motors} motor(s), K = {result['gain']}")
+        print(roa_portrait.from_rest_text(results), flush=True)
+    files = roa_portrait.write_folder(args.output, document)
+    if not args.json:
+        print(f"written to {args.output}: {', '.join(file.name for file in files)}")
     return 0
 
 
-def _on_every_core(function, items: list, unit: str) -> list:
-    """``function`` of each item, in worker processes (one a core) when there are several;
-    a progress bar counts the items done (``unit``)."""
+def _on_every_core(function, items: list[dict], unit: str) -> list:
+    """``function(**item)`` of each item, in worker processes (one a core) when there are
+    several; a progress bar counts the items done (``unit``)."""
     workers = min(len(items), os.cpu_count() or 1)
     bar = Progress(len(items), unit=unit)
     try:
         if workers < 2:
             results = []
             for item in items:
-                results.append(function(item))
+                results.append(function(**item))
                 bar.update(len(results))
             return results
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = [pool.submit(function, item) for item in items]
+            futures = [pool.submit(function, **item) for item in items]
             for done, _ in enumerate(as_completed(futures), 1):
                 bar.update(done)
             return [future.result() for future in futures]
