@@ -43,10 +43,10 @@ def test_the_edge_at_rest_is_the_largest_recoverable_lean_from_rest(portrait, sa
     document, _ = portrait
     from_rest = roa.max_recoverable(models.THESIS_GAIN, saturation, tolerance=TOLERANCE)
     at_rest = next(row for row in edges(document, saturation) if row["omega_B"] == 0.0)
-    assert at_rest["phi_B_max"] == pytest.approx(from_rest, abs=1e-12)
+    assert at_rest["phi_B_max"] == pytest.approx(from_rest, abs=TOLERANCE)
     assert at_rest["phi_B_min"] == pytest.approx(-from_rest, abs=TOLERANCE)
     printed = next(result for result in document["from_rest"] if result["saturation"] == saturation)
-    assert printed["max_angle_rad"] == pytest.approx(from_rest, abs=1e-12)
+    assert printed["max_angle_rad"] == from_rest, "the same bisection"
 
 
 def test_the_torque_edge_at_rest_is_the_static_bound(portrait):
@@ -88,6 +88,16 @@ def test_the_trajectories_start_either_side_of_their_edge(portrait):
         rate, lean = trajectory["omega_B"][0], trajectory["phi_B"][0]
         assert min(abs(lean - phi) for omega, phi in starts if omega == rate) <= TOLERANCE + 1e-5
         assert trajectory["recovered"] == (abs(trajectory["phi_B"][-1]) < 0.01)
+
+
+@pytest.mark.parametrize("guess", [0.1, 0.5], ids=["short", "beyond"])
+def test_a_wrong_guess_costs_runs_not_the_edge(guess):
+    """A guess whose margin does not bracket the edge leaves the bisection the rest of the way."""
+    from_rest = roa.max_recoverable(models.THESIS_GAIN, "torque", tolerance=TOLERANCE)
+    found = roa.edge(models.THESIS_GAIN, "torque", tolerance=TOLERANCE, guess=guess)
+    assert found["lean"] == pytest.approx(from_rest, abs=TOLERANCE)
+    assert found["recovered"]["phi_B"][0] == pytest.approx(found["lean"], abs=1e-5)
+    assert found["fell"]["phi_B"][0] == pytest.approx(found["lean"], abs=TOLERANCE + 1e-5)
 
 
 def test_the_figure_draws_the_json_s_edges(portrait):

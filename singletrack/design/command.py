@@ -135,7 +135,7 @@ def run_roa(args) -> int:
     """``singletrack roa``: the maximal recoverable lean per saturation model, and the phase
     portrait with the recoverable set's edges (written into ``-o DIR``)."""
     from . import roa_portrait
-    from .roa import SATURATIONS, closed_loop, edge, static_bound
+    from .roa import SATURATIONS, closed_loop, edge, neutral_lean, static_bound
     if args.saturation and args.saturation not in SATURATIONS:
         raise UserError(f"--saturation {args.saturation}: use one of {', '.join(SATURATIONS)}")
     if args.thesis == bool(args.gain):
@@ -154,24 +154,26 @@ def run_roa(args) -> int:
     make_folder(args.output)  # before a minute of searching, not after
     saturations = [args.saturation] if args.saturation else list(SATURATIONS)
     rates = roa_portrait.lean_rates(args.max_rate, args.rates)
-    searches = [{"saturation": s, "tolerance": args.tolerance} for s in saturations]
-    searches += [{"saturation": s, "rate": rate, "side": side, "tolerance": args.boundary_tolerance}
-                 for s in saturations for rate in rates for side in (1, -1)]
     for saturation in saturations:  # the FMUs built here, once, before the workers need them
         cosim.prepare(closed_loop(gain, saturation, motors=args.motors, body=body)).close()
-    found = _on_every_core(partial(edge, gain, motors=args.motors, body=body), searches, "edges searched")
-    results = [{"max_angle_rad": angle, "max_angle_deg": float(np.degrees(angle)), "saturation": saturation,
-                "gain": [float(k) for k in gain], "motors": args.motors}
-               for saturation, angle in zip(saturations, (f["lean"] for f in found))]
-    edges = {(s["saturation"], s["rate"], s["side"]): f for s, f in zip(searches[len(saturations):],
-                                                                         found[len(saturations):])}
-    document = roa_portrait.document(results, edges, rates, args.boundary_tolerance,
-                                     static_bound(args.motors, body))
-    # the figures first: on the screen even when the folder cannot be written
+    search = partial(edge, gain, motors=args.motors, body=body)
+    from_rest = _on_every_core(search, [{"saturation": s, "tolerance": args.tolerance} for s in saturations],
+                               "saturations searched")
+    results = [{"max_angle_rad": found["lean"], "max_angle_deg": float(np.degrees(found["lean"])),
+                "saturation": saturation, "gain": [float(k) for k in gain], "motors": args.motors}
+               for saturation, found in zip(saturations, from_rest)]
+    # the figures first: on the screen before the portrait, and even when the folder cannot be written
     if args.json:
         print(json.dumps(results[0] if len(results) == 1 else results), flush=True)
     else:
         print(roa_portrait.from_rest_text(results), flush=True)
+    # each edge guessed from the lean from rest: the band of recoverable leans follows the neutral lean
+    edges = [{"saturation": result["saturation"], "rate": rate, "side": side, "tolerance": args.boundary_tolerance,
+              "guess": neutral_lean(gain, rate) + side * result["max_angle_rad"]}
+             for result in results for rate in rates for side in (1, -1)]
+    found = _on_every_core(search, edges, "edges searched")
+    document = roa_portrait.document(results, {(e["saturation"], e["rate"], e["side"]): f for e, f in zip(edges, found)},
+                                     rates, args.boundary_tolerance, static_bound(args.motors, body))
     files = roa_portrait.write_folder(args.output, document)
     if not args.json:
         print(f"written to {args.output}: {', '.join(file.name for file in files)}")

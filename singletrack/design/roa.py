@@ -23,6 +23,9 @@ from fmus.robot import STALL_TORQUE, WHEEL_MOTORS
 from . import models
 
 SATURATIONS = ("torque", "back-emf")
+#: rad either side of a guessed edge that :func:`edge` tries first (the portrait's guesses
+#: from the lean from rest are within 4 mrad for lean rates up to 3 rad/s).
+GUESS_MARGIN = 0.01
 
 
 def closed_loop(gain, saturation, motors=WHEEL_MOTORS, horizon=5.0, body=None, sample_period=0.0,
@@ -92,11 +95,12 @@ def max_recoverable(gain, saturation, tolerance=1e-4, **options) -> float:
     return edge(gain, saturation, tolerance=tolerance, **options)["lean"]
 
 
-def edge(gain, saturation, rate=0.0, side=1, tolerance=1e-4, **options) -> dict:
+def edge(gain, saturation, rate=0.0, side=1, tolerance=1e-4, guess=None, **options) -> dict:
     """The edge of the recoverable set at initial lean rate ``rate`` (rad/s, the wheel at rest)
     on ``side`` (+1: the largest initial lean, -1: the smallest), rad, to ``tolerance``: a
     bisection from the neutral lean (:func:`neutral_lean`, 0 from rest) towards the ground,
-    over runs of one prepared system. Returns the ``lean`` (None if the neutral lean falls),
+    over runs of one prepared system; with a ``guess``, between ``GUESS_MARGIN`` either side
+    of it if those bracket the edge. Returns the ``lean`` (None if the neutral lean falls),
     and the ``recovered`` and the ``fell`` trajectory: the runs from the bracket's two ends."""
     runs = {True: None, False: None}
     with cosim.prepare(closed_loop(gain, saturation, rate=rate, **options)) as loop:
@@ -105,7 +109,13 @@ def edge(gain, saturation, rate=0.0, side=1, tolerance=1e-4, **options) -> dict:
             runs[recovered(results)] = _trajectory(results)
             return recovered(results)
         low, high = neutral_lean(gain, rate), side * (math.pi / 2 - 0.01)
-        if not recovers_from(low):
+        if guess is not None:
+            near, far = guess - side * GUESS_MARGIN, guess + side * GUESS_MARGIN
+            if recovers_from(near):
+                low, high = (far, high) if recovers_from(far) else (near, far)
+            else:
+                high = near
+        if runs[True] is None and not recovers_from(low):
             return {"lean": None, "recovered": None, "fell": runs[False]}
         while abs(high - low) > tolerance:
             middle = 0.5 * (low + high)
