@@ -171,9 +171,9 @@ def run_roa(args) -> int:
     edges = [{"saturation": result["saturation"], "rate": rate, "side": side, "tolerance": args.boundary_tolerance,
               "guess": neutral_lean(gain, rate) + side * result["max_angle_rad"]}
              for result in results for rate in rates for side in (1, -1)]
-    found = _on_every_core(search, edges, "edges searched")
-    document = roa_portrait.document(results, {(e["saturation"], e["rate"], e["side"]): f for e, f in zip(edges, found)},
-                                     rates, args.boundary_tolerance, static_bound(args.motors, body))
+    found = {(e["saturation"], e["rate"], e["side"]): f
+             for e, f in zip(edges, _on_every_core(search, edges, "edges searched"))}
+    document = roa_portrait.document(results, found, rates, args.boundary_tolerance, static_bound(args.motors, body))
     files = roa_portrait.write_folder(args.output, document)
     if not args.json:
         print(f"written to {args.output}: {', '.join(file.name for file in files)}")

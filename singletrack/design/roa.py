@@ -37,7 +37,8 @@ def closed_loop(gain, saturation, motors=WHEEL_MOTORS, horizon=5.0, body=None, s
     k = [float(value) for value in gain]
     components = {
         "body": {"fmu": "ReactionWheelBody", "parameters": dict(body or {}),
-                 "start": {"phi_B": float(angle), "omega_B": float(rate), "tau_ext": 0.0, "v": 0.0, "alpha": 0.0, "alpha_dot": 0.0}},
+                 "start": {"phi_B": float(angle), "omega_B": float(rate), "tau_ext": 0.0, "v": 0.0, "alpha": 0.0,
+                           "alpha_dot": 0.0}},
         "feedback": {"fmu": "StateFeedback", "parameters": {
             "K_omega_B": k[0], "K_phi_B": k[1], "K_omega_W": k[2], "tau_max": torque_limit or motors * STALL_TORQUE,
             "n_motors": motors, "voltage_law": "torque", "sample_period": float(sample_period)}},
@@ -99,8 +100,8 @@ def edge(gain, saturation, rate=0.0, side=1, tolerance=1e-4, guess=None, **optio
     """The edge of the recoverable set at initial lean rate ``rate`` (rad/s, the wheel at rest)
     on ``side`` (+1: the largest initial lean, -1: the smallest), rad, to ``tolerance``: a
     bisection from the neutral lean (:func:`neutral_lean`, 0 from rest) towards the ground,
-    over runs of one prepared system; with a ``guess``, between ``GUESS_MARGIN`` either side
-    of it if those bracket the edge. Returns the ``lean`` (None if the neutral lean falls),
+    over runs of one prepared system; with a ``guess`` beyond the neutral lean, between
+    ``GUESS_MARGIN`` either side of it if those bracket the edge. Returns the ``lean`` (None if the neutral lean falls),
     and the ``recovered`` and the ``fell`` trajectory: the runs from the bracket's two ends."""
     runs = {True: None, False: None}
     with cosim.prepare(closed_loop(gain, saturation, rate=rate, **options)) as loop:
@@ -109,7 +110,7 @@ def edge(gain, saturation, rate=0.0, side=1, tolerance=1e-4, guess=None, **optio
             runs[recovered(results)] = _trajectory(results)
             return recovered(results)
         low, high = neutral_lean(gain, rate), side * (math.pi / 2 - 0.01)
-        if guess is not None:
+        if guess is not None and side * (guess - low) > GUESS_MARGIN:  # a guess on its side of the neutral lean
             near, far = guess - side * GUESS_MARGIN, guess + side * GUESS_MARGIN
             if recovers_from(near):
                 low, high = (far, high) if recovers_from(far) else (near, far)
