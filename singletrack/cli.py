@@ -145,8 +145,10 @@ def _parser():
                      help="bisection tolerance of the portrait's edges, rad (default 1e-3)")
     roa.add_argument("--thesis", action="store_true", help="the thesis's gain (eq. 52)")
     roa.add_argument("--json", action="store_true", help="print JSON")
+    roa.add_argument("--portrait", action="store_true", help="also the phase portrait: the recoverable set's "
+                     "edges at --rates lean rates (a minute on two cores)")
     roa.add_argument("-o", "--output", type=Path, default=Path("results/roa"), metavar="DIR",
-                     help="the folder for roa.json, roa.txt and roa.png, the phase portrait (default results/roa)")
+                     help="the folder for the portrait's roa.json, roa.txt and roa.png (default results/roa)")
     roa.set_defaults(command=_roa)
 
     study = commands.add_parser("study", help="design studies: wheel-position (thesis Fig. 5)")

@@ -19,7 +19,7 @@ RATES = [-1.5, 0.0, 1.5]  # rad/s
 def portrait(tmp_path_factory):
     """What ``singletrack roa --thesis`` writes on a coarse grid: (roa.json, the folder)."""
     folder = tmp_path_factory.mktemp("roa")
-    code, out, err = cli("roa", "--thesis", "--rates", "3", "--max-rate", "1.5", "--tolerance", str(TOLERANCE),
+    code, out, err = cli("roa", "--thesis", "--portrait", "--rates", "3", "--max-rate", "1.5", "--tolerance", str(TOLERANCE),
                          "--boundary-tolerance", str(TOLERANCE), "-o", folder)
     assert code == 0, err
     assert out.splitlines()[-1] == f"written to {folder}: roa.json, roa.txt, roa.png"
@@ -135,7 +135,7 @@ def test_a_bad_grid_is_one_line(options, message):
 def test_a_folder_that_cannot_be_made_is_one_line_before_the_search(tmp_path):
     taken = tmp_path / "a_file"
     taken.write_text("")
-    code, out, error = cli("roa", "--thesis", "-o", taken / "roa")
+    code, out, error = cli("roa", "--thesis", "--portrait", "-o", taken / "roa")
     assert code == 1 and out == ""
     assert error.strip().splitlines() == [f"singletrack: cannot create the result folder {taken / 'roa'}: Not a "
                                           f"directory; give a folder you can write to"]

@@ -132,8 +132,8 @@ def gains_file(component: str, result) -> dict:
 
 
 def run_roa(args) -> int:
-    """``singletrack roa``: the maximal recoverable lean per saturation model, and the phase
-    portrait with the recoverable set's edges (written into ``-o DIR``)."""
+    """``singletrack roa``: the maximal recoverable lean per saturation model, and with
+    ``--portrait`` the phase portrait with the recoverable set's edges (written into ``-o DIR``)."""
     from . import roa_portrait
     from .roa import SATURATIONS, closed_loop, edge, neutral_lean, static_bound
     if args.saturation and args.saturation not in SATURATIONS:
@@ -151,7 +151,8 @@ def run_roa(args) -> int:
         if gain.size != 3:
             raise UserError(f"--gain {args.gain}: give 3 gains (omega_B, phi_B, omega_W), not {gain.size}")
     _, body = body_parameters(args.model)
-    make_folder(args.output)  # before a minute of searching, not after
+    if args.portrait:
+        make_folder(args.output)  # before a minute of searching, not after
     saturations = [args.saturation] if args.saturation else list(SATURATIONS)
     rates = roa_portrait.lean_rates(args.max_rate, args.rates)
     for saturation in saturations:  # the FMUs built here, once, before the workers need them
@@ -167,6 +168,8 @@ def run_roa(args) -> int:
         print(json.dumps(results[0] if len(results) == 1 else results), flush=True)
     else:
         print(roa_portrait.from_rest_text(results), flush=True)
+    if not args.portrait:
+        return 0
     # each edge guessed from the lean from rest: the band of recoverable leans follows the neutral lean
     edges = [{"saturation": result["saturation"], "rate": rate, "side": side, "tolerance": args.boundary_tolerance,
               "guess": neutral_lean(gain, rate) + side * result["max_angle_rad"]}
