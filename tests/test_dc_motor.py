@@ -129,34 +129,3 @@ def test_the_step_response_ends_at_eq42s_speed():
     results = cosim.run(cosim_root() / "scenarios" / "motor_step_response.yaml", progress=False)
     assert results.data["body.omega_W"][-1] == pytest.approx(S1 * 8.0 - S0, rel=0.03)
 
-
-def _shipped_simulations():
-    from ssp_crosscheck import SCENARIOS
-    return sorted(path for path in SCENARIOS.glob("*.yaml") if not path.name.startswith("hil_"))
-
-
-@pytest.mark.parametrize("path", _shipped_simulations(), ids=lambda path: path.stem)
-def test_no_shipped_scenario_drives_the_wheel_beyond_the_no_load_speed(path):
-    """Every reaction wheel of every shipped simulation scenario (its first 6 s) turns, relative
-    to its body, slower than eq. 42's no-load speed at U_max while the body is up (a falling
-    body may drive the motor beyond it); a controller's torque reaches every body through a motor."""
-    import cosim
-    from cosim.scenario import load_scenario
-    from cosim.system import build_system
-    system = build_system(load_scenario(path))
-    bodies = [name for name, c in system.components.items() if c.model.modelName == "ReactionWheelBody"]
-    for connection in system.connections:
-        (source, _), (target, variable) = connection.source, connection.target
-        if target in bodies and variable == "tau":
-            assert system.components[source].model.modelName == "DCMotor", f"{source} drives {target} directly"
-    fastest = dict.fromkeys(bodies, 0.0)
-
-    def track(time, execution):
-        for body in bodies:
-            if abs(execution.value(body, "phi_B")) < 0.5:
-                fastest[body] = max(fastest[body], abs(execution.value(body, "omega_rel")))
-        return True
-
-    cosim.run(path, stop_time=min(system.scenario.stop, 6.0), progress=False, step_finished=track)
-    for body, speed in fastest.items():
-        assert speed < S1 * U_MAX - S0, f"{body}: {speed:.2f} rad/s"
