@@ -192,7 +192,7 @@ def closed_loop_hand_loop(steps: int):
     encoder step one after the other, each fed by those before it, and the controller every 10th."""
     body = Fmu("ReactionWheelBody", "body", {"phi_B": 0.0873, "held": True, "tau_ext": 0.0, "v": 0.0, "alpha": 0.0,
                                              "alpha_dot": 0.0})
-    motor = Fmu("DCMotor", "motor", {"n_motors": 2, "torque_law": 0, "current_limit": True, "I_max": 0.6906})
+    motor = Fmu("DCMotor", "motor", {"n_motors": 2, "torque_law": 0})
     gyro, encoder = Fmu("GyroSensor", "gyro", {"seed": 3}), Fmu("Encoder", "encoder", {})
     controller = Fmu("BalanceController", "controller", {
         "sample_period": 0.01, "estimator": 1, "phi_B_initial": 0.0873, "K_omega_B": -0.6633, "K_phi_B": -8.9905,

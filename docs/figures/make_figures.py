@@ -24,6 +24,9 @@ ROOT = HERE.parent.parent
 MANIFEST = HERE / "figures.json"
 DRAWING = ["cosim/plotting.py", "cosim/report.py", "docs/figures/make_figures.py"]  # code every figure shares
 IDENTIFICATION = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "singletrack" / "identification").glob("*.py"))
+#: the design package and the robot's numbers and motor law it is built on
+DESIGN = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "singletrack" / "design").glob("*.py")) + [
+    "fmus/robot.py", "fmus/nxt_motor.py"]
 HANGING = ["run", "identification_hanging", "-o", "hanging"]
 GREYBOX = ["identify", "hanging/result.csv", "--model", "greybox", "--input", "motor.U", "--every", "5",
            "--validation", "step/result.csv", "-o", "greybox"]
@@ -44,13 +47,21 @@ FIGURES = {
     "circle_following.png": Figure([["run", "circle_following", "-o", "circle"]], "circle/circle.png",
                                    ["circle_following"]),
     "arx_validation.png": Figure([HANGING, ["identify", "hanging/result.csv", "--model", "arx", "--input", "motor.U",
-                                            "--output", "gyro.counts", "--every", "10", "-o", "arx"]],
+                                            "--output-column", "gyro.counts", "--every", "10", "-o", "arx"]],
                                  "arx/arx_validation.png", ["identification_hanging"], IDENTIFICATION),
     "greybox_fit.png": Figure([HANGING, ["run", "step_validation", "-o", "step"], GREYBOX], "greybox/greybox_fit.png",
                               ["identification_hanging", "step_validation"], IDENTIFICATION),
     "step_validation.png": Figure([HANGING, ["run", "step_validation", "-o", "step"], GREYBOX],
                                   "greybox/step_validation.png", ["identification_hanging", "step_validation"],
                                   IDENTIFICATION),
+    "greybox_resid.png": Figure([HANGING, ["run", "step_validation", "-o", "step"], GREYBOX],
+                                "greybox/greybox_resid.png", ["identification_hanging", "step_validation"],
+                                IDENTIFICATION),
+    "design_pole_zero.png": Figure([["design", "reaction-wheel-motor", "--sample-period", "0.1", "--input-delay",
+                                     "0.087", "-o", "design_bluetooth"]], "design_bluetooth/design.png", [],
+                                   DESIGN + ["fmus/balance_controller.py"]),
+    "roa_phase.png": Figure([["roa", "--thesis", "--portrait", "-o", "roa"]], "roa/roa.png", [],
+                            DESIGN + ["fmus/reaction_wheel_body.py", "fmus/state_feedback.py", "fmus/dc_motor.py"]),
 }
 
 
