@@ -12,8 +12,10 @@ tacho count. Every ``sample_period`` it
 2. estimates x = [omega_B, phi_B, omega_W], with ``estimator`` high_pass, the thesis's: the
    rate is counts minus a slowly tracked offset (a high-pass filter, time constant
    ``hp_time_constant``), the lean its integral, the wheel speed from tacho differences;
-   or kalman, a Kalman filter on eq. 19 with the encoder angle and a gyro-bias state, whose
-   bias the dynamics make observable (docs/thesis-errata.md, "The robot fell over from gyro drift");
+   or kalman, a Kalman filter on eq. 19 with the encoder angle, a gyro-bias state, whose
+   bias the dynamics make observable (docs/thesis-errata.md, "The robot fell over from gyro drift"),
+   and an external lean-torque state (a push), so that a push is not read as bias: a torque
+   moves the body against the wheel, which the encoder sees, a bias does not;
 3. applies u = -K x - K_u_previous u_previous (the second term from a design with the
    ``input_delay`` a link adds between the sample and the motors: ``singletrack design
    --input-delay``; the Kalman filter predicts with the same delay, or with each cycle's own
@@ -49,7 +51,7 @@ from .robot import BODY, ENCODER_COUNTS, G, GYRO, STALL_TORQUE, WHEEL_MOTORS
 
 ESTIMATOR = Selector("Estimator", "how the controller estimates the lean states from the gyro and the tacho", (
     ("high_pass", "the thesis's: a slowly tracked gyro offset (high-pass), the lean its integral"),
-    ("kalman", "a Kalman filter on eq. 19 with a gyro-bias state"),
+    ("kalman", "a Kalman filter on eq. 19 with a gyro-bias and a lean-torque disturbance state"),
 ))
 HIGH_PASS, KALMAN = range(len(ESTIMATOR.items))
 
@@ -92,6 +94,10 @@ class BalanceController(SingletrackSlave):
                        "square root of a second (Kalman)", above=0.0)
         self.parameter("torque_noise", 0.02, "N.m", "unmodelled lean torque (Kalman process "
                        "noise)", above=0.0)
+        self.parameter("disturbance_torque", 0.3, "N.m", "typical external lean torque, a push: the "
+                       "standard deviation of the Kalman filter's disturbance state", above=0.0)
+        self.parameter("disturbance_time", 0.2, "s", "how long an external lean torque typically lasts: "
+                       "the time constant of the Kalman filter's disturbance state", above=0.0)
         self.parameter("J_B", BODY["J_B"], "kg.m2", "body inertia of the model (Table 4)", above=0.0)
         self.parameter("J_W", BODY["J_W"], "kg.m2", "wheel inertia of the model (Table 4)", above=0.0)
         self.parameter("mass_moment", (BODY["m_B"] + BODY["m_W"]) * BODY["l_1"], "kg.m", "m_B l_1 + m_W l of the model", above=0.0)
@@ -124,6 +130,8 @@ class BalanceController(SingletrackSlave):
         self.output("omega_W_hat", "rad/s", "estimated wheel speed", getter=lambda: self._output(4), **estimate)
         self.output("bias_hat", "rad/s", "estimated gyro bias (Kalman) or offset change (high-pass)",
                     getter=lambda: self._output(5), **estimate)
+        self.output("disturbance_hat", "N.m", "estimated external lean torque (Kalman; high-pass: 0)",
+                    getter=lambda: self._output(8), **estimate)
         self.output("calibrating", None, "true while calibrating", kind=Boolean,
                     getter=lambda: self._output(6), **estimate)
         self.output("fallen", None, "true once the motors were stopped for a fall", kind=Boolean,
@@ -134,10 +142,10 @@ class BalanceController(SingletrackSlave):
         self._offset = GYRO["offset"]  # gyro offset from the calibration, counts
         self._tracked_offset = None  # the high-pass estimator's slowly tracked offset
         self._previous_count = None
-        self._x = [0.0] * 5  # omega_B, phi_B, omega_W, phi_rel, bias
+        self._x = [0.0] * 6  # omega_B, phi_B, omega_W, phi_rel, bias, disturbance
         self._torque = 0.0  # torque commanded at the last sample: acts input_delay after it
         self._torque_before = 0.0  # the one before, acting until then
-        self._outputs = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True, False]
+        self._outputs = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, True, False, 0.0]
         self._gain = None  # the steady-state Kalman filter (KalmanFilter), made at initialisation
         self._saturated_since = None  # time since which the torque demand is beyond tau_max
 
@@ -147,7 +155,7 @@ class BalanceController(SingletrackSlave):
                             f"use a longer sample period")
             self.log(self._broken, Fmi2Status.error)
         self._offset = self.gyro_offset
-        self._x = [0.0, self.phi_B_initial, 0.0, 0.0, 0.0]
+        self._x = [0.0, self.phi_B_initial, 0.0, 0.0, 0.0, 0.0]
         if self.estimator == KALMAN:
             self._gain = kalman_model(self)
         if self.calibration_time <= 0.0:
@@ -184,15 +192,15 @@ class BalanceController(SingletrackSlave):
             if self._time + self.sample_period >= self.calibration_time - 1e-9 and self._calibration_count:  # the last
                 self._check_stillness()
             self._previous_count = tacho
-            self._outputs = [0.0, 0.0, 0.0, self.phi_B_initial, 0.0, 0.0, True, False]
+            self._outputs = [0.0, 0.0, 0.0, self.phi_B_initial, 0.0, 0.0, True, False, 0.0]
             return
         if self._outputs[7]:  # fallen: the motors stay stopped
             return
         relative_angle = tacho * 2.0 * math.pi / self.counts_per_revolution
         if self.estimator == KALMAN:
-            omega_B, phi_B, omega_W, bias = self._kalman(counts, relative_angle)
+            omega_B, phi_B, omega_W, bias, disturbance = self._kalman(counts, relative_angle)
         else:
-            omega_B, phi_B, omega_W, bias = self._high_pass(counts, tacho)
+            (omega_B, phi_B, omega_W, bias), disturbance = self._high_pass(counts, tacho), 0.0
         self._previous_count = tacho
         demand = -(self.K_omega_B * omega_B + self.K_phi_B * phi_B + self.K_omega_W * omega_W
                    + self.K_u_previous * self._torque)
@@ -207,7 +215,7 @@ class BalanceController(SingletrackSlave):
         if fallen:
             voltage, applied = 0.0, 0.0
         self._torque_before, self._torque = self._torque, applied
-        self._outputs = [voltage, applied, omega_B, phi_B, omega_W, bias, False, fallen]
+        self._outputs = [voltage, applied, omega_B, phi_B, omega_W, bias, False, fallen, disturbance]
 
     def _high_pass(self, counts, tacho):
         """The thesis's estimator: offset tracked slowly, lean integrated, wheel speed differenced."""
@@ -234,7 +242,7 @@ class BalanceController(SingletrackSlave):
         measured = ((counts - self._offset) / self.gyro_sensitivity, relative_angle)
         innovation = (measured[0] - (x[0] + x[4]), measured[1] - x[3])
         self._x = [v + m0 * innovation[0] + m1 * innovation[1] for v, (m0, m1) in zip(x, M)]
-        return self._x[0], self._x[1], self._x[2], self._x[4]
+        return self._x[0], self._x[1], self._x[2], self._x[4], self._x[5]
 
     def _voltage(self, demand, omega_rel):
         """(voltage, input it gives) for the law's demand: the torque within +-tau_max through
@@ -261,8 +269,9 @@ def motor_damping(p):
 
 
 class KalmanFilter(NamedTuple):
-    """The BalanceController's steady-state Kalman filter: x+ = A x + B u (continuous, the
-    states omega_B, phi_B, omega_W, the encoder angle phi_rel and the gyro bias), its hold
+    """The BalanceController's steady-state Kalman filter: x' = A x + B u (continuous, the
+    states omega_B, phi_B, omega_W, the encoder angle phi_rel, the gyro bias and the external
+    lean torque), its hold
     (Ad, B_now, B_before) over the sample period with the input delay, the measurements
     y = C x (gyro rate, encoder angle), the noise covariances Q (per period) and R, the
     predicted covariance P and the gain M of the correction x = x_predicted + M (y - C x_predicted)
@@ -281,26 +290,33 @@ class KalmanFilter(NamedTuple):
 def kalman_model(p) -> KalmanFilter:
     """The Kalman filter of a BalanceController's parameters ``p`` (the FMU, or anything with
     its parameters as attributes: ``singletrack design`` reports it): eq. 19 (with the motors'
-    back-EMF for motor_in_design) with the encoder angle and a bias state, and the gain by the
-    Riccati recursion to its fixed point."""
+    back-EMF for motor_in_design) with the encoder angle, a bias state (a random walk) and a
+    lean-torque state, and the gain by the Riccati recursion to its fixed point.
+
+    The lean torque decays with ``disturbance_time`` (a first-order Gauss-Markov process of
+    standard deviation ``disturbance_torque``), not a random walk: a lasting torque d and a
+    lean offset -d / (m g l) look the same to a gyro and an encoder (an unobservable mode at
+    z = 1, no steady-state filter); a push that ends is told from a lean."""
     T = p.sample_period
     moment = p.mass_moment
     c = motor_damping(p) if p.voltage_law == MOTOR_IN_DESIGN else 0.0  # the input is then the stall torque
-    A = [[-(p.k_B + p.k_W + c) / p.J_B, p.g * moment / p.J_B, (p.k_W + c) / p.J_B, 0.0, 0.0],
-         [1.0, 0.0, 0.0, 0.0, 0.0],
-         [(p.k_W + c) / p.J_W, 0.0, -(p.k_W + c) / p.J_W, 0.0, 0.0],
-         [-1.0, 0.0, 1.0, 0.0, 0.0],
-         [0.0, 0.0, 0.0, 0.0, 0.0]]
-    B = [-1.0 / p.J_B, 0.0, 1.0 / p.J_W, 0.0, 0.0]
+    A = [[-(p.k_B + p.k_W + c) / p.J_B, p.g * moment / p.J_B, (p.k_W + c) / p.J_B, 0.0, 0.0, 1.0 / p.J_B],
+         [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+         [(p.k_W + c) / p.J_W, 0.0, -(p.k_W + c) / p.J_W, 0.0, 0.0, 0.0],
+         [-1.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+         [0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+         [0.0, 0.0, 0.0, 0.0, 0.0, -1.0 / p.disturbance_time]]
+    B = [-1.0 / p.J_B, 0.0, 1.0 / p.J_W, 0.0, 0.0, 0.0]
     hold = delayed_hold(A, B, T, p.input_delay)
     Ad = hold[0]
-    C = [[1.0, 0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0, 0.0]]
+    C = [[1.0, 0.0, 0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0, 0.0, 0.0]]
     torque_rate = (p.torque_noise / p.J_B) ** 2 * T
     bias_walk = (p.bias_random_walk / p.gyro_sensitivity) ** 2 * T
-    Q = _diagonal([torque_rate, 1e-12, (p.torque_noise / p.J_W) ** 2 * T, 1e-12, bias_walk])
+    disturbance_rate = 2.0 * p.disturbance_torque ** 2 / p.disturbance_time * T  # its stationary variance: disturbance_torque^2
+    Q = _diagonal([torque_rate, 1e-12, (p.torque_noise / p.J_W) ** 2 * T, 1e-12, bias_walk, disturbance_rate])
     R = _diagonal([(p.gyro_noise / p.gyro_sensitivity) ** 2,
                    (2.0 * math.pi / p.counts_per_revolution) ** 2 / 12.0])
-    P = _diagonal([1.0] * 5)
+    P = _diagonal([1.0] * len(A))
     for _ in range(5000):  # the Riccati recursion to its fixed point
         predicted = _add(_mul(_mul(Ad, P), _transpose(Ad)), Q)
         S = _add(_mul(_mul(C, predicted), _transpose(C)), R)

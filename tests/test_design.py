@@ -306,8 +306,10 @@ def test_the_kalman_gain_is_the_controller_s_and_dlqe_s(bluetooth, load):
     kalman = bluetooth[0]["kalman"]
     A, Ad, C, Q, R, M = (_array(kalman[name]) for name in ("A", "Ad", "C", "Q", "R", "M"))
     np.testing.assert_allclose(A[:3, :3], models.reaction_wheel_motor(models.parameters()).A, rtol=1e-12)
+    p = models.parameters()
+    assert A[0, 5] == pytest.approx(1 / p["J_B"]) and A[5, 5] < 0, "the lean torque moves the body and decays"
     np.testing.assert_allclose(Ad, scipy.linalg.expm(A * 0.1), rtol=1e-9, atol=1e-12)
-    L, P, E = control.dlqe(Ad, np.eye(5), C, Q, R)
+    L, P, E = control.dlqe(Ad, np.eye(len(Ad)), C, Q, R)
     np.testing.assert_allclose(kalman["L"], L, rtol=1e-7, atol=1e-9 * np.abs(L).max())
     np.testing.assert_allclose(Ad @ M, L, rtol=1e-7, atol=1e-9 * np.abs(L).max())
     np.testing.assert_allclose(kalman["P"], P, rtol=1e-7, atol=1e-9 * np.abs(P).max())
@@ -361,7 +363,7 @@ def test_the_figure_draws_the_report_s_poles(bluetooth):
             discrete["B"]) @ _array(discrete["K"])),
         ("z-plane (T = 0.1 s)", "delay-blind gain under the delay"): np.linalg.eigvals(
             _array(discrete["A"]) - _array(discrete["B"]) @ blind_K[None, :]),
-        ("z-plane (T = 0.1 s)", "Kalman estimator"): control.dlqe(_array(kalman["Ad"]), np.eye(5), _array(kalman["C"]),
+        ("z-plane (T = 0.1 s)", "Kalman estimator"): control.dlqe(_array(kalman["Ad"]), np.eye(6), _array(kalman["C"]),
                                                                   _array(kalman["Q"]), _array(kalman["R"]))[2]}
     for key, poles in expected.items():
         points = drawn[key][:, 0] + 1j * drawn[key][:, 1]

@@ -20,8 +20,10 @@ from . import models
 from .lqr import Design
 
 #: What the BalanceController's Kalman filter estimates and measures (fmus/balance_controller.py).
-FILTER_STATES = ["omega_B", "phi_B", "omega_W", "phi_rel", "bias"]
+FILTER_STATES = ["omega_B", "phi_B", "omega_W", "phi_rel", "bias", "disturbance"]
 FILTER_MEASUREMENTS = ["gyro rate", "encoder angle"]
+#: The filter's noise parameters, as the report lists them.
+NOISE_PARAMETERS = ("gyro_noise", "bias_random_walk", "torque_noise", "disturbance_torque", "disturbance_time")
 #: The models the BalanceController balances (eq. 19: its filter's model).
 BALANCED = ("reaction-wheel", "reaction-wheel-motor")
 
@@ -108,11 +110,12 @@ def _kalman(p: dict, result: Design, motors_in_design: bool) -> dict:
     """The filter's gain, its covariances, and the estimator poles eig(Ad - Ad M C)."""
     parameters, kalman = balance_controller_filter(p, result.sample_period, result.input_delay, motors_in_design)
     Ad, C, M = np.array(kalman.hold[0]), np.array(kalman.C), np.array(kalman.M)
-    estimator = control.ss(Ad - Ad @ M @ C, np.zeros((5, 1)), np.eye(5), np.zeros((5, 1)), result.sample_period)
+    n = len(FILTER_STATES)
+    estimator = control.ss(Ad - Ad @ M @ C, np.zeros((n, 1)), np.eye(n), np.zeros((n, 1)), result.sample_period)
     return {"states": FILTER_STATES, "measurements": FILTER_MEASUREMENTS,
             "A": kalman.A, "Ad": Ad.tolist(), "C": kalman.C, "Q": kalman.Q, "R": kalman.R, "P": kalman.P,
             "M": kalman.M, "L": (Ad @ M).tolist(), "poles": damping(estimator),
-            "noise": {name: getattr(parameters, name) for name in ("gyro_noise", "bias_random_walk", "torque_noise")},
+            "noise": {name: getattr(parameters, name) for name in NOISE_PARAMETERS},
             "voltage_law": "motor_in_design" if motors_in_design else "back_emf"}
 
 

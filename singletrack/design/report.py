@@ -14,7 +14,8 @@ from cosim.result_folder import make_folder
 DISCRETISATION = ("discrete: control.dlqr on the zero-order-hold model at T = {T:g} s with Q and R unchanged "
                   "(not MATLAB's lqrd, which weighs the continuous cost over each period: other Q, R and a cross "
                   "term)")
-NOISE_UNITS = {"gyro_noise": "counts", "bias_random_walk": "counts/sqrt(s)", "torque_noise": "N m"}
+NOISE_UNITS = {"gyro_noise": "counts", "bias_random_walk": "counts/sqrt(s)", "torque_noise": "N m",
+               "disturbance_torque": "N m", "disturbance_time": "s"}
 
 
 def text(document: dict) -> str:
