@@ -26,6 +26,7 @@ class Component:
     start_values: dict
     real_time: bool = False  # drives hardware: the run is paced to the wall clock
     honours_declared_starts: bool = False  # starts from its modelDescription's start values (ours do)
+    requirements: list = field(default_factory=list)  # what it needs of the algorithm (_check_requirements)
 
 
 @dataclass
@@ -124,6 +125,7 @@ def build_system(scenario: Scenario) -> System:
     system = System(scenario, components, connections, signals, events, record, plan=[],
                     fail_if=_fail_conditions(scenario, components), warnings=warnings)
     system.plan = _plan(system)
+    _check_requirements(system, {name: c.start_values for name, c in components.items()})
     return system
 
 
@@ -142,6 +144,7 @@ def start_values_with(system: System, values: dict) -> dict:
             raise ScenarioError(f"{where}: the scenario's signal drives this input (its inputs: {name}.{variable_name}); "
                                 f"change the signal in the scenario file instead")
         start_values[name][variable_name] = _typed(variable, value, where, text=True)
+    _check_requirements(system, start_values)
     return start_values
 
 
@@ -162,7 +165,8 @@ def _component(spec, scenario):
     _check_step_size(model, spec, scenario)
     component = Component(spec.name, path, model, {v.name: v for v in model.modelVariables},
                           spec.step_multiple, {}, *(_our_annotation(path).get(flag) == "true"
-                                                    for flag in ("realTime", "honoursDeclaredStarts")))
+                                                    for flag in ("realTime", "honoursDeclaredStarts")),
+                          requirements=_our_requirements(path))
     for name, value in spec.parameters.items():
         variable = _variable(component, name, spec.value_lines[name])
         if variable.causality != "parameter":
@@ -222,16 +226,49 @@ def _our_annotation(path: Path) -> dict:
     """The attributes of the FMU's ``org.singletrack`` VendorAnnotation: ``realTime`` asks for
     a wall-clock run (our NXTRobot), ``honoursDeclaredStarts`` says that the FMU starts from
     its modelDescription's start values (all of ours)."""
-    import zipfile
-    from xml.etree import ElementTree
-    with zipfile.ZipFile(path) as archive:
-        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
-    tool = root.find("VendorAnnotations/Tool[@name='org.singletrack']")
+    tool = _our_tool(path)
     found = tool.find("FMU") if tool is not None else None
     attributes = dict(found.attrib) if found is not None else {}
     if tool is not None and tool.find("RealTime") is not None:  # an NXTRobot.fmu built before 2026-12-16
         attributes["realTime"] = "true"
     return attributes
+
+
+def _our_requirements(path: Path) -> list:
+    """The attributes of each ``Requires`` element in the annotation: what the FMU needs of the
+    algorithm (:func:`_check_requirements`)."""
+    tool = _our_tool(path)
+    return [dict(element.attrib) for element in tool.iterfind("FMU/Requires")] if tool is not None else []
+
+
+def _our_tool(path: Path):
+    """The FMU's ``org.singletrack`` Tool element in its VendorAnnotations, or None."""
+    import zipfile
+    from xml.etree import ElementTree
+    with zipfile.ZipFile(path) as archive:
+        root = ElementTree.fromstring(archive.read("modelDescription.xml"))
+    return root.find("VendorAnnotations/Tool[@name='org.singletrack']")
+
+
+def _check_requirements(system: System, start_values: dict):
+    """Refuse a run whose algorithm an FMU declares it cannot take (a ``Requires`` element:
+    while its ``parameter`` is ``value``, the ``algorithm``), its parameters as ``start_values``
+    (component -> name -> value) set them."""
+    scenario = system.scenario
+    for name, component in system.components.items():
+        for requirement in component.requirements:
+            variable = component.variables.get(requirement["parameter"])
+            if variable is None:
+                continue
+            value = start_values[name].get(variable.name, typed(variable, variable.start, True))
+            if value != typed(variable, requirement["value"], True) or scenario.algorithm == requirement["algorithm"]:
+                continue
+            items = getattr(getattr(variable, "declaredType", None), "items", None) or []
+            label = next((f"{value} ({item.name})" for item in items if int(item.value) == value), str(value))
+            needed = requirement["algorithm"]
+            raise ScenarioError(f"{scenario.origin}: component {name} ({component.path.name}) with {variable.name} = "
+                                f"{label} needs the {needed} algorithm, not {scenario.algorithm}: "
+                                f"{requirement['reason']}; set algorithm: {needed} (or run with --algorithm {needed})")
 
 
 def _known_component(components, name, where):

@@ -13,7 +13,11 @@ feels the gyroscopic reaction of the body's lean rate (docs/thesis-errata.md, er
     J_G omega_G' = tau_G + J_S omega_S omega_B cos(phi_G) - k_G omega_G
 
 With this sign the coupling is lossless: the power it takes from the body,
-``-tau_lean omega_B``, is the power it gives the gimbal. The spin wheel's data are
+``-tau_lean omega_B``, is the power it gives the gimbal. Exchanged explicitly (Jacobi: each
+side steps on the other's value at the step's start) this lossless oscillation gains energy
+every step (x1e5 in 2 s at 1 ms), so mode torque requires Gauss-Seidel (one side steps on the
+other's new value; in either order the energy stays within 5 % at 1 ms), which the
+modelDescription declares for the master. The spin wheel's data are
 not in the thesis; the defaults are a 0.5 kg, 6 cm radius disc at about 7600 rpm
 (angular momentum 0.72 N m s, enough to hold the robot's 0.39 N m of gravity torque at
 10 degrees with a gimbal rate of about 0.5 rad/s).
@@ -23,7 +27,7 @@ import math
 
 from pythonfmu.default_experiment import DefaultExperiment
 
-from .plumbing import Selector, SingletrackSlave
+from .plumbing import AlgorithmRequirement, Selector, SingletrackSlave
 from .robot import GYROSCOPE
 
 GIMBAL_INPUT = Selector("GimbalInput", "what drives the gimbal", (
@@ -38,6 +42,10 @@ class GyroGimbal(SingletrackSlave):
 
     description = "Control moment gyroscope on a gimbal: lean torque on the body (thesis 2.3, app. A)"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1.0, step_size=0.001)
+    algorithm_requirements = (AlgorithmRequirement(
+        "mode", TORQUE_DRIVEN, "gauss-seidel",
+        "its gyroscopic coupling with the body is lossless, and exchanged explicitly (Jacobi) it gains "
+        "energy every step"),)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

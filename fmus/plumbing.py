@@ -84,6 +84,18 @@ class Selector:
     items: tuple  # (item name, description) pairs
 
 
+@dataclass(frozen=True)
+class AlgorithmRequirement:
+    """What an FMU needs of the master while its parameter ``parameter`` is ``value``: the
+    co-simulation ``algorithm``; ``reason`` says why. Written into the modelDescription's org.singletrack
+    annotation (a Requires element in its FMU element), checked by cosim.system before a run."""
+
+    parameter: str
+    value: int
+    algorithm: str
+    reason: str
+
+
 @dataclass
 class VariableInfo:
     """What pythonfmu's variable classes do not carry."""
@@ -104,6 +116,8 @@ class SingletrackSlave(Fmi2Slave):
     internal_state: tuple = ()
     #: True for an FMU that drives hardware: the master then paces the run to the wall clock.
     real_time: bool = False
+    #: What it needs of the master's algorithm (AlgorithmRequirement), by parameter value.
+    algorithm_requirements: tuple = ()
     #: False for an FMU whose state cannot be saved and restored (hardware).
     can_roll_back: bool = True
     #: The units its variables may use: name -> SI base-unit exponents.
@@ -447,9 +461,12 @@ class SingletrackSlave(Fmi2Slave):
         if selectors:
             root.insert(2 if used_units else 1, _type_definitions(selectors.values()))
         annotations = Element("VendorAnnotations")  # what cosim.system reads of ours
-        SubElement(SubElement(annotations, "Tool", {"name": "org.singletrack"}), "FMU", {
-            "honoursDeclaredStarts": "true",  # see _declared_start_values
-            "realTime": str(self.real_time).lower()})
+        tool = SubElement(annotations, "Tool", {"name": "org.singletrack"})
+        ours = SubElement(tool, "FMU", {"honoursDeclaredStarts": "true",  # see _declared_start_values
+                                        "realTime": str(self.real_time).lower()})
+        for requirement in self.algorithm_requirements:  # inside FMU: the schema allows a Tool one element
+            SubElement(ours, "Requires", {"parameter": requirement.parameter, "value": str(requirement.value),
+                                          "algorithm": requirement.algorithm, "reason": requirement.reason})
         root.insert(list(root).index(root.find("ModelVariables")), annotations)
         root.remove(root.find("ModelStructure"))
         root.append(self._model_structure())

@@ -25,7 +25,7 @@ FEEDTHROUGH = {  # output -> inputs it depends on directly
     "GyroSensor": {},
     "Encoder": {"count": {"phi"}, "angle": {"phi"}},
     "BalanceController": {name: {"gyro_counts", "encoder_count", "sample_interval", "command_delay"} for name in
-                          ("U", "tau_cmd", "omega_B_hat", "phi_B_hat", "omega_W_hat", "bias_hat",
+                          ("U", "tau_cmd", "omega_B_hat", "phi_B_hat", "omega_W_hat", "bias_hat", "disturbance_hat",
                            "calibrating", "fallen")},
     "StateFeedback": {name: {"omega_B", "phi_B", "omega_W", "alpha", "phi_B_ref"} for name in ("tau", "U")},
     "GimbalFeedback": {"omega_G_cmd": {"omega_B", "phi_B", "phi_G"}},
