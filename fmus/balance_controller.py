@@ -271,8 +271,7 @@ def motor_damping(p):
 class KalmanFilter(NamedTuple):
     """The BalanceController's steady-state Kalman filter: x' = A x + B u (continuous, the
     states omega_B, phi_B, omega_W, the encoder angle phi_rel, the gyro bias and the external
-    lean torque), its hold
-    (Ad, B_now, B_before) over the sample period with the input delay, the measurements
+    lean torque), its hold (Ad, B_now, B_before) over the sample period with the input delay, the measurements
     y = C x (gyro rate, encoder angle), the noise covariances Q (per period) and R, the
     predicted covariance P and the gain M of the correction x = x_predicted + M (y - C x_predicted)
     (MATLAB's dlqe's M; python-control's dlqe gives Ad M)."""
@@ -295,7 +294,7 @@ def kalman_model(p) -> KalmanFilter:
 
     The lean torque decays with ``disturbance_time`` (a first-order Gauss-Markov process of
     standard deviation ``disturbance_torque``), not a random walk: a lasting torque d and a
-    lean offset -d / (m g l) look the same to a gyro and an encoder (an unobservable mode at
+    lean offset -d / (g mass_moment) look the same to a gyro and an encoder (an unobservable mode at
     z = 1, no steady-state filter); a push that ends is told from a lean."""
     T = p.sample_period
     moment = p.mass_moment

@@ -52,3 +52,15 @@ def _bias_read(data):
 def _true_offset_change(data):
     """How far the gyro's offset really moved during the push (its motor-current term), rad/s."""
     return np.abs(data["gyro.offset_actual"][_during(data)] - GYRO["offset"]).max() / (180 / np.pi)
+
+
+def test_a_lasting_disturbance_would_be_unobservable():
+    """Why the disturbance decays: as a random walk (no decay) it and a lean offset would look
+    the same to the gyro and the encoder, one mode of (A, C) unobservable; decaying, all six are."""
+    import control
+    from fmus.balance_controller import BalanceController, kalman_model
+    filter_ = kalman_model(BalanceController(instance_name="observability", resources=None))
+    A, C = np.array(filter_.A), np.array(filter_.C)
+    assert np.linalg.matrix_rank(control.obsv(A, C)) == 6
+    A[5, 5] = 0.0
+    assert np.linalg.matrix_rank(control.obsv(A, C)) == 5
