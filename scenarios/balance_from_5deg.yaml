@@ -5,7 +5,7 @@ components:
     # held on a stand at 5 degrees during the 5 s gyro calibration, released at t = 5 s
     start: {phi_B: 0.0873, held: true, tau_ext: 0, v: 0, alpha: 0, alpha_dot: 0}
   motor:
-    # the DC motor with back-EMF, its current limited so that each motor stalls at 0.342 N m
+    # the calibrated NXT motors (fmus/robot.py), without inductance
     parameters: {torque_law: dc}
   gyro: {fmu: GyroSensor, parameters: {seed: 3}}
   encoder: {fmu: Encoder}
