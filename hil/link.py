@@ -14,6 +14,12 @@ gets the same power; else one each), the drive motor (port C) only when its powe
 then it reads the tacho and, last and so the freshest, the gyro. The cycle's time is
 measured at the start; :meth:`Link.budget_problem` refuses a step it does not fit.
 
+Every motor command carries a heartbeat in its turn ratio (a count from 1 to
+HEARTBEATS, new each cycle; without speed regulation the firmware stores it and uses it
+for nothing): the on-brick watchdog (``hil/watchdog.nxc``) stops the motors when port A's
+stops changing, at no cost in telegrams. :meth:`Link.watchdog_problem` says when the
+watchdog does not run.
+
 Every backend is bounded by the link's ``timeout``: the socket's own timeout, USB transfers
 with pyusb's timeout argument (nxt-python leaves pyusb's default, 1 s), Bluetooth on
 Python's own RFCOMM socket to the brick's address (no discovery scan; PyBluez, which
@@ -27,7 +33,7 @@ import time
 
 from nxt.telegram import Opcode, Telegram
 
-from .protocol import ALL_PORTS, BATTERY_LEVEL, KEEP_ALIVE
+from .protocol import ALL_PORTS, BATTERY_LEVEL, KEEP_ALIVE, WATCHDOG
 
 A, B, C = 0, 1, 2  # output ports
 PORTS_AB = 3  # set output state: the enhanced firmware's pair A+B (LEGO's refuses it)
@@ -37,6 +43,7 @@ RFCOMM_CHANNEL = 1  # the NXT's serial port profile
 BLUETOOTH_CONNECT = 10.0  # s: paging a brick takes seconds; every call after it has the link's timeout
 RESERVE = 0.2  # share of a step the cycle's telegrams leave to the master and the jitter
 MEASURED_CYCLES = 5  # cycles timed at the start (motors at 0)
+HEARTBEATS = 100  # the heartbeat counts 1..100 in the turn ratio (-100..100); 0 is the watchdog's own stop
 
 
 class BrickMissing(Exception):
@@ -57,9 +64,21 @@ def connect(backend: str, timeout: float, where: str, *, server_host="localhost"
         brick = nxt.locator.find(**options)
     except nxt.locator.BrickNotFoundError:
         raise BrickMissing(f"no NXT brick found ({where}); is it on and connected?") from None
+    except Exception as error:  # noqa: BLE001 (pyusb's, without libusb, is no nxt-python error)
+        if type(error).__name__ != "NoBackendError":
+            raise
+        raise BrickMissing("the USB backend finds no libusb (pyusb: No backend available); install it "
+                           "(Debian: apt install libusb-1.0-0) and pyusb (pip install pyusb)") from None
     if backend == "usb":
         brick._sock = BoundedUSBSock(brick._sock, timeout)
     return brick
+
+
+def where(backend: str, server_host: str, server_port: int, bluetooth_address: str) -> str:
+    """The brick's place as messages name it: ``socket localhost:2727``, ``usb``, ``bluetooth 00:16:53:..``."""
+    if backend == "socket":
+        return f"socket {server_host}:{server_port}"
+    return f"bluetooth {bluetooth_address}" if backend == "bluetooth" else backend
 
 
 class BoundedUSBSock:
@@ -156,6 +175,7 @@ class Link:
         self.lock_step = True  # every telegram waits for its reply (safe with any server)
         self.pairs = False  # the firmware takes A+B in one command (see :meth:`start`)
         self._drive_power = None  # the power port C has, once sent
+        self._heartbeat = 0  # the turn ratio the cycle's motor commands carry (1..HEARTBEATS)
         self.cycle_time = 0.0  # s: a cycle's telegrams (median at the start)
         self.read_time = 0.0  # s: its two reads
 
@@ -178,8 +198,12 @@ class Link:
             self.brick._cmd_noreply(telegram)
 
     def _power(self, port: int, power: int, reply: bool | None = None):
-        self._command(Opcode.DIRECT_SET_OUT_STATE,
-                      struct.pack("<BbBBbBI", port, power, ON_BRAKE, IDLE_REGULATION, 0, RUNNING, 0), reply)
+        self._command(Opcode.DIRECT_SET_OUT_STATE, struct.pack("<BbBBbBI", port, power, ON_BRAKE, IDLE_REGULATION,
+                                                               self._heartbeat, RUNNING, 0), reply)
+
+    def _beat(self):
+        """A new heartbeat for the cycle's motor commands."""
+        self._heartbeat = self._heartbeat % HEARTBEATS + 1
 
     def start(self, timeout: float):
         """Learn how to talk to this server and brick: whether a socket's server splits its
@@ -207,7 +231,8 @@ class Link:
         return sends + ([(C, drive_power)] if drive_power != self._drive_power else [])
 
     def drive(self, wheel_power: int, drive_power: int):
-        """Set the motors' powers, with the fewest telegrams."""
+        """Set the motors' powers, with the fewest telegrams (and a new heartbeat)."""
+        self._beat()
         for port, power in self.wheel_telegrams(wheel_power, drive_power):
             self._power(port, power)
             if port in (ALL_PORTS, C):
@@ -233,6 +258,21 @@ class Link:
         gyro = self.brick.get_input_values(nxt.sensor.Port(gyro_port))[5]
         return int(tacho), int(gyro), requested
 
+    def watchdog_problem(self, where: str) -> str | None:
+        """Why the motors may not run: the on-brick watchdog does not (None: it runs)."""
+        import nxt.error
+        try:
+            name = self.brick.get_current_program_name()
+        except nxt.error.DirectProtocolError as error:  # no program runs, or a brick that cannot say
+            name, running = None, f"the brick says: {error}"
+        else:
+            running = f"it runs {name}"
+        if name == WATCHDOG:
+            return None
+        return (f"the watchdog does not run on the brick ({running}), so a lost link would leave the motors at "
+                f"their last power; start it with `singletrack hil watchdog` (the connection options as for the "
+                f"run), or set {where}.require_watchdog=false to drive without it")
+
     # --- the timing budget ------------------------------------------------------
 
     def measure(self, gyro_port: int) -> tuple[int, int, float]:
@@ -242,6 +282,7 @@ class Link:
         cycles, reads = [], []
         for _ in range(MEASURED_CYCLES):
             started = time.perf_counter()
+            self._beat()
             for port, _ in self.wheel_telegrams(1, 0):  # a cycle's commands, at power 0
                 self._power(port, 0)
             reading = time.perf_counter()

@@ -20,7 +20,9 @@ that much old rather than most of a step. At the start it times a few cycles; wi
 
 It connects at initialisation (:func:`hil.link.connect`: nxt-python's socket backend to
 nxt-server or the simulated brick, USB, or Bluetooth by ``bluetooth_address``; every call
-bounded by ``timeout``), refuses a battery below ``min_battery``, and stops the
+bounded by ``timeout``), refuses a brick whose on-brick watchdog (``hil/watchdog.nxc``,
+``singletrack hil watchdog``) does not run unless ``require_watchdog`` is false, refuses a
+battery below ``min_battery``, and stops the
 motors whenever it stops: at termination, on a lost link (no answer within ``timeout``),
 on any error. ``round_trip`` is the time the step's sensor telegrams took (its waiting
 excluded); ``command_delay`` the time from the gyro read's request to the motor command of
@@ -69,6 +71,8 @@ class NXTRobot(SingletrackSlave):
         self.parameter("timeout", 0.5, "s", "a reply later than this is a lost link", above=0.0)
         self.parameter("min_battery", 6.5, "V", "refuse to start below this battery voltage", minimum=0.0)
         self.integer_parameter("battery_every", 25, "read the battery every n steps", minimum=1)
+        self.boolean_parameter("require_watchdog", True, "refuse to drive the motors unless the on-brick watchdog "
+                               "runs (singletrack hil watchdog starts it); false: drive without it")
         self.boolean_parameter("check_period", True, "refuse at the start a step shorter than the cycle's "
                                "telegrams measured then (with the master's reserve); false: run late")
         self.boolean_parameter("read_late", True, "read the sensors as late as the step allows (a fifth of it "
@@ -104,19 +108,16 @@ class NXTRobot(SingletrackSlave):
             self._broken = str(error)
             self.log(self._broken, Fmi2Status.error)
             return
-        except Exception as error:  # noqa: BLE001 (pyusb's, without libusb, is no nxt-python error)
-            if type(error).__name__ != "NoBackendError":
-                raise
-            self._broken = ("the USB backend finds no libusb (pyusb: No backend available); install it "
-                            "(Debian: apt install libusb-1.0-0) and pyusb (pip install pyusb)")
-            self.log(self._broken, Fmi2Status.error)
-            return
         finally:
             quiet.setLevel(level)
         self._link = Link(self._brick)
         gyro = self.gyro_port - 1
         try:
             self._link.start(self.timeout)
+            problem = self.require_watchdog and self._link.watchdog_problem(self.instance_name)
+            if problem:
+                self._stop(problem)
+                return
             self.battery = self._link.battery()
             if self.battery < self.min_battery:
                 self._stop(f"battery {self.battery:.2f} V is below min_battery {self.min_battery} V; charge it")
@@ -174,9 +175,8 @@ class NXTRobot(SingletrackSlave):
         self._stop(None)
 
     def _where(self):
-        if self.backend == "socket":
-            return f"socket {self.server_host}:{self.server_port}"
-        return f"bluetooth {self.bluetooth_address}" if self.backend == "bluetooth" else self.backend
+        from .link import where
+        return where(self.backend, self.server_host, self.server_port, self.bluetooth_address)
 
     def _stop(self, reason):
         """Stop every motor (as well as the link allows), close the link, log the reason."""

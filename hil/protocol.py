@@ -8,11 +8,16 @@ UNPLUGGED_FROM = 1020  # counts from which a sensor port is taken to be empty
 
 LINK_TYPE, CLOSE = 0x98, 0x99  # nxt-server's one-byte requests (as a message's first byte)
 # Direct and system command opcodes
+START_PROGRAM, STOP_PROGRAM, CURRENT_PROGRAM = 0x00, 0x01, 0x11
 PLAY_TONE, SET_OUTPUT_STATE, SET_INPUT_MODE, GET_OUTPUT_STATE, GET_INPUT_VALUES = 0x03, 0x04, 0x05, 0x06, 0x07
 RESET_POSITION, BATTERY_LEVEL, KEEP_ALIVE, VERSIONS, DEVICE_INFO = 0x0A, 0x0B, 0x0D, 0x88, 0x9B
+OPEN_WRITE, FILE_CLOSE, FILE_DELETE = 0x81, 0x84, 0x85
 ALL_PORTS = 0xFF  # set output state's port: all three (the firmware's; the enhanced one adds 3: A+B)
 # Reply statuses
-UNKNOWN_OPCODE, INSANE_PACKET, BUS_ERROR, BAD_PORT = 0xBE, 0xBF, 0xDD, 0xF0
+UNKNOWN_OPCODE, INSANE_PACKET, OUT_OF_RANGE, BUS_ERROR, NO_PROGRAM, BAD_PORT = 0xBE, 0xBF, 0xC0, 0xDD, 0xEC, 0xF0
+FILE_NOT_FOUND, FILE_BUSY, FILE_EXISTS, ILLEGAL_HANDLE = 0x87, 0x8B, 0x8F, 0x93
+FILENAME = 20  # bytes of a file name in a telegram: 19 characters (15.3) and a zero
+WATCHDOG = "watchdog.rxe"  # the on-brick watchdog's file (hil/watchdog.nxc compiled; see hil/watchdog.py)
 TYPES = (0x00, 0x01, 0x80, 0x81)  # a telegram's first byte: direct, system; 0x80: no reply wanted
 #: The NXT's documented telegrams' lengths by opcode, type and opcode bytes included.
 LENGTHS = {0x00: 22, 0x01: 2, 0x02: 23, PLAY_TONE: 6, SET_OUTPUT_STATE: 12, SET_INPUT_MODE: 5, GET_OUTPUT_STATE: 3,

@@ -13,9 +13,11 @@ only draws current. Power p on a motor is the voltage p/100 of the battery's, wh
 with the current drawn.
 
 Direct commands: set/get output state, set input mode, get input values, reset motor
-position, battery level, keep alive, play tone; system: device info, versions. A watchdog
-stops the motors when no motor command has come for ``watchdog`` seconds (a lost link; the
-real brick needs a small on-brick program for that, see the README). Anything
+position, battery level, keep alive, play tone, start/stop program, current program; system:
+device info, versions, open write, write, close, delete (the brick's files, in memory, kept
+across sessions as a brick's flash keeps them). There is no watchdog unless one is uploaded
+and started: the program ``hil/watchdog.rxe`` started runs its behaviour
+(:class:`WatchdogProgram`); any other program runs nothing. Anything
 else is answered with the NXT's status 0xBE (unknown opcode); a short telegram with 0xBF
 (insane packet); a port out of range with 0xF0 (bad input or output); from ``sensor_fault_at``
 on, sensor reads with 0xDD (communication bus error).
@@ -37,9 +39,13 @@ from cosim.system import build_system
 from fmus.build import fmu_path
 from fmus.robot import GYRO, WHEEL_MOTORS
 
-from .protocol import (ALL_PORTS, BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, DEVICE_INFO, GET_INPUT_VALUES, GET_OUTPUT_STATE,
-                       INSANE_PACKET, KEEP_ALIVE, LINK_TYPE, MAX_POWER, PLAY_TONE, RESET_POSITION, SET_INPUT_MODE,
-                       SET_OUTPUT_STATE, TYPES, UNKNOWN_OPCODE, UNPLUGGED_COUNTS, VERSIONS, split_telegrams, volts_for)
+from . import watchdog
+from .protocol import (ALL_PORTS, BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, CURRENT_PROGRAM, DEVICE_INFO, FILE_BUSY,
+                       FILE_CLOSE, FILE_DELETE, FILE_EXISTS, FILE_NOT_FOUND, FILE_WRITE, FILENAME, GET_INPUT_VALUES,
+                       GET_OUTPUT_STATE, ILLEGAL_HANDLE, INSANE_PACKET, KEEP_ALIVE, LINK_TYPE, MAX_POWER, NO_PROGRAM,
+                       OPEN_WRITE, OUT_OF_RANGE, PLAY_TONE, RESET_POSITION, SET_INPUT_MODE, SET_OUTPUT_STATE,
+                       START_PROGRAM, STOP_PROGRAM, TYPES, UNKNOWN_OPCODE, UNPLUGGED_COUNTS, VERSIONS, split_telegrams,
+                       volts_for)
 
 STEP = 1e-3  # s, the plant's step
 HISTORY_EVERY = 10  # plant steps between two entries of the true lean's history
@@ -52,8 +58,8 @@ class TwinSettings:
     link: str = "usb"  # what 0x98 answers; nxt-python reports the link as "ip" + this
     latency: float | None = None  # s per request; None: the link's typical LATENCY
     jitter: float = 0.003  # s, uniform on top
-    drop_at: float | None = None  # s after the first connection: the link goes dead
-    sensor_fault_at: float | None = None  # s after the first connection: sensor reads fail (status 0xDD)
+    drop_at: float | None = None  # s after a session's first request: the link goes dead
+    sensor_fault_at: float | None = None  # s after a session's first request: sensor reads fail (status 0xDD)
     release_at: float | None = None  # s after the first request the stand lets go; None: at the
     # first motor command, as a hand lets go when the robot starts balancing
     phi0: float = 0.0  # rad, the lean on the stand
@@ -63,7 +69,6 @@ class TwinSettings:
     gyro_noise: float = GYRO["noise_std"]
     gyro_drift: float = GYRO["bias_random_walk"]
     seed: int = 1
-    watchdog: float = 0.5  # s without a command: the brick stops its motors (see the README)
     idle_timeout: float = 10.0  # s of silence after which a client is closed
     keep_robot: bool = False  # a new session finds the robot as the last one left it (else: reset)
 
@@ -84,7 +89,8 @@ class Plant:
         system = build_system(load_scenario(_plant_scenario(settings)))
         self.execution = Execution(system, observers=[self]).initialize()
         self.power = {0: 0, 1: 0, 2: 0}  # ports A, B, C: -100..100
-        self.last_command = None  # plant time of the last motor command (the watchdog's)
+        self.turn_ratio = {0: 0, 1: 0, 2: 0}  # as the last command set it (the adapter's heartbeat)
+        self.watchdog = None  # the WatchdogProgram, while the brick runs it
         self.tacho_zero = {0: 0, 1: 0, 2: 0}
         self.release_time = None  # plant time of the release: set at the client's first request
         self.touched = False  # a motor ran or the stand let go: a new session gets a fresh plant
@@ -141,11 +147,11 @@ class Plant:
             print(f"singletrack twin: the plant stopped at t={self.time:g} s: {error}", file=sys.stderr)
 
     def _step(self):
-        """The brick's part of a plant step (watchdog, stand, motor voltage, current drawn),
+        """The brick's part of a plant step (its program, stand, motor voltage, current drawn),
         then the execution's macro step."""
         execution = self.execution
-        if self.last_command is not None and self.time - self.last_command > self.settings.watchdog:
-            self.power = {0: 0, 1: 0, 2: 0}
+        if self.watchdog is not None:
+            self.watchdog.poll(self)
         if self.release_time is not None and self.time >= self.release_time and self.value("body", "held"):
             execution.set("body", {"held": False})
             self.touched = True
@@ -158,6 +164,22 @@ class Plant:
     def tacho(self, port):
         count = self.value("encoder", "count") if port in (0, 1) else 0
         return count - self.tacho_zero[port]
+
+
+class WatchdogProgram:
+    """``hil/watchdog.nxc`` as the brick runs it, line for line: port A's turn ratio watched
+    (every plant step, where the program looks every few ms); unchanged for its TIMEOUT_MS,
+    the motors stopped once as its ``OffEx`` stops them (power 0, turn ratio 0)."""
+
+    def __init__(self, plant: Plant):
+        self.heartbeat, self.heard, self.stopped = plant.turn_ratio[0], plant.time, False
+
+    def poll(self, plant: Plant):
+        if plant.turn_ratio[0] != self.heartbeat:
+            self.heartbeat, self.heard, self.stopped = plant.turn_ratio[0], plant.time, False
+        elif not self.stopped and plant.time - self.heard > watchdog.TIMEOUT:
+            plant.power, plant.turn_ratio = {0: 0, 1: 0, 2: 0}, {0: 0, 1: 0, 2: 0}
+            self.heartbeat, self.stopped = 0, True
 
 
 def _plant_scenario(settings: TwinSettings) -> dict:
@@ -185,7 +207,7 @@ class Twin:
     when it goes away (no client takes another down), each telegram answered after the link's
     latency, in order, however TCP joins or cuts them. A new session (a client connecting
     while no other is) gets the robot back on its stand, as it was at the start, once the
-    last one moved it, unless ``keep_robot``."""
+    last one moved it, unless ``keep_robot``; the brick's files and program stay."""
 
     def __init__(self, settings: TwinSettings):
         self.settings = settings
@@ -199,7 +221,10 @@ class Twin:
         self.rng = random.Random(settings.seed)
         self.requests = 0
         self.sessions = 0  # clients served since the start
-        self._connected_at = None  # perf_counter time of the robot's first request (this plant's)
+        self._connected_at = None  # perf_counter time of the session's first request
+        self.files = {}  # the brick's files: name -> contents
+        self._writing = {}  # open write handles: handle -> (name, size, the bytes so far)
+        self.program = None  # the running program's file name
         self._clients = {}  # open client socket -> its thread
         self._clients_lock = threading.Lock()  # guards _clients and the plant's replacement
         self._thread = threading.Thread(target=self._serve, name="twin-server", daemon=True)
@@ -240,8 +265,10 @@ class Twin:
                 return
             thread = threading.Thread(target=self._session, args=(client,), name="twin-client", daemon=True)
             with self._clients_lock:
-                if not self._clients and self.plant.touched and not self.settings.keep_robot:
-                    self._reset_robot()
+                if not self._clients:  # a new session
+                    self._connected_at = None
+                    if self.plant.touched and not self.settings.keep_robot:
+                        self._reset_robot()
                 self._clients[client] = thread
                 self.sessions += 1
             thread.start()
@@ -249,7 +276,8 @@ class Twin:
     def _reset_robot(self):
         """The robot back on its stand at the start's lean, its motors and counts at 0."""
         used, self.plant = self.plant, Plant(self.settings)
-        self._connected_at = None
+        if used.watchdog is not None:  # the brick's program runs on
+            self.plant.watchdog = WatchdogProgram(self.plant)
         self.plant.start()
         used.stop()
 
@@ -316,13 +344,13 @@ class Twin:
     # --- the commands -----------------------------------------------------------------
 
     def _set_output_state(self, body):
-        port, power = struct.unpack_from("<Bb", body)
+        port, power, _, _, turn_ratio = struct.unpack_from("<BbBBb", body)
         if port not in (0, 1, 2, ALL_PORTS):
             return BAD_PORT, b""
         for each in (0, 1, 2) if port == ALL_PORTS else (port,):
             self.plant.power[each] = max(-MAX_POWER, min(MAX_POWER, power))
+            self.plant.turn_ratio[each] = turn_ratio
         self.plant.touched |= power != 0
-        self.plant.last_command = self.plant.time
         if power and self.plant.release_time is None:  # the robot starts balancing: let go
             self.plant.release_time = self.plant.time
         return 0, b""
@@ -332,7 +360,8 @@ class Twin:
         if port not in (0, 1, 2):
             return BAD_PORT, b""
         tacho = self.plant.tacho(port)
-        return 0, struct.pack("<BbBBbBIiii", port, self.plant.power[port], 0x01, 0, 0, 0x20, 0, tacho, tacho, tacho)
+        return 0, struct.pack("<BbBBbBIiii", port, self.plant.power[port], 0x01, 0, self.plant.turn_ratio[port], 0x20,
+                              0, tacho, tacho, tacho)
 
     def _set_input_mode(self, body):
         return (0, b"") if body[0] < 4 else (BAD_PORT, b"")
@@ -371,8 +400,73 @@ class Twin:
     def _versions(self, body):
         return 0, bytes((124, 1, 31, 1))
 
+    # --- the brick's files and program ------------------------------------------------
+
+    def _open_write(self, body):
+        name, (size,) = _filename(body), struct.unpack_from("<I", body, FILENAME)
+        if name in self.files or name in (each[0] for each in self._writing.values()):
+            return FILE_EXISTS, b"\x00"
+        handle = next(h for h in range(256) if h not in self._writing)
+        self._writing[handle] = (name, size, bytearray())
+        return 0, bytes((handle,))
+
+    def _write(self, body):
+        handle, data = body[0], body[1:]
+        if handle not in self._writing:
+            return ILLEGAL_HANDLE, bytes((handle, 0, 0))
+        _, size, written = self._writing[handle]
+        data = data[:size - len(written)]
+        written += data
+        return 0, struct.pack("<BH", handle, len(data))
+
+    def _close(self, body):
+        handle = body[0]
+        if handle not in self._writing:
+            return ILLEGAL_HANDLE, bytes((handle,))
+        name, _, written = self._writing.pop(handle)
+        self.files[name] = bytes(written)
+        return 0, bytes((handle,))
+
+    def _delete(self, body):
+        name = _filename(body)
+        if name not in self.files:
+            return FILE_NOT_FOUND, body[:FILENAME]
+        if name == self.program:
+            return FILE_BUSY, body[:FILENAME]
+        del self.files[name]
+        return 0, body[:FILENAME]
+
+    def _start_program(self, body):
+        name = _filename(body)
+        if name not in self.files:
+            return OUT_OF_RANGE, b""  # the firmware's answer to a file it cannot find
+        self.program = name  # in place of any other, as the brick's UI does
+        self.plant.watchdog = WatchdogProgram(self.plant) if self.files[name] == watchdog.BINARY.read_bytes() else None
+        return 0, b""
+
+    def _stop_program(self, body):
+        if self.program is None:
+            return NO_PROGRAM, b""
+        self.program, self.plant.watchdog = None, None
+        return 0, b""
+
+    def _current_program(self, body):
+        if self.program is None:
+            return NO_PROGRAM, bytes(FILENAME)
+        return 0, self.program.encode("ascii").ljust(FILENAME, b"\x00")
+
+
+def _filename(body: bytes) -> str:
+    """A telegram's file name: ASCII, ended by a zero."""
+    if len(body) < FILENAME:
+        raise IndexError("a file name cut short")
+    return body[:FILENAME].split(b"\x00")[0].decode("ascii", "replace")
+
 
 _HANDLERS = {SET_OUTPUT_STATE: Twin._set_output_state, GET_OUTPUT_STATE: Twin._get_output_state,
              SET_INPUT_MODE: Twin._set_input_mode, GET_INPUT_VALUES: Twin._get_input_values,
              RESET_POSITION: Twin._reset_position, BATTERY_LEVEL: Twin._battery, KEEP_ALIVE: Twin._keep_alive,
-             PLAY_TONE: Twin._play_tone, DEVICE_INFO: Twin._device_info, VERSIONS: Twin._versions}
+             PLAY_TONE: Twin._play_tone, DEVICE_INFO: Twin._device_info, VERSIONS: Twin._versions,
+             OPEN_WRITE: Twin._open_write, FILE_WRITE: Twin._write, FILE_CLOSE: Twin._close, FILE_DELETE: Twin._delete,
+             START_PROGRAM: Twin._start_program, STOP_PROGRAM: Twin._stop_program,
+             CURRENT_PROGRAM: Twin._current_program}

@@ -1,6 +1,7 @@
 """The ``singletrack`` command."""
 
 import argparse
+import contextlib
 import signal
 import sys
 import warnings
@@ -208,6 +209,20 @@ def _parser():
                       help="on exit, write the true lean and motor powers here (CSV)")
     twin.set_defaults(command=_twin)
 
+    link = argparse.ArgumentParser(add_help=False)  # how to reach the brick: NXTRobot's parameters
+    link.add_argument("--backend", choices=["socket", "usb", "bluetooth"], default="socket",
+                      help="socket: nxt-server or the twin (default); usb; bluetooth")
+    link.add_argument("--server-host", default="localhost", help="nxt-server host (socket)")
+    link.add_argument("--server-port", type=int, default=2727, help="nxt-server port (socket)")
+    link.add_argument("--brick-name", default="", help="the brick's name (socket and usb; default: any)")
+    link.add_argument("--bluetooth-address", default="", help="the brick's address, 00:16:53:... (bluetooth)")
+    link.add_argument("--timeout", type=float, default=2.0, help="s a reply may take (default 2)")
+    hil = commands.add_parser("hil", help="the robot's brick: install the on-brick watchdog")
+    actions = hil.add_subparsers(metavar="ACTION", required=True)
+    watchdog = actions.add_parser("watchdog", parents=[link], help="upload the on-brick watchdog (hil/watchdog.rxe) "
+                                  "and start it: the motors stop when the commands do")
+    watchdog.set_defaults(command=_hil_watchdog)
+
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
     sim.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -312,6 +327,43 @@ def _twin(args) -> int:
         twin.stop()
         if args.history:
             twin.write_history(args.history)
+
+
+def _hil_watchdog(args) -> int:
+    from hil.link import where
+    from hil.watchdog import TIMEOUT, NotStarted, install
+    place = where(args.backend, args.server_host, args.server_port, args.bluetooth_address)
+    with _brick(args, place) as brick:
+        try:
+            stopped = install(brick)
+        except NotStarted as error:
+            raise UserError(f"{error} ({place}); is the brick busy in a menu? Start watchdog.rxe on it by hand "
+                            f"(My Files, Software files)") from None
+    before = f" (in place of {stopped}, stopped)" if stopped else ""
+    print(f"watchdog.rxe uploaded to the brick ({place}) and started{before}: it stops the motors "
+          f"{TIMEOUT:g} s after the last command")
+    return 0
+
+
+@contextlib.contextmanager
+def _brick(args, place):
+    """The brick ``args`` name, through nxt-python; its refusals and a lost link in one line."""
+    import nxt.error
+    from hil.link import BrickMissing, connect
+    try:
+        brick = connect(args.backend, args.timeout, place, server_host=args.server_host,
+                        server_port=args.server_port, name=args.brick_name, bluetooth_address=args.bluetooth_address)
+    except BrickMissing as error:
+        raise UserError(str(error)) from None
+    try:
+        yield brick
+    except nxt.error.ProtocolError as error:
+        raise UserError(f"the brick ({place}) refused: {error}") from None
+    except OSError as error:  # a timeout, a closed socket
+        raise UserError(f"lost the link to the brick ({place}): {error or type(error).__name__}") from None
+    finally:
+        with contextlib.suppress(OSError):  # a lost link cannot say goodbye
+            brick.close()
 
 
 def _run(args) -> int:

@@ -2,6 +2,7 @@
 
 import shutil
 import sys
+import time
 from pathlib import Path
 
 import yaml
@@ -18,6 +19,16 @@ def run(slave, step, count, outputs, inputs=None):
         times.append(slave.time)
         rows.append(slave.get_many(outputs))
     return times, rows
+
+
+def wait_for(condition, seconds):
+    """Whether ``condition()`` came true within ``seconds`` (looked at every 10 ms)."""
+    deadline = time.monotonic() + seconds
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
 
 
 def console_script(name):

@@ -46,7 +46,7 @@ class StrictBrick:
         self.per_telegram = per_telegram
         self.ports = ENHANCED_PORTS if enhanced else LEGO_PORTS
         self.link = link
-        self.plant = Plant(TwinSettings(port=port, phi0=phi0, watchdog=float("inf"), latency=0.0))
+        self.plant = Plant(TwinSettings(port=port, phi0=phi0, latency=0.0))  # a Plant runs no program
         self.server = socket.create_server(("127.0.0.1", port))
         self.port = self.server.getsockname()[1]
         self.telegrams = collections.deque(maxlen=100_000)

@@ -78,7 +78,8 @@ def test_runs_standalone_with_fmpy_simulate(fmu_dir, tmp_path, name):
     if name == "NXTRobot":
         from hil.twin import Twin, TwinSettings
         twin = Twin(TwinSettings(port=0, latency=0.001, jitter=0.0)).start()
-        command += ["--output-interval", "0.04", "--stop-time", "0.4", "--start-values", "server_port", str(twin.port)]
+        command += ["--output-interval", "0.04", "--stop-time", "0.4", "--start-values", "server_port", str(twin.port),
+                    "require_watchdog", "false"]
     try:
         result = subprocess.run(command, capture_output=True, text=True, timeout=120)
     finally:

@@ -16,8 +16,9 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from helpers import console_script, cosim_root
+from helpers import cli, console_script, cosim_root, scenario_file, wait_for
 from hil.twin import Twin, TwinSettings
+from hil.watchdog import TIMEOUT
 
 pytestmark = pytest.mark.realtime
 
@@ -28,11 +29,23 @@ STRICT_BRICK = Path(__file__).parent / "strict_brick.py"
 LEAN = 0.0524  # 3 degrees
 
 
-class Watched:
-    """A simulated brick, its true lean history kept by its own plant (the test adds no load)."""
+def install_watchdog(port):
+    """The on-brick watchdog uploaded to the simulated brick on ``port`` and started, through nxt-python."""
+    from hil.link import connect
+    from hil.watchdog import install
+    with connect("socket", 2.0, "the simulated brick", server_port=port) as brick:
+        install(brick)
 
-    def __init__(self, **settings):
+
+class Watched:
+    """A simulated brick, its true lean history kept by its own plant (the test adds no load);
+    with ``watchdog`` the on-brick watchdog runs on it."""
+
+    def __init__(self, watchdog=False, **settings):
         self.twin = Twin(TwinSettings(**{"port": 0, "latency": 0.012, "jitter": 0.003, **settings})).start()
+        self.watchdog = watchdog
+        if watchdog:
+            install_watchdog(self.twin.port)
 
     @property
     def released(self):
@@ -63,8 +76,10 @@ def watched():
         item.close()
 
 
-def values(twin, **more):
-    return {"robot.server_port": twin.port, "controller.calibration_time": 2.0, **more}
+def values(robot, **more):
+    """The run's settings for the Watched ``robot``: it requires the watchdog where it runs."""
+    return {"robot.server_port": robot.twin.port, "robot.require_watchdog": robot.watchdog,
+            "controller.calibration_time": 2.0, **more}
 
 
 def twin_process(link):
@@ -76,18 +91,21 @@ def strict_brick_process(per_telegram, *more):
     return [sys.executable, str(STRICT_BRICK), "--per-telegram", str(per_telegram), *map(str, more)]
 
 
-def balance_against_a_brick_process(scenario, folder, brick_command):
+def balance_against_a_brick_process(scenario, folder, brick_command, watchdog):
     """Run ``scenario`` from 3 deg against a simulated brick in its own process, as a real brick
     is (in this one it would share the GIL with the master and the test's load would become the
-    robot's): (results, the brick's true history after the release)."""
+    robot's), the on-brick watchdog started first if ``watchdog``: (results, the brick's true
+    history after the release)."""
     history = folder / "brick.csv"
     brick = subprocess.Popen(brick_command + ["--port", "0", "--phi0", str(LEAN), "--history", str(history)],
                              stdout=subprocess.PIPE, text=True)
     try:
         port = int(re.search(r"127\.0\.0\.1:(\d+)", brick.stdout.readline()).group(1))
+        if watchdog:
+            install_watchdog(port)
         results = cosim.run(scenario, folder, stop_time=12.0, progress=False,
-                            set_values={"robot.server_port": port, "controller.calibration_time": 2.0,
-                                        "controller.phi_B_initial": LEAN})
+                            set_values={"robot.server_port": port, "robot.require_watchdog": watchdog,
+                                        "controller.calibration_time": 2.0, "controller.phi_B_initial": LEAN})
     finally:
         brick.send_signal(signal.SIGINT)  # Ctrl-C, as its owner stops it
         try:
@@ -115,7 +133,8 @@ def assert_balanced_for_10_s(released):
 @pytest.mark.parametrize("link, scenario, step, latency", [
     ("usb", SCENARIO, 0.05, (20, 60)), ("bluetooth", BLUETOOTH, 0.1, (55, 100))])
 def test_the_delay_aware_design_balances_from_3_degrees_for_10_s(tmp_path, link, scenario, step, latency):
-    results, released = balance_against_a_brick_process(scenario, tmp_path, twin_process(link))
+    """With the on-brick watchdog running, as on the robot: it never stops a run that keeps its period."""
+    results, released = balance_against_a_brick_process(scenario, tmp_path, twin_process(link), watchdog=True)
     assert_balanced_for_10_s(released)
     figures = results.summary["real_time"]["components"]["robot"]
     assert latency[0] < figures["latency_median_ms"] < latency[1] and figures["steps"] == round(12.0 / step)
@@ -125,20 +144,20 @@ def test_the_delay_aware_design_balances_from_3_degrees_for_10_s(tmp_path, link,
 
 
 def test_a_link_drop_stops_the_motors_reports_and_keeps_the_log(watched, tmp_path):
-    robot = watched(phi0=0.0, drop_at=4.0, watchdog=0.3)
+    """The adapter cannot reach a dropped brick: the on-brick watchdog stops its motors."""
+    robot = watched(watchdog=True, phi0=0.0, drop_at=4.0)
     with pytest.raises(cosim.RunError, match="lost the link to the brick") as caught:
-        cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot.twin))
+        cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot))
     assert f"kept in {tmp_path / 'failed'}" in str(caught.value)
     data = read_csv(str(tmp_path / "failed" / "result.csv"))
     assert 3.0 < data["time"][-1] < 5.5
-    time.sleep(0.5)
-    assert robot.power == {0: 0, 1: 0, 2: 0}, "the brick's motors stopped"
+    assert wait_for(lambda: robot.power == {0: 0, 1: 0, 2: 0}, TIMEOUT + 1.0), "the brick's motors stopped"
 
 
 def test_an_error_status_stops_the_motors_in_one_clear_line_and_keeps_the_log(watched, tmp_path):
-    robot = watched(phi0=0.0, sensor_fault_at=4.0, watchdog=30.0)  # the watchdog cannot be what stops them
+    robot = watched(phi0=0.0, sensor_fault_at=4.0)  # no watchdog runs: it cannot be what stops them
     with pytest.raises(cosim.RunError, match=r"the brick refused a request at t=\S+ s: communication bus error"):
-        cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot.twin))
+        cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot))
     assert robot.power == {0: 0, 1: 0, 2: 0}, "the adapter stopped the motors"
     assert 3.0 < read_csv(str(tmp_path / "failed" / "result.csv"))["time"][-1] < 5.5
 
@@ -160,7 +179,7 @@ def test_ctrl_c_stops_the_simulated_brick_even_where_it_started_ignored():
 @pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_stops_the_motors_and_keeps_the_log(watched, tmp_path, stop_signal):
     robot = watched(phi0=0.0)
-    settings = values(robot.twin)
+    settings = values(robot)
     command = [console_script("singletrack"), "run", str(SCENARIO), "-o", str(tmp_path), "--stop-time", "20"]
     for name, value in settings.items():
         command += ["--set", f"{name}={value}"]
@@ -176,7 +195,7 @@ def test_a_signal_stops_the_motors_and_keeps_the_log(watched, tmp_path, stop_sig
     assert process.returncode == 130 and "interrupted" in stderr and len(stderr.strip().splitlines()) == 1
     while time.time() - stopped_at < 0.1:
         time.sleep(0.02)
-    assert robot.power == {0: 0, 1: 0, 2: 0}, "the motors were stopped by the adapter, not the watchdog"
+    assert robot.power == {0: 0, 1: 0, 2: 0}, "the motors were stopped by the adapter (no watchdog runs)"
     summary = json.loads((tmp_path / "interrupted" / "summary.json").read_text())
     assert summary["status"] == "interrupted"
     assert len(read_csv(str(tmp_path / "interrupted" / "result.csv"))) == summary["rows"] > 10
@@ -185,7 +204,7 @@ def test_a_signal_stops_the_motors_and_keeps_the_log(watched, tmp_path, stop_sig
 def test_a_fall_stops_the_motors(watched, tmp_path):
     robot = watched(phi0=0.35)
     results = cosim.run(SCENARIO, tmp_path, stop_time=5.0, progress=False,
-                        set_values=values(robot.twin, **{"controller.phi_B_initial": 0.35}))
+                        set_values=values(robot, **{"controller.phi_B_initial": 0.35}))
     assert results["controller.fallen"][-1] == 1
     assert results["controller.U"][-1] == 0.0
     assert robot.power == {0: 0, 1: 0, 2: 0}
@@ -223,7 +242,7 @@ def test_a_gyro_missing_from_its_port_is_one_clear_line_and_no_motor_runs(watche
     robot = watched(phi0=0.0)  # the simulated brick has its gyro on port 1; port 3 is open
     with pytest.raises(cosim.RunError, match="no gyro on sensor port 3 .*reads 1023"):
         cosim.run(SCENARIO, tmp_path, stop_time=3.0, progress=False,
-                  set_values=values(robot.twin, **{"robot.gyro_port": 3}))
+                  set_values=values(robot, **{"robot.gyro_port": 3}))
     assert robot.power == {0: 0, 1: 0, 2: 0} and not robot.released
 
 
@@ -237,7 +256,7 @@ def test_the_overrun_policy_when_the_link_is_slower_than_the_step(watched, tmp_p
 
     def run():
         return cosim.run(scenario, tmp_path / "out", progress=False,
-                         set_values=values(robot.twin, **{"robot.check_period": False}))
+                         set_values=values(robot, **{"robot.check_period": False}))
     if policy == "warn":  # by default, a run that misses more than 5 % of its deadlines fails
         scenario["experiment"].pop("max_missed_deadlines")
         with pytest.raises(cosim.RunError, match=r"\d+ of 40 macro steps missed their deadline, more than the 5 %") \
@@ -278,6 +297,11 @@ def strict():
         brick.stop()
 
 
+def strict_values(brick, **more):
+    """The run's settings for a StrictBrick, which runs no program: no watchdog required."""
+    return {"robot.server_port": brick.port, "robot.require_watchdog": False, **more}
+
+
 def test_the_hil_scenario_balances_against_a_brick_that_takes_one_telegram_per_read(tmp_path):
     """10 ms per telegram, each read one telegram (a second one TCP joined to it is lost): the
     adapter finds the server does not split reads, sends every telegram answered, A and B in one
@@ -285,7 +309,7 @@ def test_the_hil_scenario_balances_against_a_brick_that_takes_one_telegram_per_r
     (its power stays 0): 3 telegrams a cycle."""
     counts = tmp_path / "counts.json"
     results, released = balance_against_a_brick_process(SCENARIO, tmp_path, strict_brick_process(0.010, "--counts",
-                                                                                                  counts))
+                                                                                                  counts), watchdog=False)
     assert_balanced_for_10_s(released)
     handled = json.loads(counts.read_text())
     assert handled["joined"] == 1, "only the adapter's probe joined two telegrams; no request was lost"
@@ -302,7 +326,7 @@ def test_the_hil_scenario_balances_against_a_brick_that_takes_one_telegram_per_r
 def test_the_lego_firmware_gets_a_and_b_apart_and_c_only_when_it_changes(strict, tmp_path):
     brick = strict(per_telegram=0.004, enhanced=False)
     results = cosim.run(SCENARIO, tmp_path, stop_time=1.0, progress=False,
-                        set_values={"robot.server_port": brick.port, "robot.U_drive": 2.0})
+                        set_values=strict_values(brick, **{"robot.U_drive": 2.0}))
     kinds = brick.counts()["kinds"]
     steps = results.summary["real_time"]["components"]["robot"]["steps"]
     assert kinds["04:00"] == kinds["04:01"] == steps + 5, "A and B one command each (LEGO's has no A+B)"
@@ -310,12 +334,15 @@ def test_the_lego_firmware_gets_a_and_b_apart_and_c_only_when_it_changes(strict,
     assert kinds["04:03"] == 1, "the A+B probe, refused"
     assert brick.power() == {0: 0, 1: 0, 2: 0}, "stopped at the end: all three in one command"
     assert kinds["04:ff"] == 2, "at the start and at the end"
+    beats = [args[4] for opcode, args in brick.telegrams if opcode == 0x04 and args[0] == 0]
+    assert len(beats) == steps + 5 and all(1 <= beat <= 100 for beat in beats), "A's heartbeat, in its turn ratio"
+    assert all(now != before for before, now in zip(beats, beats[1:])), "a new one every cycle"
 
 
 def test_a_brick_too_slow_for_the_period_is_refused_at_the_start(strict, tmp_path):
     brick = strict(per_telegram=0.025)  # 3 telegrams: 75 ms, a 50 ms step leaves 40
     with pytest.raises(cosim.RunError) as refused:
-        cosim.run(SCENARIO, tmp_path, stop_time=5.0, progress=False, set_values={"robot.server_port": brick.port})
+        cosim.run(SCENARIO, tmp_path, stop_time=5.0, progress=False, set_values=strict_values(brick))
     message = str(refused.value)
     assert re.search(r"robot: .*a cycle's 3 telegrams take (7[5-9]|[89]\d) ms on this link \(measured at the start\), "
                      r"more than the 40 ms a 0.05 s step leaves them; use a step of at least 0.\d+ s "
@@ -330,7 +357,7 @@ def test_a_fast_brick_leaves_the_master_its_reserve(strict, tmp_path):
     its deadlines (the master fails a run that misses more than 5 %) and the command follows
     its gyro reading by about that fifth."""
     brick = strict(per_telegram=0.002)
-    results = cosim.run(SCENARIO, tmp_path, stop_time=3.0, progress=False, set_values={"robot.server_port": brick.port})
+    results = cosim.run(SCENARIO, tmp_path, stop_time=3.0, progress=False, set_values=strict_values(brick))
     figures = results.summary["real_time"]
     assert figures["missed_deadlines"] <= 0.05 * 60
     assert 5 < figures["components"]["robot"]["command_delay_median_ms"] < 25
@@ -340,7 +367,8 @@ def test_a_fast_brick_leaves_the_master_its_reserve(strict, tmp_path):
 def test_a_signal_stops_the_motors_of_a_lock_step_brick(strict, tmp_path, stop_signal):
     brick = strict(per_telegram=0.005)
     command = [console_script("singletrack"), "run", str(SCENARIO), "-o", str(tmp_path), "--stop-time", "20",
-               "--set", f"robot.server_port={brick.port}", "--set", "controller.calibration_time=1.0"]
+               "--set", f"robot.server_port={brick.port}", "--set", "robot.require_watchdog=false",
+               "--set", "controller.calibration_time=1.0"]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
     deadline = time.time() + 30
@@ -351,3 +379,54 @@ def test_a_signal_stops_the_motors_of_a_lock_step_brick(strict, tmp_path, stop_s
     _, stderr = process.communicate(timeout=30)
     assert process.returncode == 130, stderr
     assert brick.power() == {0: 0, 1: 0, 2: 0}, "a brick without watchdog: the adapter stopped them"
+
+
+# --- the on-brick watchdog (hil/watchdog.nxc) --------------------------------------------------------
+
+def drive_constantly(folder, port, require_watchdog):
+    """``singletrack run`` of the robot alone at a constant 3 V (power 37 every step: only the
+    heartbeat changes) in its own process group."""
+    scenario = scenario_file(folder, {"name": "drive", "components": {"robot": {
+        "fmu": "NXTRobot", "parameters": {"server_port": port, "require_watchdog": require_watchdog},
+        "start": {"U": 3.0}}}, "experiment": {"stop": 60.0, "step": 0.05}})
+    return subprocess.Popen([console_script("singletrack"), "run", str(scenario), "-o", str(folder / "out"),
+                             "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+
+
+@pytest.mark.parametrize("started", [True, False], ids=["watchdog", "none"])
+def test_a_frozen_master_leaves_the_motors_stopped_by_the_watchdog(watched, tmp_path, started):
+    """The master drives the simulated brick; SIGSTOP freezes it (the link goes silent, the
+    socket stays open): with the watchdog uploaded and started (``singletrack hil watchdog``)
+    the motors stop within its timeout and a margin, without it they keep their power."""
+    robot = watched(phi0=0.0)
+    if started:
+        code, _, err = cli("hil", "watchdog", "--server-port", robot.twin.port)
+        assert code == 0, err
+    process = drive_constantly(tmp_path, robot.twin.port, started)
+    try:
+        assert wait_for(lambda: robot.power[0] == 37, 30), "the motors never started"
+        time.sleep(0.5)  # driving: the watchdog sees the heartbeat and lets them run
+        assert robot.power[0] == 37 and process.poll() is None
+        os.killpg(process.pid, signal.SIGSTOP)
+        stopped = wait_for(lambda: robot.power[0] == 0, TIMEOUT + 1.0)
+        if started:
+            assert stopped and robot.power == {0: 0, 1: 0, 2: 0}, "the watchdog stopped the motors"
+        else:
+            assert not stopped and robot.power == {0: 37, 1: 37, 2: 0}, "nothing else stops them"
+    finally:
+        os.killpg(process.pid, signal.SIGKILL)  # frozen or not
+        process.communicate(timeout=30)
+
+
+def test_the_run_refuses_a_brick_without_the_watchdog(watched, tmp_path):
+    robot = watched(phi0=0.0)
+    with pytest.raises(cosim.RunError) as refused:
+        cosim.run(SCENARIO, tmp_path, progress=False, set_values={"robot.server_port": robot.twin.port})
+    message = str(refused.value)
+    assert re.search(r"robot: initialization failed: the watchdog does not run on the brick \(the brick says: no "
+                     r"active program\), so a lost link would leave the motors at their last power; start it with "
+                     r"`singletrack hil watchdog` \(the connection options as for the run\), or set "
+                     r"robot.require_watchdog=false to drive without it", message), message
+    assert "\n" not in message
+    assert robot.power == {0: 0, 1: 0, 2: 0} and not robot.twin.plant.touched, "no motor ran"

@@ -2,6 +2,7 @@
 
 import math
 import random
+import shutil
 import signal
 import socket
 import struct
@@ -14,7 +15,8 @@ import nxt.motor
 import nxt.sensor
 import pytest
 
-from helpers import console_script
+from helpers import cli, console_script, wait_for
+from hil import watchdog
 from hil.twin import Twin, TwinSettings
 
 pytestmark = pytest.mark.realtime
@@ -31,10 +33,13 @@ def connect(server):
     return nxt.locator.find(backends=["socket"], server_port=server.port, config=None)
 
 
-def run_motors(brick, power):
+def run_motors(brick, power, heartbeat=0):
+    """A and B at ``power``, ``heartbeat`` in the turn ratio (as the adapter sends it); back once
+    the brick has them (a request answered after the commands without reply)."""
     for port in (nxt.motor.Port.A, nxt.motor.Port.B):
-        brick.set_output_state(port, power, nxt.motor.Mode.ON, nxt.motor.RegulationMode.IDLE, 0,
-                               nxt.motor.RunState.RUNNING, 0)
+        brick.set_output_state(port, power, nxt.motor.Mode.ON | nxt.motor.Mode.BRAKE, nxt.motor.RegulationMode.IDLE,
+                               heartbeat, nxt.motor.RunState.RUNNING, 0)
+    brick.keep_alive()
 
 
 def test_nxt_python_finds_and_reads_the_twin(twin):
@@ -222,7 +227,7 @@ def test_fuzz_then_a_real_nxt_python_session(twin_process):
 
 @pytest.mark.parametrize("keep", [False, True], ids=["reset", "kept"])
 def test_a_new_session_finds_the_robot_on_its_stand_unless_kept(keep):
-    server = Twin(TwinSettings(port=0, latency=0.001, jitter=0.0, watchdog=30.0, keep_robot=keep)).start()
+    server = Twin(TwinSettings(port=0, latency=0.001, jitter=0.0, keep_robot=keep)).start()
     try:
         first = connect(server)
         run_motors(first, 100)  # the stand lets go at the first motor command
@@ -253,3 +258,91 @@ def test_stopped_while_clients_talk_it_exits_cleanly(twin_process):
     assert brick.returncode == 0 and stderr == "", stderr
     for client in clients:
         client.close()
+
+
+# --- the on-brick watchdog: compiled, uploaded and started through nxt-python, run only then ------
+
+def power(server):
+    with server.plant.lock:
+        return dict(server.plant.power)
+
+
+def test_nbc_compiles_the_source_into_the_shipped_program(tmp_path):
+    """The .rxe the package ships is its source compiled (nbc; CI installs Debian's nbc)."""
+    assert shutil.which("nbc"), "nbc is missing: apt-get install nbc"
+    compiled = tmp_path / "watchdog.rxe"
+    result = subprocess.run(["nbc", f"-O={compiled}", str(watchdog.SOURCE)], capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert compiled.read_bytes() == watchdog.BINARY.read_bytes(), \
+        "hil/watchdog.rxe is stale: nbc -O=hil/watchdog.rxe hil/watchdog.nxc"
+    assert compiled.read_bytes()[:14] == b"MindstormsNXT\0", "an NXT executable"
+    assert watchdog.TIMEOUT == 0.5, "TIMEOUT_MS as the source defines it"
+
+
+def test_the_command_uploads_and_starts_it_through_nxt_python(twin):
+    code, out, err = cli("hil", "watchdog", "--server-port", twin.port)
+    assert code == 0, err
+    assert out.strip() == (f"watchdog.rxe uploaded to the brick (socket localhost:{twin.port}) and started: it "
+                           f"stops the motors 0.5 s after the last command")
+    assert twin.files["watchdog.rxe"] == watchdog.BINARY.read_bytes(), "uploaded byte for byte"
+    with connect(twin) as brick:
+        assert brick.get_current_program_name() == "watchdog.rxe"
+        with pytest.raises(nxt.error.FileExistsError):  # the brick's own rule: a file is not overwritten
+            brick.file_open_write("watchdog.rxe", 10)
+    code, out, err = cli("hil", "watchdog", "--server-port", twin.port)  # again: replaced, not refused
+    assert code == 0 and "(in place of watchdog.rxe, stopped)" in out, err
+
+
+def test_a_brick_that_is_not_there_is_one_line():
+    server = Twin(TwinSettings(port=0))
+    port = server.port
+    server.stop()  # never served: nothing listens there
+    code, _, err = cli("hil", "watchdog", "--server-port", port)
+    assert code == 1 and err == f"singletrack: no NXT brick found (socket localhost:{port}); is it on and connected?\n"
+
+
+def test_the_twin_has_no_watchdog_until_one_is_started(twin):
+    """No program, or another program: the motors keep their power; the watchdog started:
+    they stop once the heartbeat stops, and a new heartbeat drives them again."""
+    with connect(twin) as brick:
+        run_motors(brick, 40, 1)
+        time.sleep(watchdog.TIMEOUT + 0.3)
+        assert power(twin)[0] == 40, "no watchdog by default"
+        with brick.open_file("other.rxe", "wb", 4) as file:
+            file.write(b"\0\1\2\3")
+        brick.start_program("other.rxe")
+        assert brick.get_current_program_name() == "other.rxe"
+        time.sleep(watchdog.TIMEOUT + 0.3)
+        assert power(twin)[0] == 40, "another program watches nothing"
+        watchdog.install(brick)
+        run_motors(brick, 40, 2)
+        for beat in range(3, 23):  # a heartbeat every 50 ms: the motors run on
+            time.sleep(0.05)
+            run_motors(brick, 40, beat)
+        assert power(twin) == {0: 40, 1: 40, 2: 0}
+        commanded = time.monotonic()
+        assert wait_for(lambda: power(twin)[0] == 0, watchdog.TIMEOUT + 1.0), "stopped after the heartbeat stopped"
+        # not at once (the plant's clock, behind the wall's on a loaded machine, may catch up by tens of ms)
+        assert time.monotonic() - commanded > watchdog.TIMEOUT / 2
+        assert brick.get_output_state(nxt.motor.Port.A)[4] == 0, "its OffEx leaves the turn ratio 0"
+        run_motors(brick, 30, 23)
+        assert power(twin)[0] == 30, "the next command drives again"
+        brick.stop_program()
+        with pytest.raises(nxt.error.NoActiveProgramError):
+            brick.get_current_program_name()
+        run_motors(brick, 20, 24)
+        time.sleep(watchdog.TIMEOUT + 0.3)
+        assert power(twin)[0] == 20, "stopped, the watchdog watches no more"
+        run_motors(brick, 0, 25)
+
+
+def test_the_program_survives_a_new_session_the_robot_does_not(twin):
+    with connect(twin) as brick:
+        watchdog.install(brick)
+        run_motors(brick, 50, 1)
+    with connect(twin) as brick:  # a new session: the robot back on its stand, the program runs on
+        assert brick.get_current_program_name() == "watchdog.rxe"
+        assert brick.get_output_state(nxt.motor.Port.A)[7] == 0
+        run_motors(brick, 50, 2)
+        assert wait_for(lambda: power(twin)[0] == 0, watchdog.TIMEOUT + 1.0)
