@@ -33,7 +33,7 @@ import time
 
 from nxt.telegram import Opcode, Telegram
 
-from .protocol import ALL_PORTS, BATTERY_LEVEL, KEEP_ALIVE, WATCHDOG
+from .protocol import ADC_MAX, ALL_PORTS, BATTERY_LEVEL, KEEP_ALIVE, WATCHDOG
 
 A, B, C = 0, 1, 2  # output ports
 PORTS_AB = 3  # set output state: the enhanced firmware's pair A+B (LEGO's refuses it)
@@ -72,6 +72,12 @@ def connect(backend: str, timeout: float, where: str, *, server_host="localhost"
     if backend == "usb":
         brick._sock = BoundedUSBSock(brick._sock, timeout)
     return brick
+
+
+def gyro_counts(raw: int, reversed_: bool) -> int:
+    """The gyro's counts as the controller takes them: mirrored in the ADC's range when the
+    gyro is mounted the other way round (NXTRobot's ``gyro_reversed``)."""
+    return ADC_MAX - raw if reversed_ else raw
 
 
 def where(backend: str, server_host: str, server_port: int, bluetooth_address: str) -> str:

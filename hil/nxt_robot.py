@@ -68,6 +68,8 @@ class NXTRobot(SingletrackSlave):
         self.string_parameter("bluetooth_address", "", "the brick's Bluetooth address, 00:16:53:..: the "
                               "bluetooth backend connects to it, no discovery scan")
         self.integer_parameter("gyro_port", 1, "sensor port of the HiTechnic gyro", minimum=1, maximum=4)
+        self.boolean_parameter("gyro_reversed", False, "the gyro is mounted the other way round: its counts "
+                               "mirrored in the input's range, 1023 - raw (singletrack hil check says when)")
         self.parameter("timeout", 0.5, "s", "a reply later than this is a lost link", above=0.0)
         self.parameter("min_battery", 6.5, "V", "refuse to start below this battery voltage", minimum=0.0)
         self.integer_parameter("battery_every", 25, "read the battery every n steps", minimum=1)
@@ -97,7 +99,7 @@ class NXTRobot(SingletrackSlave):
 
     def initialize(self):
         import nxt.error
-        from .link import BrickMissing, Link, connect
+        from .link import BrickMissing, Link, connect, gyro_counts
         quiet = logging.getLogger("nxt")
         level, quiet.level = quiet.level, logging.CRITICAL  # nxt-python logs a traceback per failed try
         try:
@@ -124,17 +126,18 @@ class NXTRobot(SingletrackSlave):
                 return
             self._link.set_gyro_mode(gyro)
             self._link.reset_tacho()
-            self.encoder_count, self.gyro_counts, self._gyro_requested = self._link.measure(gyro)
+            self.encoder_count, raw, self._gyro_requested = self._link.measure(gyro)
+            self.gyro_counts = gyro_counts(raw, self.gyro_reversed)
             self._read_time = self._link.read_time
-            if self.gyro_counts >= UNPLUGGED_FROM:
-                self._stop(f"no gyro on sensor port {self.gyro_port} (it reads {self.gyro_counts}, an open "
+            if raw >= UNPLUGGED_FROM:
+                self._stop(f"no gyro on sensor port {self.gyro_port} (it reads {raw}, an open "
                            f"input); plug the HiTechnic gyro in there or set gyro_port")
         except (OSError, nxt.error.ProtocolError) as error:
             self._stop(f"the brick ({self._where()}) failed at start: {error or type(error).__name__}")
 
     def advance(self, time_point, step):
         import nxt.error
-        from .link import RESERVE
+        from .link import RESERVE, gyro_counts
         if self._brick is None:
             raise RuntimeError(self._broken or "not connected")
         if self._steps == 0 and self.check_period:
@@ -155,7 +158,8 @@ class NXTRobot(SingletrackSlave):
                 if wait > 0:
                     time.sleep(wait)
             reading = time.perf_counter()
-            self.encoder_count, self.gyro_counts, requested = self._link.read(self.gyro_port - 1)
+            self.encoder_count, raw, requested = self._link.read(self.gyro_port - 1)
+            self.gyro_counts = gyro_counts(raw, self.gyro_reversed)
             self._read_time = 0.8 * self._read_time + 0.2 * (time.perf_counter() - reading)
         except nxt.error.ProtocolError as error:  # the brick answered, with an error status
             self._stop(f"the brick refused a request at t={time_point:g} s: {error or type(error).__name__}")

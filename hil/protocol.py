@@ -3,7 +3,8 @@ share: motor power against voltage, what an empty sensor port reads, and the tel
 nxt-server's socket protocol (raw NXT telegrams; 0x98 asks the link type, 0x99 closes)."""
 
 MAX_POWER = 100  # a motor's power runs from -100 to 100: that share of the battery's voltage
-UNPLUGGED_COUNTS = 1023  # an analog input with nothing plugged in; the gyro at rest reads about 600
+ADC_MAX = 1023  # an analog input's largest reading (10 bits)
+UNPLUGGED_COUNTS = ADC_MAX  # an analog input with nothing plugged in; the gyro at rest reads about 600
 UNPLUGGED_FROM = 1020  # counts from which a sensor port is taken to be empty
 
 LINK_TYPE, CLOSE = 0x98, 0x99  # nxt-server's one-byte requests (as a message's first byte)

@@ -40,6 +40,7 @@ from fmus.build import fmu_path
 from fmus.robot import GYRO, WHEEL_MOTORS
 
 from . import watchdog
+from .link import gyro_counts
 from .protocol import (ALL_PORTS, BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, CURRENT_PROGRAM, DEVICE_INFO, FILE_BUSY,
                        FILE_CLOSE, FILE_DELETE, FILE_EXISTS, FILE_NOT_FOUND, FILE_WRITE, FILENAME, GET_INPUT_VALUES,
                        GET_OUTPUT_STATE, ILLEGAL_HANDLE, INSANE_PACKET, KEEP_ALIVE, LINK_TYPE, MAX_POWER, NO_PROGRAM,
@@ -68,6 +69,7 @@ class TwinSettings:
     gyro_offset: float = GYRO["offset"]
     gyro_noise: float = GYRO["noise_std"]
     gyro_drift: float = GYRO["bias_random_walk"]
+    gyro_reversed: bool = False  # the gyro mounted the other way round: its counts mirrored (1023 - counts)
     seed: int = 1
     idle_timeout: float = 10.0  # s of silence after which a client is closed
     keep_robot: bool = False  # a new session finds the robot as the last one left it (else: reset)
@@ -373,7 +375,9 @@ class Twin:
         fault_at = self.settings.sensor_fault_at
         if fault_at is not None and time.perf_counter() - self._connected_at >= fault_at:
             return BUS_ERROR, b""
-        raw = self.plant.value("gyro", "counts") if port == 0 else UNPLUGGED_COUNTS  # only port 1 has a sensor
+        raw = UNPLUGGED_COUNTS  # only port 1 has a sensor
+        if port == 0:
+            raw = gyro_counts(self.plant.value("gyro", "counts"), self.settings.gyro_reversed)
         return 0, struct.pack("<B??BBHHhh", port, True, False, 0x0E if port == 0 else 0x00, 0x00, raw, raw, raw, raw)
 
     def _reset_position(self, body):

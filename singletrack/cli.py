@@ -201,6 +201,7 @@ def _parser():
     twin.add_argument("--gyro-offset", type=float, help="gyro reading at rest, counts (default: the robot's)")
     twin.add_argument("--gyro-noise", type=float, help="gyro noise, counts (default: the robot's)")
     twin.add_argument("--gyro-drift", type=float, help="gyro offset random walk, counts after 1 s")
+    twin.add_argument("--gyro-reversed", action="store_true", help="the gyro mounted the other way round")
     twin.add_argument("--battery", type=float, help="unloaded battery voltage, V")
     twin.add_argument("--idle-timeout", type=float, help="s of silence after which a client is closed")
     twin.add_argument("--keep-robot", action="store_true",
@@ -217,11 +218,18 @@ def _parser():
     link.add_argument("--brick-name", default="", help="the brick's name (socket and usb; default: any)")
     link.add_argument("--bluetooth-address", default="", help="the brick's address, 00:16:53:... (bluetooth)")
     link.add_argument("--timeout", type=float, default=2.0, help="s a reply may take (default 2)")
-    hil = commands.add_parser("hil", help="the robot's brick: install the on-brick watchdog")
+    hil = commands.add_parser("hil", help="the robot's brick: install the on-brick watchdog, check the robot")
     actions = hil.add_subparsers(metavar="ACTION", required=True)
     watchdog = actions.add_parser("watchdog", parents=[link], help="upload the on-brick watchdog (hil/watchdog.rxe) "
                                   "and start it: the motors stop when the commands do")
     watchdog.set_defaults(command=_hil_watchdog)
+    look = actions.add_parser("check", parents=[link], help="look the robot over on its stand (battery, firmware, "
+                              "watchdog, gyro port and offset, timing, a short wheel spin: tacho and gyro signs)")
+    look.add_argument("--gyro-port", type=int, default=1, choices=range(1, 5), help="the gyro's sensor port (1)")
+    look.add_argument("--gyro-reversed", action="store_true", help="as robot.gyro_reversed=true")
+    look.add_argument("--step", type=float, default=0.05, help="the run's step, s (default 0.05)")
+    look.add_argument("--min-battery", type=float, default=6.5, help="V (default 6.5)")
+    look.set_defaults(command=_hil_check)
 
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
@@ -342,6 +350,22 @@ def _hil_watchdog(args) -> int:
     before = f" (in place of {stopped}, stopped)" if stopped else ""
     print(f"watchdog.rxe uploaded to the brick ({place}) and started{before}: it stops the motors "
           f"{TIMEOUT:g} s after the last command")
+    return 0
+
+
+def _hil_check(args) -> int:
+    from hil.check import NotReady, check
+    from hil.link import where
+    place = where(args.backend, args.server_host, args.server_port, args.bluetooth_address)
+
+    def say(name, finding):
+        print(f"{name:<10}  {finding}", flush=True)
+    with _brick(args, place) as brick:
+        try:
+            check(brick, args.timeout, args.gyro_port, args.gyro_reversed, args.step, args.min_battery, say)
+        except NotReady as error:
+            raise UserError(str(error)) from None
+    say("ready", "the robot may balance with these settings")
     return 0
 
 
