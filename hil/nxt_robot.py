@@ -11,7 +11,8 @@ motor's tacho count and the battery voltage out. Each step it
   answered one by one when a socket's server takes one telegram per read);
 - reads the battery every ``battery_every`` steps;
 - reads the tacho from A's output state, then the gyro with the direct input-value call
-  (never nxt-python's sleeping ``get_valid_input_values``).
+  (never nxt-python's sleeping ``get_valid_input_values``), its counts mirrored when
+  ``gyro_reversed`` (a gyro mounted the other way round; ``singletrack hil check`` finds it).
 
 With ``read_late`` the reads are timed to end a fifth of the step (``hil.link.RESERVE``)
 before the step does, leaving the master its time, so the controller gets measurements
