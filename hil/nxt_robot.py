@@ -11,7 +11,8 @@ motor's tacho count and the battery voltage out. Each step it
   answered one by one when a socket's server takes one telegram per read);
 - reads the battery every ``battery_every`` steps;
 - reads the tacho from A's output state, then the gyro with the direct input-value call
-  (never nxt-python's sleeping ``get_valid_input_values``).
+  (never nxt-python's sleeping ``get_valid_input_values``), its counts mirrored when
+  ``gyro_reversed`` (a gyro mounted the other way round; ``singletrack hil check`` finds it).
 
 With ``read_late`` the reads are timed to end a fifth of the step (``hil.link.RESERVE``)
 before the step does, leaving the master its time, so the controller gets measurements
@@ -20,7 +21,9 @@ that much old rather than most of a step. At the start it times a few cycles; wi
 
 It connects at initialisation (:func:`hil.link.connect`: nxt-python's socket backend to
 nxt-server or the simulated brick, USB, or Bluetooth by ``bluetooth_address``; every call
-bounded by ``timeout``), refuses a battery below ``min_battery``, and stops the
+bounded by ``timeout``), refuses a brick whose on-brick watchdog (``hil/watchdog.nxc``,
+``singletrack hil watchdog``) does not run unless ``require_watchdog`` is false, refuses a
+battery below ``min_battery``, and stops the
 motors whenever it stops: at termination, on a lost link (no answer within ``timeout``),
 on any error. ``round_trip`` is the time the step's sensor telegrams took (its waiting
 excluded); ``command_delay`` the time from the gyro read's request to the motor command of
@@ -66,9 +69,13 @@ class NXTRobot(SingletrackSlave):
         self.string_parameter("bluetooth_address", "", "the brick's Bluetooth address, 00:16:53:..: the "
                               "bluetooth backend connects to it, no discovery scan")
         self.integer_parameter("gyro_port", 1, "sensor port of the HiTechnic gyro", minimum=1, maximum=4)
+        self.boolean_parameter("gyro_reversed", False, "the gyro is mounted the other way round: its counts "
+                               "mirrored in the input's range, 1023 - raw (singletrack hil check says when)")
         self.parameter("timeout", 0.5, "s", "a reply later than this is a lost link", above=0.0)
         self.parameter("min_battery", 6.5, "V", "refuse to start below this battery voltage", minimum=0.0)
         self.integer_parameter("battery_every", 25, "read the battery every n steps", minimum=1)
+        self.boolean_parameter("require_watchdog", True, "refuse to drive the motors unless the on-brick watchdog "
+                               "runs (singletrack hil watchdog starts it); false: drive without it")
         self.boolean_parameter("check_period", True, "refuse at the start a step shorter than the cycle's "
                                "telegrams measured then (with the master's reserve); false: run late")
         self.boolean_parameter("read_late", True, "read the sensors as late as the step allows (a fifth of it "
@@ -93,7 +100,7 @@ class NXTRobot(SingletrackSlave):
 
     def initialize(self):
         import nxt.error
-        from .link import BrickMissing, Link, connect
+        from .link import BrickMissing, Link, connect, gyro_counts
         quiet = logging.getLogger("nxt")
         level, quiet.level = quiet.level, logging.CRITICAL  # nxt-python logs a traceback per failed try
         try:
@@ -104,36 +111,34 @@ class NXTRobot(SingletrackSlave):
             self._broken = str(error)
             self.log(self._broken, Fmi2Status.error)
             return
-        except Exception as error:  # noqa: BLE001 (pyusb's, without libusb, is no nxt-python error)
-            if type(error).__name__ != "NoBackendError":
-                raise
-            self._broken = ("the USB backend finds no libusb (pyusb: No backend available); install it "
-                            "(Debian: apt install libusb-1.0-0) and pyusb (pip install pyusb)")
-            self.log(self._broken, Fmi2Status.error)
-            return
         finally:
             quiet.setLevel(level)
         self._link = Link(self._brick)
         gyro = self.gyro_port - 1
         try:
             self._link.start(self.timeout)
+            problem = self.require_watchdog and self._link.watchdog_problem(self.instance_name)
+            if problem:
+                self._stop(problem)
+                return
             self.battery = self._link.battery()
             if self.battery < self.min_battery:
                 self._stop(f"battery {self.battery:.2f} V is below min_battery {self.min_battery} V; charge it")
                 return
             self._link.set_gyro_mode(gyro)
             self._link.reset_tacho()
-            self.encoder_count, self.gyro_counts, self._gyro_requested = self._link.measure(gyro)
+            self.encoder_count, raw, self._gyro_requested = self._link.measure(gyro)
+            self.gyro_counts = gyro_counts(raw, self.gyro_reversed)
             self._read_time = self._link.read_time
-            if self.gyro_counts >= UNPLUGGED_FROM:
-                self._stop(f"no gyro on sensor port {self.gyro_port} (it reads {self.gyro_counts}, an open "
+            if raw >= UNPLUGGED_FROM:
+                self._stop(f"no gyro on sensor port {self.gyro_port} (it reads {raw}, an open "
                            f"input); plug the HiTechnic gyro in there or set gyro_port")
         except (OSError, nxt.error.ProtocolError) as error:
             self._stop(f"the brick ({self._where()}) failed at start: {error or type(error).__name__}")
 
     def advance(self, time_point, step):
         import nxt.error
-        from .link import RESERVE
+        from .link import RESERVE, gyro_counts
         if self._brick is None:
             raise RuntimeError(self._broken or "not connected")
         if self._steps == 0 and self.check_period:
@@ -154,7 +159,8 @@ class NXTRobot(SingletrackSlave):
                 if wait > 0:
                     time.sleep(wait)
             reading = time.perf_counter()
-            self.encoder_count, self.gyro_counts, requested = self._link.read(self.gyro_port - 1)
+            self.encoder_count, raw, requested = self._link.read(self.gyro_port - 1)
+            self.gyro_counts = gyro_counts(raw, self.gyro_reversed)
             self._read_time = 0.8 * self._read_time + 0.2 * (time.perf_counter() - reading)
         except nxt.error.ProtocolError as error:  # the brick answered, with an error status
             self._stop(f"the brick refused a request at t={time_point:g} s: {error or type(error).__name__}")
@@ -174,9 +180,8 @@ class NXTRobot(SingletrackSlave):
         self._stop(None)
 
     def _where(self):
-        if self.backend == "socket":
-            return f"socket {self.server_host}:{self.server_port}"
-        return f"bluetooth {self.bluetooth_address}" if self.backend == "bluetooth" else self.backend
+        from .link import where
+        return where(self.backend, self.server_host, self.server_port, self.bluetooth_address)
 
     def _stop(self, reason):
         """Stop every motor (as well as the link allows), close the link, log the reason."""

@@ -1,6 +1,7 @@
 """The ``singletrack`` command."""
 
 import argparse
+import contextlib
 import signal
 import sys
 import warnings
@@ -219,6 +220,7 @@ def _parser():
     twin.add_argument("--gyro-offset", type=float, help="gyro reading at rest, counts (default: the robot's)")
     twin.add_argument("--gyro-noise", type=float, help="gyro noise, counts (default: the robot's)")
     twin.add_argument("--gyro-drift", type=float, help="gyro offset random walk, counts after 1 s")
+    twin.add_argument("--gyro-reversed", action="store_true", help="the gyro mounted the other way round")
     twin.add_argument("--battery", type=float, help="unloaded battery voltage, V")
     twin.add_argument("--idle-timeout", type=float, help="s of silence after which a client is closed")
     twin.add_argument("--keep-robot", action="store_true",
@@ -226,6 +228,27 @@ def _parser():
     twin.add_argument("--history", type=Path, default=None,
                       help="on exit, write the true lean and motor powers here (CSV)")
     twin.set_defaults(command=_twin)
+
+    link = argparse.ArgumentParser(add_help=False)  # how to reach the brick: NXTRobot's parameters
+    link.add_argument("--backend", choices=["socket", "usb", "bluetooth"], default="socket",
+                      help="socket: nxt-server or the twin (default); usb; bluetooth")
+    link.add_argument("--server-host", default="localhost", help="nxt-server host (socket)")
+    link.add_argument("--server-port", type=int, default=2727, help="nxt-server port (socket)")
+    link.add_argument("--brick-name", default="", help="the brick's name (socket and usb; default: any)")
+    link.add_argument("--bluetooth-address", default="", help="the brick's address, 00:16:53:... (bluetooth)")
+    link.add_argument("--timeout", type=float, default=2.0, help="s a reply may take (default 2)")
+    hil = commands.add_parser("hil", help="the robot's brick: install the on-brick watchdog, check the robot")
+    actions = hil.add_subparsers(metavar="ACTION", required=True)
+    watchdog = actions.add_parser("watchdog", parents=[link], help="upload the on-brick watchdog (hil/watchdog.rxe) "
+                                  "and start it: the motors stop when the commands do")
+    watchdog.set_defaults(command=_hil_watchdog)
+    look = actions.add_parser("check", parents=[link], help="look the robot over on its stand (battery, firmware, "
+                              "watchdog, gyro port and offset, timing, a short wheel spin: tacho and gyro signs)")
+    look.add_argument("--gyro-port", type=int, default=1, choices=range(1, 5), help="the gyro's sensor port (1)")
+    look.add_argument("--gyro-reversed", action="store_true", help="as robot.gyro_reversed=true")
+    look.add_argument("--step", type=float, default=0.05, help="the run's step, s (default 0.05)")
+    look.add_argument("--min-battery", type=float, default=6.5, help="V (default 6.5)")
+    look.set_defaults(command=_hil_check)
 
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
@@ -331,6 +354,59 @@ def _twin(args) -> int:
         twin.stop()
         if args.history:
             twin.write_history(args.history)
+
+
+def _hil_watchdog(args) -> int:
+    from hil.link import where
+    from hil.watchdog import TIMEOUT, NotStarted, install
+    place = where(args.backend, args.server_host, args.server_port, args.bluetooth_address)
+    with _brick(args, place) as brick:
+        try:
+            stopped = install(brick)
+        except NotStarted as error:
+            raise UserError(f"{error} ({place}); is the brick busy in a menu? Start watchdog.rxe on it by hand "
+                            f"(My Files, Software files)") from None
+    before = f" (in place of {stopped}, stopped)" if stopped else ""
+    print(f"watchdog.rxe uploaded to the brick ({place}) and started{before}: it stops the motors "
+          f"{TIMEOUT:g} s after the last command")
+    return 0
+
+
+def _hil_check(args) -> int:
+    from hil.check import NotReady, check
+    from hil.link import where
+    place = where(args.backend, args.server_host, args.server_port, args.bluetooth_address)
+
+    def say(name, finding):
+        print(f"{name:<10}  {finding}", flush=True)
+    with _brick(args, place) as brick:
+        try:
+            check(brick, args.timeout, args.gyro_port, args.gyro_reversed, args.step, args.min_battery, say)
+        except NotReady as error:
+            raise UserError(str(error)) from None
+    say("ready", "the robot may balance with these settings")
+    return 0
+
+
+@contextlib.contextmanager
+def _brick(args, place):
+    """The brick ``args`` name, through nxt-python; its refusals and a lost link in one line."""
+    import nxt.error
+    from hil.link import BrickMissing, connect
+    try:
+        brick = connect(args.backend, args.timeout, place, server_host=args.server_host,
+                        server_port=args.server_port, name=args.brick_name, bluetooth_address=args.bluetooth_address)
+    except BrickMissing as error:
+        raise UserError(str(error)) from None
+    try:
+        yield brick
+    except nxt.error.ProtocolError as error:
+        raise UserError(f"the brick ({place}) refused: {error}") from None
+    except OSError as error:  # a timeout, a closed socket
+        raise UserError(f"lost the link to the brick ({place}): {error or type(error).__name__}") from None
+    finally:
+        with contextlib.suppress(OSError):  # a lost link cannot say goodbye
+            brick.close()
 
 
 def _run(args) -> int:
