@@ -267,6 +267,10 @@ class Twin:
                 return
             thread = threading.Thread(target=self._session, args=(client,), name="twin-client", daemon=True)
             with self._clients_lock:
+                others = list(self._clients.values())
+            for other in others:  # one that just hung up ends its session first (its thread may lag)
+                other.join(timeout=0.2)
+            with self._clients_lock:
                 if not self._clients:  # a new session
                     self._connected_at = None
                     if self.plant.touched and not self.settings.keep_robot:
