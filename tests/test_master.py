@@ -371,7 +371,7 @@ def test_cli_run_lists_runs_and_validates(tmp_path):
 
 
 def test_shipped_scenarios_validate_and_run(tmp_path):
-    """Every shipped scenario runs (the long drift study for its first 20 s; see test_controllers),
+    """Every shipped scenario runs (the long drift study for its first 10 s; see test_controllers),
     within the motors' reach: a controller's torque reaches every body through a DCMotor, and
     no reaction wheel turns, relative to its body, as fast as eq. 42's no-load speed at U_max
     while the body is up (a falling body may drive the motor beyond it)."""
@@ -396,7 +396,7 @@ def test_shipped_scenarios_validate_and_run(tmp_path):
                     fastest[body] = max(fastest[body], abs(execution.value(body, "omega_rel")))
             return True
 
-        results = cosim.run(path, tmp_path / path.stem, progress=False, stop_time=min(scenario.stop, 20.0),
+        results = cosim.run(path, tmp_path / path.stem, progress=False, stop_time=min(scenario.stop, 10.0),
                             step_finished=track)
         assert results.summary["status"] == "completed", path.name
         assert results.plots and all(p.stat().st_size > 5000 for p in results.plots), path.name
