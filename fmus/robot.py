@@ -15,7 +15,6 @@ GEOMETRY = {"a": 0.25, "b": 0.12}
 #: U = c3 tau^3 + c1 tau (eq. 43), and its no-load speed against voltage, s1 U - s0 (eq. 42),
 #: with Table 5's supply limit U_max and winding inductance L.
 MEASURED_MOTOR = {"c3": 48.6606, "c1": 18.6752, "s1": 1.7793, "s0": 0.1545, "U_max": 8.17, "L": 0.0047}
-NO_LOAD_SPEED = MEASURED_MOTOR["s1"] * MEASURED_MOTOR["U_max"] - MEASURED_MOTOR["s0"]  # 14.3824 rad/s at U_max
 
 
 def back_emf_constant(s1, s0, U_max):

@@ -40,7 +40,7 @@ def closed_loop(gain, saturation, motors=WHEEL_MOTORS, horizon=5.0, body=None, s
                  "start": {"phi_B": float(angle), "omega_B": float(rate), "tau_ext": 0.0, "v": 0.0, "alpha": 0.0,
                            "alpha_dot": 0.0}},
         "feedback": {"fmu": "StateFeedback", "parameters": {
-            "K_omega_B": k[0], "K_phi_B": k[1], "K_omega_W": k[2], "tau_max": torque_limit or motors * STALL_TORQUE,
+            "K_omega_B": k[0], "K_phi_B": k[1], "K_omega_W": k[2], "tau_max": motors * STALL_TORQUE if torque_limit is None else torque_limit,
             "n_motors": motors, "voltage_law": "torque", "sample_period": float(sample_period)}},
     }
     connections = ["body.omega_B -> feedback.omega_B", "body.phi_B -> feedback.phi_B",
