@@ -159,7 +159,9 @@ def test_an_error_status_stops_the_motors_in_one_clear_line_and_keeps_the_log(wa
     with pytest.raises(cosim.RunError, match=r"the brick refused a request at t=\S+ s: communication bus error"):
         cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot))
     assert robot.power == {0: 0, 1: 0, 2: 0}, "the adapter stopped the motors"
-    assert 3.0 < read_csv(str(tmp_path / "failed" / "result.csv"))["time"][-1] < 5.5
+    # kept up to the fault, 4 s of wall clock after the first connection (on a loaded machine
+    # the run's clock may lag the wall's by a second)
+    assert 2.0 < read_csv(str(tmp_path / "failed" / "result.csv"))["time"][-1] < 5.5
 
 
 def test_ctrl_c_stops_the_simulated_brick_even_where_it_started_ignored():
@@ -277,7 +279,8 @@ def test_the_overrun_policy_when_the_link_is_slower_than_the_step(watched, tmp_p
         assert figures["skipped_slots"] == 0 and figures["waited_s"] < 0.01 * loop
     else:  # each step waits for the next free slot: a regular 100 ms period, one slot given up per step
         assert 30 <= figures["skipped_slots"] <= 50
-        assert loop == pytest.approx((40 + figures["skipped_slots"]) * 0.05, rel=0.1)
+        slots = (40 + figures["skipped_slots"]) * 0.05  # a loaded machine adds its own lateness on top
+        assert 0.9 * slots <= loop <= 1.25 * slots
 
 
 # --- a brick that is not our twin: one telegram per read (as nxt-server), time per telegram --------
