@@ -3,6 +3,7 @@ connections, applied at the start of a macro step: scheduled events, and signals
 unconnected inputs. ``due`` is the time from which a manipulator has something to apply
 (the step loop calls it from then on only)."""
 
+import collections
 import math
 
 _NOTHING = frozenset()  # what a manipulator touched when it changed no output
@@ -13,7 +14,7 @@ class Events:
     """The scenario's events: at their time, inputs and tunable parameters get new values."""
 
     def __init__(self, events: list, slaves: dict, step_size: float):
-        self.pending = list(events)  # (time, {(component, variable): value}), by time
+        self.pending = collections.deque(events)  # (time, {(component, variable): value}), by time
         self.slaves, self.slack = slaves, EVENT_SLACK * step_size
         self.due = self._next_due()
 
@@ -26,7 +27,7 @@ class Events:
             return _NOTHING
         touched = set()
         while self.pending and self.pending[0][0] <= t + self.slack:
-            _, values = self.pending.pop(0)
+            _, values = self.pending.popleft()
             for (component, variable), value in values.items():
                 self.slaves[component].set({variable: value})
                 touched.add(component)

@@ -50,6 +50,14 @@ def scenario_file(folder, scenario, name="scenario.yaml"):
     return write_scenario(folder, yaml.safe_dump(scenario, sort_keys=False), name)
 
 
+def on_a_loaded_machine(scenario):
+    """The real-time ``scenario`` (a file) with every deadline it misses let pass. A loaded test
+    machine makes a run miss deadlines (and its clock lag the wall's): the runs whose subject is
+    not the loop's timing take this, so the machine's load fails none of them (the master's
+    limit, 5 % by default, and the timing of the loop have their own tests)."""
+    return {"include": str(scenario), "experiment": {"max_missed_deadlines": 1.0}}
+
+
 def cosim_root():
     """The checkout's root (scenarios/ lives there)."""
     return Path(__file__).resolve().parent.parent

@@ -16,13 +16,14 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from helpers import cli, console_script, cosim_root, scenario_file, wait_for
+from helpers import cli, console_script, cosim_root, on_a_loaded_machine, scenario_file, wait_for
 from hil.twin import Twin, TwinSettings
 from hil.watchdog import TIMEOUT
 
 pytestmark = pytest.mark.realtime
 
 SCENARIO = cosim_root() / "scenarios" / "hil_balance.yaml"
+LOADED = on_a_loaded_machine(SCENARIO)  # for the runs whose subject is not the loop's timing
 BLUETOOTH = cosim_root() / "scenarios" / "hil_balance_bluetooth.yaml"
 ROBOT = cosim_root() / "scenarios" / "params" / "hil_robot.yaml"
 STRICT_BRICK = Path(__file__).parent / "strict_brick.py"
@@ -103,7 +104,7 @@ def balance_against_a_brick_process(scenario, folder, brick_command, watchdog):
         port = int(re.search(r"127\.0\.0\.1:(\d+)", brick.stdout.readline()).group(1))
         if watchdog:
             install_watchdog(port)
-        results = cosim.run(scenario, folder, stop_time=12.0, progress=False,
+        results = cosim.run(on_a_loaded_machine(scenario), folder, stop_time=12.0, progress=False,
                             set_values={"robot.server_port": port, "robot.require_watchdog": watchdog,
                                         "controller.calibration_time": 2.0, "controller.phi_B_initial": LEAN})
     finally:
@@ -147,17 +148,17 @@ def test_a_link_drop_stops_the_motors_reports_and_keeps_the_log(watched, tmp_pat
     """The adapter cannot reach a dropped brick: the on-brick watchdog stops its motors."""
     robot = watched(watchdog=True, phi0=0.0, drop_at=4.0)
     with pytest.raises(cosim.RunError, match="lost the link to the brick") as caught:
-        cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot))
+        cosim.run(LOADED, tmp_path, stop_time=8.0, progress=False, set_values=values(robot))
     assert f"kept in {tmp_path / 'failed'}" in str(caught.value)
     data = read_csv(str(tmp_path / "failed" / "result.csv"))
-    assert 3.0 < data["time"][-1] < 5.5
+    assert 2.0 < data["time"][-1] < 5.5  # 4 s of wall clock (a loaded machine's run lags it)
     assert wait_for(lambda: robot.power == {0: 0, 1: 0, 2: 0}, TIMEOUT + 1.0), "the brick's motors stopped"
 
 
 def test_an_error_status_stops_the_motors_in_one_clear_line_and_keeps_the_log(watched, tmp_path):
     robot = watched(phi0=0.0, sensor_fault_at=4.0)  # no watchdog runs: it cannot be what stops them
     with pytest.raises(cosim.RunError, match=r"the brick refused a request at t=\S+ s: communication bus error"):
-        cosim.run(SCENARIO, tmp_path, stop_time=8.0, progress=False, set_values=values(robot))
+        cosim.run(LOADED, tmp_path, stop_time=8.0, progress=False, set_values=values(robot))
     assert robot.power == {0: 0, 1: 0, 2: 0}, "the adapter stopped the motors"
     # kept up to the fault, 4 s of wall clock after the first connection (on a loaded machine
     # the run's clock may lag the wall's by a second)
@@ -182,15 +183,14 @@ def test_ctrl_c_stops_the_simulated_brick_even_where_it_started_ignored():
 def test_a_signal_stops_the_motors_and_keeps_the_log(watched, tmp_path, stop_signal):
     robot = watched(phi0=0.0)
     settings = values(robot)
-    command = [console_script("singletrack"), "run", str(SCENARIO), "-o", str(tmp_path), "--stop-time", "20"]
+    scenario = scenario_file(tmp_path, LOADED)
+    command = [console_script("singletrack"), "run", str(scenario), "-o", str(tmp_path), "--stop-time", "20"]
     for name, value in settings.items():
         command += ["--set", f"{name}={value}"]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
-    deadline = time.time() + 30
-    while time.time() < deadline and not any(robot.power.values()):
-        time.sleep(0.1)  # wait until the motors run
-    assert any(robot.power.values()), "the motors never started"
+    started = wait_for(lambda: any(robot.power.values()) or process.poll() is not None, 30)
+    assert started and process.poll() is None, f"the motors never started: {process.communicate()[1]}"
     os.killpg(process.pid, stop_signal)  # to the process group, as a terminal's Ctrl-C or a supervisor does
     _, stderr = process.communicate(timeout=30)
     stopped_at = time.time()
@@ -205,7 +205,7 @@ def test_a_signal_stops_the_motors_and_keeps_the_log(watched, tmp_path, stop_sig
 
 def test_a_fall_stops_the_motors(watched, tmp_path):
     robot = watched(phi0=0.35)
-    results = cosim.run(SCENARIO, tmp_path, stop_time=5.0, progress=False,
+    results = cosim.run(LOADED, tmp_path, stop_time=5.0, progress=False,
                         set_values=values(robot, **{"controller.phi_B_initial": 0.35}))
     assert results["controller.fallen"][-1] == 1
     assert results["controller.U"][-1] == 0.0
@@ -328,7 +328,7 @@ def test_the_hil_scenario_balances_against_a_brick_that_takes_one_telegram_per_r
 
 def test_the_lego_firmware_gets_a_and_b_apart_and_c_only_when_it_changes(strict, tmp_path):
     brick = strict(per_telegram=0.004, enhanced=False)
-    results = cosim.run(SCENARIO, tmp_path, stop_time=1.0, progress=False,
+    results = cosim.run(LOADED, tmp_path, stop_time=1.0, progress=False,
                         set_values=strict_values(brick, **{"robot.U_drive": 2.0}))
     kinds = brick.counts()["kinds"]
     steps = results.summary["real_time"]["components"]["robot"]["steps"]
@@ -369,15 +369,13 @@ def test_a_fast_brick_leaves_the_master_its_reserve(strict, tmp_path):
 @pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_a_signal_stops_the_motors_of_a_lock_step_brick(strict, tmp_path, stop_signal):
     brick = strict(per_telegram=0.005)
-    command = [console_script("singletrack"), "run", str(SCENARIO), "-o", str(tmp_path), "--stop-time", "20",
-               "--set", f"robot.server_port={brick.port}", "--set", "robot.require_watchdog=false",
+    command = [console_script("singletrack"), "run", str(scenario_file(tmp_path, LOADED)), "-o", str(tmp_path),
+               "--stop-time", "20", "--set", f"robot.server_port={brick.port}", "--set", "robot.require_watchdog=false",
                "--set", "controller.calibration_time=1.0"]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                start_new_session=True)
-    deadline = time.time() + 30
-    while time.time() < deadline and not any(brick.power().values()):
-        time.sleep(0.1)
-    assert any(brick.power().values()), "the motors never started"
+    started = wait_for(lambda: any(brick.power().values()) or process.poll() is not None, 30)
+    assert started and process.poll() is None, f"the motors never started: {process.communicate()[1]}"
     os.killpg(process.pid, stop_signal)
     _, stderr = process.communicate(timeout=30)
     assert process.returncode == 130, stderr

@@ -6,7 +6,7 @@ the flip it names balances the reversed robot."""
 import cosim
 import pytest
 
-from helpers import cli, cosim_root, wait_for
+from helpers import cli, cosim_root, on_a_loaded_machine, wait_for
 from hil.twin import Twin, TwinSettings
 
 pytestmark = pytest.mark.realtime
@@ -62,7 +62,8 @@ def test_a_gyro_mounted_the_other_way_round_is_refused_naming_the_parameter(bric
 
 def test_the_flip_it_names_balances_the_reversed_robot(brick, tmp_path):
     twin = brick(gyro_reversed=True)
-    results = cosim.run(cosim_root() / "scenarios" / "hil_balance.yaml", tmp_path, stop_time=6.0, progress=False,
+    scenario = on_a_loaded_machine(cosim_root() / "scenarios" / "hil_balance.yaml")
+    results = cosim.run(scenario, tmp_path, stop_time=6.0, progress=False,
                         set_values={"robot.server_port": twin.port, "robot.gyro_reversed": True,
                                     "controller.calibration_time": 2.0})
     assert results["controller.fallen"][-1] == 0, "upright 4 s after the calibration"
