@@ -51,11 +51,14 @@ def scenario_file(folder, scenario, name="scenario.yaml"):
 
 
 def on_a_loaded_machine(scenario):
-    """The real-time ``scenario`` (a file) with every deadline it misses let pass. A loaded test
-    machine makes a run miss deadlines (and its clock lag the wall's): the runs whose subject is
-    not the loop's timing take this, so the machine's load fails none of them (the master's
-    limit, 5 % by default, and the timing of the loop have their own tests)."""
-    return {"include": str(scenario), "experiment": {"max_missed_deadlines": 1.0}}
+    """The HIL ``scenario`` (a file, its adapter named robot) with every deadline it misses let
+    pass and its step never refused. A loaded test machine makes a run miss deadlines (its clock
+    then lags the wall's) and the cycle timed at the start slow: the runs whose subject is not
+    the loop's timing take this, so the machine's load fails none of them (the master's limit,
+    5 % by default, the adapter's refusal of a step too short and the loop's timing have their
+    own tests)."""
+    return {"include": str(scenario), "experiment": {"max_missed_deadlines": 1.0},
+            "components": {"robot": {"parameters": {"check_period": False}}}}
 
 
 def cosim_root():
