@@ -244,6 +244,18 @@ class Link:
             if port in (ALL_PORTS, C):
                 self._drive_power = power
 
+    def run_alone(self, port: int, power: int):
+        """One motor (port A, B or C) at ``power``, the others as they were, with a new heartbeat."""
+        self._beat()
+        self._power(port, power)
+        if port == C:
+            self._drive_power = power
+
+    def tacho(self, port: int) -> int:
+        """The tacho count of motor ``port`` (A, B or C), degrees."""
+        import nxt.motor
+        return int(self.brick.get_output_state(nxt.motor.Port(port))[7])
+
     def set_gyro_mode(self, port: int):
         self._command(Opcode.DIRECT_SET_IN_MODE, bytes((port, ANGLE, RAW)))
 
@@ -257,12 +269,11 @@ class Link:
     def read(self, gyro_port: int) -> tuple[int, int, float]:
         """(tacho count of A, raw gyro counts, perf_counter time of the gyro's request): the
         direct calls, never nxt-python's sleeping ones."""
-        import nxt.motor
         import nxt.sensor
-        tacho = self.brick.get_output_state(nxt.motor.Port.A)[7]
+        tacho = self.tacho(A)
         requested = time.perf_counter()
         gyro = self.brick.get_input_values(nxt.sensor.Port(gyro_port))[5]
-        return int(tacho), int(gyro), requested
+        return tacho, int(gyro), requested
 
     def watchdog_problem(self, where: str) -> str | None:
         """Why the motors may not run: the on-brick watchdog does not (None: it runs)."""

@@ -8,9 +8,12 @@ answered, one it cuts is completed by the next read; a client that resets or van
 only its own session. A new session finds the robot back on its stand unless ``keep_robot``. Behind it the
 plant FMUs run in real time: the reaction-wheel body, the two wheel motors on ports A and
 B (geared together: the mean of their powers drives them), the HiTechnic gyro on sensor
-port 1 (analog, raw counts) and the wheel motor's tachometer. Port C (the drive motor)
-only draws current. Power p on a motor is the voltage p/100 of the battery's, which sags
-with the current drawn.
+port 1 (analog, raw counts) and the wheel motor's tachometer: B's tacho counts as A's, its
+shaft back-driven through the gears (``b_reversed``: B mounted mirrored, its power and its
+tacho the other way round, so A and B at the same power fight). Port C is the drive motor
+with the rear wheel lifted on the stand: a simple unloaded motor, at once at the thesis's
+measured no-load speed for its voltage (eq. 42), which its tacho counts, drawing current.
+Power p on a motor is the voltage p/100 of the battery's, which sags with the current drawn.
 
 Direct commands: set/get output state, set input mode, get input values, reset motor
 position, battery level, keep alive, play tone, start/stop program, current program; system:
@@ -24,6 +27,7 @@ on, sensor reads with 0xDD (communication bus error).
 """
 
 import collections
+import math
 import random
 from pathlib import Path
 import socket
@@ -37,7 +41,7 @@ from cosim.execution import Execution
 from cosim.scenario import load_scenario
 from cosim.system import build_system
 from fmus.build import fmu_path
-from fmus.robot import GYRO, WHEEL_MOTORS
+from fmus.robot import ENCODER_COUNTS, GYRO, MEASURED_MOTOR, WHEEL_MOTORS
 
 from . import watchdog
 from .link import gyro_counts
@@ -70,6 +74,7 @@ class TwinSettings:
     gyro_noise: float = GYRO["noise_std"]
     gyro_drift: float = GYRO["bias_random_walk"]
     gyro_reversed: bool = False  # the gyro mounted the other way round: its counts mirrored (1023 - counts)
+    b_reversed: bool = False  # wheel motor B mounted mirrored to A: they fight at the same power
     seed: int = 1
     idle_timeout: float = 10.0  # s of silence after which a client is closed
     keep_robot: bool = False  # a new session finds the robot as the last one left it (else: reset)
@@ -94,6 +99,8 @@ class Plant:
         self.turn_ratio = {0: 0, 1: 0, 2: 0}  # as the last command set it (the adapter's heartbeat)
         self.watchdog = None  # the WatchdogProgram, while the brick runs it
         self.tacho_zero = {0: 0, 1: 0, 2: 0}
+        self.b_sign = -1 if settings.b_reversed else 1  # which way B turns the wheel, and counts it
+        self.drive_angle = 0.0  # rad the drive motor (port C) turned
         self.release_time = None  # plant time of the release: set at the client's first request
         self.touched = False  # a motor ran or the stand let go: a new session gets a fresh plant
         self.current = 0.0
@@ -158,14 +165,24 @@ class Plant:
             execution.set("body", {"held": False})
             self.touched = True
         battery = self.battery_voltage()
-        execution.set("motor", {"U": volts_for((self.power[0] + self.power[1]) / 2, battery)})
+        execution.set("motor", {"U": volts_for((self.power[0] + self.b_sign * self.power[1]) / 2, battery)})
+        self.drive_angle += _no_load_speed(volts_for(self.power[2], battery)) * STEP
         self.current = 2 * abs(self.value("motor", "i")) + 0.05 * abs(self.power[2])
         execution.set("gyro", {"load": self.current})
         execution.step()
 
     def tacho(self, port):
-        count = self.value("encoder", "count") if port in (0, 1) else 0
+        if port == 2:
+            count = round(self.drive_angle * ENCODER_COUNTS / (2 * math.pi))
+        else:
+            count = self.value("encoder", "count") * (self.b_sign if port == 1 else 1)
         return count - self.tacho_zero[port]
+
+
+def _no_load_speed(volts: float) -> float:
+    """rad/s of an NXT motor with nothing to turn, at ``volts``: eq. 42, s1 |U| - s0, none below."""
+    speed = max(0.0, MEASURED_MOTOR["s1"] * abs(volts) - MEASURED_MOTOR["s0"])
+    return math.copysign(speed, volts)
 
 
 class WatchdogProgram:

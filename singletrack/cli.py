@@ -221,6 +221,8 @@ def _parser():
     twin.add_argument("--gyro-noise", type=float, help="gyro noise, counts (default: the robot's)")
     twin.add_argument("--gyro-drift", type=float, help="gyro offset random walk, counts after 1 s")
     twin.add_argument("--gyro-reversed", action="store_true", help="the gyro mounted the other way round")
+    twin.add_argument("--b-reversed", action="store_true",
+                      help="wheel motor B mounted mirrored to A (they fight): what `hil check` refuses")
     twin.add_argument("--battery", type=float, help="unloaded battery voltage, V")
     twin.add_argument("--idle-timeout", type=float, help="s of silence after which a client is closed")
     twin.add_argument("--keep-robot", action="store_true",
@@ -237,7 +239,8 @@ def _parser():
     link.add_argument("--brick-name", default="", help="the brick's name (socket and usb; default: any)")
     link.add_argument("--bluetooth-address", default="", help="the brick's address, 00:16:53:... (bluetooth)")
     link.add_argument("--timeout", type=float, default=2.0, help="s a reply may take (default 2)")
-    hil = commands.add_parser("hil", help="the robot's brick: install the on-brick watchdog, check the robot")
+    hil = commands.add_parser("hil", help="the robot's brick: install the on-brick watchdog, check the robot, "
+                          "its USB udev rule")
     actions = hil.add_subparsers(metavar="ACTION", required=True)
     watchdog = actions.add_parser("watchdog", parents=[link], help="upload the on-brick watchdog (hil/watchdog.rxe) "
                                   "and start it: the motors stop when the commands do")
@@ -249,6 +252,9 @@ def _parser():
     look.add_argument("--step", type=float, default=0.05, help="the run's step, s (default 0.05)")
     look.add_argument("--min-battery", type=float, default=6.5, help="V (default 6.5)")
     look.set_defaults(command=_hil_check)
+    udev = actions.add_parser("udev", help="print the udev rule that lets the logged-in user and the plugdev group "
+                              "use the brick on USB (hil/70-lego-nxt.rules; its install lines in its comments)")
+    udev.set_defaults(command=_hil_udev)
 
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
@@ -385,6 +391,12 @@ def _hil_check(args) -> int:
         except NotReady as error:
             raise UserError(str(error)) from None
     say("ready", "the robot may balance with these settings")
+    return 0
+
+
+def _hil_udev(args) -> int:
+    from importlib.resources import files
+    print(files("hil").joinpath("70-lego-nxt.rules").read_text(), end="")
     return 0
 
 

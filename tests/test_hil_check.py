@@ -1,7 +1,10 @@
 """``singletrack hil check`` (issue 16, item 4) against the simulated brick through nxt-python:
 a sound robot passes; a gyro mounted the other way round (the twin's ``gyro_reversed``), a
-gyro on another port, a brick without the watchdog are refused in one line naming the fix;
-the flip it names balances the reversed robot."""
+wheel motor B mounted mirrored (``b_reversed``), a gyro on another port, a brick without
+the watchdog are refused in one line naming the fix; the flip it names balances the
+reversed robot."""
+
+import re
 
 import cosim
 import pytest
@@ -38,10 +41,13 @@ def test_a_sound_robot_passes_every_check(brick):
     assert code == 0, err
     lines = out.strip().splitlines()
     assert [line.split("  ")[0] for line in lines] == ["brick", "battery", "watchdog", "gyro", "link", "motors",
-                                                       "gyro sign", "ready"], out
+                                                       "gyro sign", "drive", "ready"], out
     assert "NXT-twin, firmware 1.31" in lines[0] and "8.2" in lines[1] and "watchdog.rxe runs" in lines[2]
     assert "on sensor port 1, at rest 59" in lines[3], "the twin's offset, 595 counts"
-    assert "the tacho counted +" in lines[5] and "negative feedback" in lines[6]
+    assert re.search(r"A alone at power \+60 for 0.15 s: its tacho counted \+\d+ degrees, B's \(geared to it\) "
+                     r"\+\d+: the same way", lines[5]), lines[5]
+    assert "negative feedback" in lines[6]
+    assert re.search(r"C alone at power \+60 for 0.15 s: its tacho counted \+\d+ degrees", lines[7]), lines[7]
     def stopped():
         with twin.plant.lock:
             return twin.plant.power == {0: 0, 1: 0, 2: 0}
@@ -58,6 +64,21 @@ def test_a_gyro_mounted_the_other_way_round_is_refused_naming_the_parameter(bric
     twin = brick(gyro_reversed=True)  # a fresh robot on its stand
     code, out, err = check(twin, "--gyro-reversed")
     assert code == 0 and "negative feedback" in out, err
+
+
+def test_a_wheel_motor_mounted_mirrored_is_refused_before_the_gyro_and_the_drive_motor_are_tried(brick):
+    """A alone turns the wheel; B's tacho, back-driven through the gears, counts the other way:
+    the check says to turn B round (no setting mends it), and every motor is left at 0."""
+    twin = brick(b_reversed=True)
+    code, out, err = check(twin)
+    assert code == 1 and "motors" not in out and "gyro sign" not in out, out
+    assert err.count("\n") == 1, err
+    assert re.match(r"singletrack: motor B's tacho counted -\d+ degrees as A turned the wheel \+\d+: B is mounted "
+                    r"mirrored to A, so at the same power they fight; no setting mends it \(A and B take one "
+                    r"command\): turn motor B round on the robot, the same way as A, and check again$", err), err
+    with twin.plant.lock:
+        assert twin.plant.tacho(2) == 0, "the drive motor was not tried"
+    assert wait_for(lambda: twin.plant.power == {0: 0, 1: 0, 2: 0}, 1.0)
 
 
 def test_the_flip_it_names_balances_the_reversed_robot(brick, tmp_path):
