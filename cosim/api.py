@@ -8,6 +8,7 @@ with it, ``result.csv``, ``summary.json`` and the plots go there as the run goes
 
 import difflib
 import gc
+import math
 import shutil
 import signal
 import tempfile
@@ -26,9 +27,9 @@ from .errors import ConditionFailed, UserError
 from .execution import Execution, Interrupted
 from .inputs import as_table, read_csv, with_input
 from .observers import HardwareFigures, Progress, ThinnedHistory, write_summary
-from .recording import Recorder, RecordingError
+from .recording import REAL_TIME_BLOCK, ROWS_PER_BLOCK, Recorder, RecordingError
 from .result_folder import claimed
-from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario  # noqa: F401 (ScenarioError: cosim.ScenarioError)
+from .scenario import ALGORITHMS, MAX_STEPS, Scenario, ScenarioError, load_scenario  # noqa: F401 (ScenarioError: cosim.ScenarioError)
 from .slave import FmuError, FmuTerminated
 from .system import System, build_system, start_values_with
 from .timer import DeadlineError
@@ -77,7 +78,7 @@ class Results:
 def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: float | None = None,
         algorithm: str | None = None, output=None, input=None, mat: bool | None = None,
         progress: bool | None = None, plots: bool = True, step_finished=None, folder: Path | None = None,
-        timing: bool = False) -> Results:
+        timing: bool = False, until_interrupted: bool = False) -> Results:
     """Run ``scenario`` once and return its results.
 
     ``set_values`` maps ``"component.variable"`` to a start value (text is parsed as the
@@ -88,23 +89,27 @@ def run(scenario, out_dir=None, *, set_values: dict | None = None, stop_time: fl
     fmpy; ``execution.latest(component, variable)`` reads what the point resolved);
     ``folder`` is what a mapping's relative paths are relative to; ``plots=False`` draws
     nothing; ``timing=True`` times every FMI call, for the summary's split of the step
-    loop's time into the FMUs' and the master's.
+    loop's time into the FMUs' and the master's; ``until_interrupted`` as :func:`prepare`'s.
     """
     with prepare(scenario, stop_time=stop_time, algorithm=algorithm, folder=folder, output=output,
-                 input=input) as prepared:
+                 input=input, until_interrupted=until_interrupted) as prepared:
         return prepared.run(out_dir, set_values=set_values, mat=mat, progress=progress, plots=plots,
                             step_finished=step_finished, timing=timing)
 
 
 def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None = None,
-            folder: Path | None = None, output=None, input=None) -> "Prepared":
+            folder: Path | None = None, output=None, input=None, until_interrupted: bool = False) -> "Prepared":
     """The scenario checked against its FMUs, each FMU read and extracted once (an ``.ssp``
     unpacked too), into a scratch folder that :meth:`Prepared.close` removes.
 
     ``output`` (as fmpy's): the variables to record, ``"component.variable"``, instead of
     the scenario's (its plots of other variables are left out). ``input`` (as fmpy's): a
     structured array or DataFrame with a ``time`` column and ``component.variable`` columns,
-    or the path of such a CSV file, driving those variables (see :mod:`cosim.inputs`)."""
+    or the path of such a CSV file, driving those variables (see :mod:`cosim.inputs`).
+    ``until_interrupted``: no stop time (Simulink's inf), for a system with hardware: the FMUs
+    are told none, and the run goes on, its rows streaming to disk, until Ctrl-C or SIGTERM."""
+    if until_interrupted and stop_time is not None:
+        raise UserError(f"a stop time ({stop_time:g} s) and until_interrupted: give one of them")
     overrides = {}
     if stop_time is not None:
         overrides["stop"] = stop_time
@@ -121,7 +126,13 @@ def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None =
             scenario, folder = scenario_source(scenario, scratch / "package")
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario, overrides, folder)
+        if until_interrupted:
+            scenario = replace(scenario, stop=scenario.start + MAX_STEPS * scenario.step, until_interrupted=True)
         system, driven = build_system(scenario), []
+        if until_interrupted and not system.real_time:
+            raise UserError(f"{scenario.origin}: until_interrupted (--until-interrupted) is for a run with hardware, "
+                            f"which keeps to the wall clock; a simulation would run flat out until stopped: give it "
+                            f"a stop time")
         if output is not None or input is not None:
             shaped, driven = _with_output_and_input(system, output, input)
             system = build_system(shaped)
@@ -164,8 +175,9 @@ class Prepared:
         folder = result_folder.work if result_folder else None
         recorder = _recorder(system, folder, mat)
         history = ThinnedHistory() if folder and plots else None
-        bar = Progress(system.scenario.steps, progress)
-        execution = Execution(system, start_values, unzip_dirs=self.unzip_dirs, timing=timing)
+        open_ended = system.scenario.until_interrupted
+        bar = Progress(None if open_ended else system.scenario.steps, progress, unit="macro steps" if open_ended else None)
+        execution = Execution(system, start_values, unzip_dirs=self.unzip_dirs, timing=timing, say=bar.say)
         hardware = HardwareFigures(execution.slaves, {n: c for n, c in system.components.items() if c.real_time})
         execution.observers = [o for o in (recorder, history, bar if bar.enabled else None,
                                            hardware if system.real_time else None) if o is not None]
@@ -250,11 +262,13 @@ def _variable_key(key) -> tuple:
 
 def _recorder(system: System, folder: Path | None, mat: bool) -> Recorder:
     """The recorded rows' observer: ``result.rows`` and ``result.csv`` (with ``mat``
-    ``result.mat`` too) in ``folder``, or memory."""
+    ``result.mat`` too) in ``folder``, or memory; a real-time run's on disk every second."""
     scenario = system.scenario
+    per_block = math.ceil(REAL_TIME_BLOCK / (scenario.step * scenario.decimation)) if system.real_time \
+        else ROWS_PER_BLOCK
     return Recorder([f"{c}.{v}" for c, v in system.record],
                     [system.components[c].variables[v].type for c, v in system.record],
-                    folder, scenario.steps // scenario.decimation + 2, mat=mat)
+                    folder, scenario.steps // scenario.decimation + 2, mat=mat, rows_per_block=per_block)
 
 
 def _with_output_and_input(system: System, output, series) -> tuple:

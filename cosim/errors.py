@@ -19,6 +19,9 @@ _NAMED = re.compile(r"^\[([^\]]+)\] (.*)$", re.S)
 #: pythonfmu 0.7 gives every pythonfmu FMU's messages to the last-instantiated FMU's logger.
 _NAMED_MESSAGES: dict[str, list] = {}
 
+#: Who is shown an instance's messages below error as they come (:meth:`FmuLog.show`).
+_SHOWN: dict[str, object] = {}
+
 #: How many messages all FMUs of the process have logged: message i carries number i, and a
 #: mark (the count before some calls) selects the messages those calls logged.
 LOGGED = [0]
@@ -32,12 +35,17 @@ class FmuLog:
         self.own: list[tuple[int, int, str]] = []  # (number, status, text)
         if instance is not None:
             _NAMED_MESSAGES[instance] = []
+            _SHOWN.pop(instance, None)
 
     @property
     def messages(self) -> list:
         """This instance's messages: those naming it, else those its own logger received."""
         named = _NAMED_MESSAGES.get(self.instance) if self.instance is not None else None
         return named if named else self.own
+
+    def show(self, say):
+        """Hand this instance's messages below error (info, warnings) to ``say(text)`` as they come."""
+        _SHOWN[self.instance] = say
 
     @staticmethod
     def mark() -> int:
@@ -49,9 +57,13 @@ class FmuLog:
         number, LOGGED[0] = LOGGED[0], LOGGED[0] + 1
         named = _NAMED.match(text)
         if named and named.group(1) in _NAMED_MESSAGES:
-            _NAMED_MESSAGES[named.group(1)].append((number, status, named.group(2)))
+            instance, text = named.groups()
+            _NAMED_MESSAGES[instance].append((number, status, text))
         else:
+            instance = self.instance
             self.own.append((number, status, text))
+        if status < 3 and instance in _SHOWN:
+            _SHOWN[instance](text)
 
     def reason(self, since: int = 0, at_least: int = 1) -> str | None:
         """The first message logged from the mark ``since`` on with a status of at least

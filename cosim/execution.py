@@ -31,16 +31,19 @@ class Interrupted(Exception):
 class Execution:
     """One run of ``system``: ``start_values`` per component (default: the system's),
     ``observers`` seeing it; ``unzip_dirs`` per component spare extracting the FMUs again;
-    ``timing`` times every FMI call of the step loop (else only hardware components' steps)."""
+    ``timing`` times every FMI call of the step loop (else only hardware components' steps);
+    ``say(text)`` shows the messages below error a hardware component logs, as they come
+    (its own words to the person at the hardware, such as the end of the run ahead)."""
 
     def __init__(self, system: System, start_values: dict | None = None, observers=(),
-                 unzip_dirs: dict | None = None, timing: bool = False):
+                 unzip_dirs: dict | None = None, timing: bool = False, say=None):
         self.system = system
         self.scenario = system.scenario
         self.start_values = start_values or {n: c.start_values for n, c in system.components.items()}
         self.observers = list(observers)
         self.unzip_dirs = unzip_dirs or {}
         self.timing = timing
+        self.say = say
         self.slaves: dict = {}
         self.step_index = 0  # the next macro step
         self.interrupted = threading.Event()  # set from a signal handler: stop at the next step
@@ -55,12 +58,16 @@ class Execution:
         return self.scenario.start + self.step_index * self.scenario.step
 
     def initialize(self):
-        """Instantiate and initialise every FMU; compile the algorithm and the manipulators."""
+        """Instantiate and initialise every FMU, telling each the stop time (none for a run
+        until interrupted); compile the algorithm and the manipulators."""
+        stop = None if self.scenario.until_interrupted else self.scenario.stop
         for name, component in self.system.components.items():
             try:
                 self.slaves[name] = open_slave(component.path, instance_name=name, model=component.model,
                                                unzip_dir=self.unzip_dirs.get(name))
-                self.slaves[name].initialize(self.scenario.start, self.start_values[name])
+                if component.real_time and self.say is not None:
+                    self.slaves[name].log.show(lambda text, name=name: self.say(f"{name}: {text}"))
+                self.slaves[name].initialize(self.scenario.start, self.start_values[name], stop)
             except FmuError as error:  # did not load, or refused the scenario's values: say where
                 spec = self.scenario.components.get(name)
                 error.text = f"{spec.where if spec else self.scenario.origin}: {error.text}"

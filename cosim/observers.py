@@ -93,6 +93,7 @@ class Progress:
         self._started = time.perf_counter()
         self._next_draw = self._started + 2.0
         self._drawn = False
+        self._line_open = False  # the bar's line is not ended yet
         self._last = (0, 0.0)
 
     def stepped(self, k: int, t: float, active: set):
@@ -108,7 +109,16 @@ class Progress:
         self._next_draw = now + 0.25
         self._draw(now, step, time_point)
 
+    def say(self, text: str):
+        """A line for the reader, on standard output, below the bar when one is drawn."""
+        if self._line_open:
+            self.stream.write("\n")
+            self.stream.flush()
+            self._line_open = False
+        print(text, flush=True)
+
     def _draw(self, now: float, step: int, time_point: float):
+        self._line_open = True
         if self.total is None:
             self.stream.write(f"\r{step} {self.unit}, {now - self._started:.0f} s ")
             self.stream.flush()

@@ -1,7 +1,8 @@
 """Recording: a run's rows in binary as it goes, and the CSV made from them.
 
 The rows (time, then one column per recorded variable, typed as ``fmpy.simulate_fmu``
-types its results) are kept in blocks of :data:`ROWS_PER_BLOCK`: structured numpy arrays,
+types its results) are kept in blocks of :data:`ROWS_PER_BLOCK` (a real-time run's: about a
+second of rows, :data:`REAL_TIME_BLOCK`, all a crash can lose): structured numpy arrays,
 each made from a flat array of doubles as it fills (a double holds any FMI 2.0 Integer or
 Boolean exactly).
 Without a result folder the blocks stay in memory. With one they are appended to
@@ -33,6 +34,7 @@ from .errors import UserError
 from .fmi_types import fmi_type
 
 ROWS_PER_BLOCK = 4096
+REAL_TIME_BLOCK = 1.0  # s of a real-time run's rows in a block
 MAX_HEADER = 1 << 24  # bytes of a block's header: numpy's 10 000 hold only about 250 columns
 WRITER_FROM_ROWS = 10_000  # from this many rows on, a second process writes the CSV as the run goes
 BLOCKS, CSV, MAT = "result.rows", "result.csv", "result.mat"
@@ -52,13 +54,13 @@ class Recorder:
     and the CSV, see the module's docstring)."""
 
     def __init__(self, columns: list, types: list, folder: Path | None = None, expected_rows: int = 0,
-                 mat: bool = False):
+                 mat: bool = False, rows_per_block: int = ROWS_PER_BLOCK):
         self.dtype = row_type(columns, types)
         self.folder, self.mat = folder, mat
         self._flushed = 0  # rows in full blocks
         self._width = len(self.dtype.names)
         self._pending = array("d")  # the rows of the block being filled, one after the other
-        self._full = ROWS_PER_BLOCK * self._width
+        self._full = rows_per_block * self._width
         self._blocks: list = []  # the full blocks, without a folder
         self._file = self._writer = None
         self._failed = False  # writing the blocks failed: what is on disk is all there is

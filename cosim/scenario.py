@@ -410,6 +410,7 @@ class Scenario:
     document: dict  # the merged document, for the run summary
     overrun: str  # real-time runs: what a missed deadline does
     max_missed_deadlines: float  # real-time runs: the share of steps that may miss theirs
+    until_interrupted: bool = False  # no stop time: ``stop`` is MAX_STEPS away, the run ends when stopped
 
     @property
     def steps(self) -> int:

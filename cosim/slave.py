@@ -143,8 +143,8 @@ class FmuSlave:
         """``do_step(handle, t, h, no_set_prior) -> status``: fmi2DoStep itself."""
         return self._fmu.dll.fmi2DoStep
 
-    def _initialize(self, start_time):
-        self._fmu.setupExperiment(startTime=start_time)
+    def _initialize(self, start_time, stop_time):
+        self._fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
         self._fmu.enterInitializationMode()
         self._fmu.exitInitializationMode()
 
@@ -161,15 +161,16 @@ class FmuSlave:
             reached = None
         return bool(terminated), reached
 
-    def initialize(self, start_time: float = 0.0, start_values: dict | None = None):
-        """Apply start values and run the FMU's initialisation.
+    def initialize(self, start_time: float = 0.0, start_values: dict | None = None, stop_time: float | None = None):
+        """Apply start values and run the FMU's initialisation, telling it the run's stop time
+        (None: the run has none, it ends when it is stopped).
 
         An FMU that logs an error while initialising has failed, whatever status it returns.
         """
         self.time = start_time
         first_message = FmuLog.mark()
         self._call("setting start values", self.set, start_values or {})
-        self._call("initialization", self._initialize, start_time)
+        self._call("initialization", self._initialize, start_time, stop_time)
         error = self.log.reason(since=first_message, at_least=3)
         if error:
             raise FmuError(f"{self.name}: initialization failed: {error}")
@@ -324,8 +325,8 @@ class Fmu3Slave(FmuSlave):
         do_step.__name__ = "fmi3DoStep"  # as failure messages name it
         return do_step
 
-    def _initialize(self, start_time):
-        self._fmu.enterInitializationMode(startTime=start_time)
+    def _initialize(self, start_time, stop_time):
+        self._fmu.enterInitializationMode(startTime=start_time, stopTime=stop_time)
         self._fmu.exitInitializationMode()
 
     def asked_to_end(self) -> tuple[bool, float | None]:

@@ -256,6 +256,10 @@ class Link:
         import nxt.motor
         return int(self.brick.get_output_state(nxt.motor.Port(port))[7])
 
+    def tone(self, frequency: int, milliseconds: int):
+        """A tone from the brick's speaker (Hz, ms)."""
+        self._command(Opcode.DIRECT_PLAY_TONE, struct.pack("<HH", frequency, milliseconds))
+
     def set_gyro_mode(self, port: int):
         self._command(Opcode.DIRECT_SET_IN_MODE, bytes((port, ANGLE, RAW)))
 

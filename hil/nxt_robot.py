@@ -34,9 +34,15 @@ The brick samples a request when it arrives and acts on a command when it arrive
 same one-way time both ways, the delay from its sample to its motors is this difference of
 send times. The master paces a run with this FMU to the wall clock (the FMU says so in its
 VendorAnnotations).
+
+The end of a run is said ahead, in the log (the master shows a hardware component's messages
+as they come) and by the brick: at the start, when the run ends (the stop time the master
+gives in fmi2SetupExperiment) and that the robot falls then, its motors stopped, or, with no
+stop time, that it balances until Ctrl-C; in the last ``end_warning`` s a beep each second.
 """
 
 import logging
+import math
 import time
 
 from pythonfmu import Boolean, Fmi2Variability, Integer
@@ -44,6 +50,8 @@ from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 from .protocol import UNPLUGGED_FROM, power_for
+
+BEEP = (880, 150)  # Hz, ms: the brick's count-down to the end of a run
 
 try:  # inside the built FMU the plumbing is bundled beside this module (see fmus/build.py)
     from .plumbing import SingletrackSlave
@@ -78,6 +86,9 @@ class NXTRobot(SingletrackSlave):
                                "runs (singletrack hil watchdog starts it); false: drive without it")
         self.boolean_parameter("check_period", True, "refuse at the start a step shorter than the cycle's "
                                "telegrams measured then (with the master's reserve); false: run late")
+        self.parameter("end_warning", 3.0, "s", "the brick beeps once a second for this long before the stop time, "
+                       "the first beep with a message: the motors stop then and the robot falls (0: no warning)",
+                       minimum=0.0)
         self.boolean_parameter("read_late", True, "read the sensors as late as the step allows (a fifth of it "
                                "left to the master): the shortest measurement-to-actuation delay")
         self.input("U", 0.0, "V", "voltage of the reaction-wheel motors (ports A and B)")
@@ -97,6 +108,12 @@ class NXTRobot(SingletrackSlave):
         self._steps = 0
         self._read_time = 0.0  # s: how long reading the sensors takes, measured at the start and as it goes
         self._gyro_requested = 0.0  # perf_counter time of the last gyro read's request
+        self._stop_time = None  # s, the run's end (None: it has none, it runs until stopped)
+        self._next_beep = 0.0  # s before the end at which the next beep is due
+        self._warned = False  # the end's message was logged
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._stop_time = stop_time
 
     def initialize(self):
         import nxt.error
@@ -133,8 +150,18 @@ class NXTRobot(SingletrackSlave):
             if raw >= UNPLUGGED_FROM:
                 self._stop(f"no gyro on sensor port {self.gyro_port} (it reads {raw}, an open "
                            f"input); plug the HiTechnic gyro in there or set gyro_port")
+                return
         except (OSError, nxt.error.ProtocolError) as error:
             self._stop(f"the brick ({self._where()}) failed at start: {error or type(error).__name__}")
+            return
+        self._next_beep = self.end_warning
+        if self._stop_time is None:
+            self.log("the run has no stop time: the robot balances until Ctrl-C or SIGTERM, which stop the motors "
+                     "(it falls then: catch it)")
+        else:
+            self.log(f"the run ends at t={self._stop_time:g} s: the motors stop then and the robot falls, catch it "
+                     f"(the brick beeps the last {self.end_warning:g} s; `singletrack run --until-interrupted` "
+                     f"balances until Ctrl-C)")
 
     def advance(self, time_point, step):
         import nxt.error
@@ -154,6 +181,8 @@ class NXTRobot(SingletrackSlave):
             self._steps += 1
             if self._steps % self.battery_every == 0:  # before the sensors, which end the step
                 self.battery = self._link.battery()
+            if self._stop_time is not None and self._stop_time - time_point <= self._next_beep:
+                self._count_down(time_point)
             if self.read_late:  # the reads end when the step leaves the master its reserve
                 wait = started + (1.0 - RESERVE) * step - self._read_time - time.perf_counter()
                 if wait > 0:
@@ -172,6 +201,16 @@ class NXTRobot(SingletrackSlave):
         self.sample_interval = requested - self._gyro_requested
         self._gyro_requested = requested
         self.round_trip = time.perf_counter() - reading
+
+    def _count_down(self, time_point):
+        """A beep for a whole second left of the last ``end_warning`` s; the first says why."""
+        left = self._stop_time - time_point
+        if not self._warned:
+            self.log(f"t={time_point:g} s: the run ends in {left:.0f} s: the motors stop then and the robot falls, "
+                     f"catch it")
+            self._warned = True
+        self._link.tone(*BEEP)
+        self._next_beep = math.ceil(left) - 1
 
     def terminate(self):
         self._stop(None)

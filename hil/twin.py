@@ -16,7 +16,8 @@ measured no-load speed for its voltage (eq. 42), which its tacho counts, drawing
 Power p on a motor is the voltage p/100 of the battery's, which sags with the current drawn.
 
 Direct commands: set/get output state, set input mode, get input values, reset motor
-position, battery level, keep alive, play tone, start/stop program, current program; system:
+position, battery level, keep alive, play tone (each kept in ``tones``), start/stop program,
+current program; system:
 device info, versions, open write, write, close, delete (the brick's files, in memory, kept
 across sessions as a brick's flash keeps them). There is no watchdog unless one is uploaded
 and started: the program ``hil/watchdog.rxe`` started runs its behaviour
@@ -244,6 +245,7 @@ class Twin:
         self.files = {}  # the brick's files: name -> contents
         self._writing = {}  # open write handles: handle -> (name, size, the bytes so far)
         self.program = None  # the running program's file name
+        self.tones = []  # (perf_counter time, Hz, ms) of each tone played
         self._clients = {}  # open client socket -> its thread
         self._clients_lock = threading.Lock()  # guards _clients and the plant's replacement
         self._thread = threading.Thread(target=self._serve, name="twin-server", daemon=True)
@@ -415,6 +417,7 @@ class Twin:
         return 0, struct.pack("<I", 600000)
 
     def _play_tone(self, body):
+        self.tones.append((time.perf_counter(), *struct.unpack_from("<HH", body)))
         return 0, b""
 
     def _device_info(self, body):

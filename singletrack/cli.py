@@ -92,6 +92,9 @@ def _parser():
     run_parser.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
                             help="start value of a parameter, input or state (repeatable)")
     run_parser.add_argument("--stop-time", type=float, default=None, help="stop time in s")
+    run_parser.add_argument("--until-interrupted", action="store_true",
+                            help="no stop time (a run with hardware): it goes on, the log streaming to disk, until "
+                                 "Ctrl-C or SIGTERM stop it (and the motors)")
     run_parser.add_argument("--algorithm", choices=["jacobi", "gauss-seidel"], default=None)
     run_parser.add_argument("--no-plots", dest="plots", action="store_false",
                             help="draw no plots (matplotlib is not even imported)")
@@ -432,7 +435,7 @@ def _run(args) -> int:
     values = dict(_assignment(text) for text in args.set)
     out_dir = args.output or Path("results") / args.scenario.stem
     with prepare(args.scenario, stop_time=args.stop_time, algorithm=args.algorithm, output=args.output_variables,
-                 input=args.input_file) as prepared:
+                 input=args.input_file, until_interrupted=args.until_interrupted) as prepared:
         for warning in prepared.system.warnings:  # before anything moves
             print(f"warning: {warning}", file=sys.stderr)
         results = prepared.run(out_dir, set_values=values, mat=args.mat, plots=args.plots, timing=args.timing)

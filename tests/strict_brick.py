@@ -36,7 +36,7 @@ OUT_OF_RANGE, UNKNOWN = 0xC0, 0xBE
 LEGO_PORTS = {0: (0,), 1: (1,), 2: (2,), 0xFF: (0, 1, 2)}
 ENHANCED_PORTS = {**LEGO_PORTS, 3: (0, 1), 4: (0, 2), 5: (1, 2), 6: (0, 1, 2)}
 #: opcode -> the telegram's length (type and opcode included)
-SIZES = {0x04: 12, 0x05: 5, 0x06: 3, 0x07: 3, 0x0A: 4, 0x0B: 2, 0x0D: 2, 0x88: 2, 0x9B: 2}
+SIZES = {0x03: 6, 0x04: 12, 0x05: 5, 0x06: 3, 0x07: 3, 0x0A: 4, 0x0B: 2, 0x0D: 2, 0x88: 2, 0x9B: 2}
 
 
 class StrictBrick:
@@ -142,6 +142,9 @@ class StrictBrick:
             return 0, b""
         if opcode == 0x0B:  # battery level, mV
             return 0, struct.pack("<H", int(1000 * plant.battery_voltage()))
+        if opcode == 0x03:  # play tone: frequency (Hz), duration (ms)
+            struct.unpack_from("<HH", args)
+            return 0, b""
         if opcode == 0x0D:  # keep alive: the sleep timeout, ms
             return 0, struct.pack("<I", 600_000)
         if opcode == 0x88:  # versions: protocol 1.124, firmware 1.31

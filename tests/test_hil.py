@@ -319,11 +319,12 @@ def test_the_hil_scenario_balances_against_a_brick_that_takes_one_telegram_per_r
     steps = results.summary["real_time"]["components"]["robot"]["steps"]
     wheels = handled["kinds"]["04:03"] + handled["kinds"]["04:ff"]  # all three ports while U and U_drive are 0
     assert wheels == steps + 5 + 1 + 2, "one wheel command a cycle (+ 5 timed cycles, the probe, start and stop)"
-    assert set(handled["kinds"]) == {"04:03", "04:ff", "06", "07", "0b", "05", "0a", "0d"}, "no A, B or C alone"
+    assert set(handled["kinds"]) == {"04:03", "04:ff", "06", "07", "0b", "05", "0a", "0d", "03"}, "no A, B or C alone"
+    assert handled["kinds"]["03"] == 3, "a beep at 3, 2 and 1 s before the end"
     assert handled["kinds"]["07"] == steps + 5, "one gyro read a cycle"
     start = 6 + 5 * 3  # probes (split reads, A+B), battery, gyro mode, tacho reset, all at 0; 5 timed cycles
-    assert handled["telegrams"] == start + 3 * steps + steps // 25 + 1, \
-        "3 telegrams a cycle, a battery read every 25, one to stop"
+    assert handled["telegrams"] == start + 3 * steps + steps // 25 + 3 + 1, \
+        "3 telegrams a cycle, a battery read every 25, 3 beeps, one to stop"
 
 
 def test_the_lego_firmware_gets_a_and_b_apart_and_c_only_when_it_changes(strict, tmp_path):
