@@ -5,8 +5,8 @@ and its reading at rest, the cycle's telegram time against the step, then two sh
 (SPIN_POWER for SPIN_TIME each, then braked). Motor A alone turns the reaction wheel: A's
 tacho must count up, and B's, its shaft back-driven through the gears (B braked, as the
 adapter leaves it), the same way; B mounted mirrored would fight A at every command, which
-no setting mends (A and B take one command, one power, to keep a cycle at its fewest
-telegrams): the check says to turn B round. The gyro must see the body turn the other way
+no setting mends (the adapter gives A and B one power, in one command where the firmware
+takes A+B, or all three ports at once: the fewest telegrams): the check says to turn B round. The gyro must see the body turn the other way
 (the model's sign: a positive motor torque on the wheel turns the body negatively,
 ``fmus/reaction_wheel_body.py``, and the gyro counts up with the body's rate,
 ``fmus/robot.py``); a gyro mounted the other way round is positive feedback at the first
@@ -92,7 +92,7 @@ def _check_wheel_motors(a: int, b: int):
                        f"motor on port B, geared to the wheel?")
     if b < 0:
         raise NotReady(f"motor B's tacho counted {b:+d} degrees as A turned the wheel {a:+d}: B is mounted mirrored "
-                       f"to A, so at the same power they fight; no setting mends it (A and B take one command): turn "
+                       f"to A, so at the same power they fight; no setting mends it (A and B get one power): turn "
                        f"motor B round on the robot, the same way as A, and check again")
 
 

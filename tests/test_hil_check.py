@@ -74,8 +74,8 @@ def test_a_wheel_motor_mounted_mirrored_is_refused_before_the_gyro_and_the_drive
     assert code == 1 and "motors" not in out and "gyro sign" not in out, out
     assert err.count("\n") == 1, err
     assert re.match(r"singletrack: motor B's tacho counted -\d+ degrees as A turned the wheel \+\d+: B is mounted "
-                    r"mirrored to A, so at the same power they fight; no setting mends it \(A and B take one "
-                    r"command\): turn motor B round on the robot, the same way as A, and check again$", err), err
+                    r"mirrored to A, so at the same power they fight; no setting mends it \(A and B get one "
+                    r"power\): turn motor B round on the robot, the same way as A, and check again$", err), err
     with twin.plant.lock:
         assert twin.plant.tacho(2) == 0, "the drive motor was not tried"
     assert wait_for(lambda: twin.plant.power == {0: 0, 1: 0, 2: 0}, 1.0)
