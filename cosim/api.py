@@ -29,7 +29,7 @@ from .inputs import as_table, read_csv, with_input
 from .observers import HardwareFigures, Progress, ThinnedHistory, write_summary
 from .recording import REAL_TIME_BLOCK, ROWS_PER_BLOCK, Recorder, RecordingError
 from .result_folder import claimed
-from .scenario import ALGORITHMS, MAX_STEPS, Scenario, ScenarioError, load_scenario  # noqa: F401 (ScenarioError: cosim.ScenarioError)
+from .scenario import ALGORITHMS, Scenario, ScenarioError, load_scenario  # noqa: F401 (ScenarioError: cosim.ScenarioError)
 from .slave import FmuError, FmuTerminated
 from .system import System, build_system, start_values_with
 from .timer import DeadlineError
@@ -106,19 +106,23 @@ def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None =
     the scenario's (its plots of other variables are left out). ``input`` (as fmpy's): a
     structured array or DataFrame with a ``time`` column and ``component.variable`` columns,
     or the path of such a CSV file, driving those variables (see :mod:`cosim.inputs`).
-    ``until_interrupted``: no stop time (Simulink's inf), for a system with hardware: the FMUs
-    are told none, and the run goes on, its rows streaming to disk, until Ctrl-C or SIGTERM."""
+    ``until_interrupted`` (as ``experiment.stop: .inf``, Simulink's inf): no stop time, for a
+    system with hardware: the FMUs are told none, and the run goes on, its rows streaming to
+    disk, until Ctrl-C or SIGTERM."""
     if until_interrupted and stop_time is not None:
         raise UserError(f"a stop time ({stop_time:g} s) and until_interrupted: give one of them")
     overrides = {}
     if stop_time is not None:
         overrides["stop"] = stop_time
+    if until_interrupted:
+        overrides["until_interrupted"] = True
     if algorithm is not None:
         if algorithm not in ALGORITHMS:
             raise UserError(f"algorithm {algorithm}: use jacobi or gauss-seidel")
         overrides["algorithm"] = algorithm
     if isinstance(scenario, Scenario) and overrides:
-        raise UserError("pass stop_time and algorithm with a scenario file or mapping, not a loaded Scenario")
+        raise UserError("pass stop_time, algorithm and until_interrupted with a scenario file or mapping, not a "
+                        "loaded Scenario")
     scratch = Path(tempfile.mkdtemp(prefix="cosim_"))
     try:
         if not isinstance(scenario, (Scenario, dict)):
@@ -126,13 +130,11 @@ def prepare(scenario, *, stop_time: float | None = None, algorithm: str | None =
             scenario, folder = scenario_source(scenario, scratch / "package")
         if not isinstance(scenario, Scenario):
             scenario = load_scenario(scenario, overrides, folder)
-        if until_interrupted:
-            scenario = replace(scenario, stop=scenario.start + MAX_STEPS * scenario.step, until_interrupted=True)
         system, driven = build_system(scenario), []
-        if until_interrupted and not system.real_time:
-            raise UserError(f"{scenario.origin}: until_interrupted (--until-interrupted) is for a run with hardware, "
-                            f"which keeps to the wall clock; a simulation would run flat out until stopped: give it "
-                            f"a stop time")
+        if scenario.until_interrupted and not system.real_time:
+            raise UserError(f"{scenario.origin}: no stop time (experiment.stop .inf, --until-interrupted) is for a run "
+                            f"with hardware, which keeps to the wall clock; a simulation would run flat out until "
+                            f"stopped: give it a stop time")
         if output is not None or input is not None:
             shaped, driven = _with_output_and_input(system, output, input)
             system = build_system(shaped)

@@ -410,7 +410,7 @@ class Scenario:
     document: dict  # the merged document, for the run summary
     overrun: str  # real-time runs: what a missed deadline does
     max_missed_deadlines: float  # real-time runs: the share of steps that may miss theirs
-    until_interrupted: bool = False  # no stop time: ``stop`` is MAX_STEPS away, the run ends when stopped
+    until_interrupted: bool = False  # no stop time (stop .inf): ``stop`` is MAX_STEPS away, the run ends when stopped
 
     @property
     def steps(self) -> int:
@@ -448,6 +448,9 @@ def load_scenario(source, overrides: dict | None = None, folder: Path | None = N
     start = float(experiment["start"])
     stop = float(overrides.get("stop", experiment["stop"]))
     step = float(experiment["step"])
+    until_interrupted = overrides.get("until_interrupted", False) or stop == math.inf
+    if until_interrupted:  # no stop time: as far as a run may go
+        stop = start + MAX_STEPS * step
     for key, value in (("start", start), ("stop", stop), ("step", step)):
         if not math.isfinite(value):
             raise ScenarioError(f"{where(experiment, key, f'experiment.{key}')}: {key} {value} must be a finite "
@@ -483,6 +486,7 @@ def load_scenario(source, overrides: dict | None = None, folder: Path | None = N
         document=json.loads(json.dumps(document)),
         overrun=experiment["overrun"],
         max_missed_deadlines=float(experiment["max_missed_deadlines"]),
+        until_interrupted=until_interrupted,
     )
 
 

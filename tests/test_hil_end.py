@@ -13,7 +13,8 @@ import tomllib
 import pytest
 from fmpy.util import read_csv
 
-from helpers import cli, console_script, cosim_root, scenario_file, wait_for
+import cosim
+from helpers import cli, console_script, cosim_root, scenario_file, wait_for, write_scenario
 from hil.nxt_robot import BEEP
 from hil.twin import Twin, TwinSettings
 
@@ -86,9 +87,23 @@ def test_a_simulation_until_interrupted_is_refused_in_one_line(tmp_path):
     code, _, err = cli("run", cosim_root() / "scenarios" / "balance_from_5deg.yaml", "-o", tmp_path,
                        "--until-interrupted")
     assert code == 1 and err.count("\n") == 1, err
-    assert "balance_from_5deg.yaml: until_interrupted (--until-interrupted) is for a run with hardware" in err
+    assert "balance_from_5deg.yaml: no stop time (experiment.stop .inf, --until-interrupted) is for a run with " \
+           "hardware" in err
     code, _, err = cli("run", SCENARIO, "-o", tmp_path, "--until-interrupted", "--stop-time", 5)
     assert (code, err) == (1, "singletrack: a stop time (5 s) and until_interrupted: give one of them\n")
+
+
+def test_a_stop_time_of_inf_is_none(tmp_path):
+    """``experiment.stop: .inf`` (Simulink's inf) is a run until interrupted, as the flag is."""
+    hardware = write_scenario(tmp_path, f"include: {SCENARIO}\nexperiment: {{stop: .inf}}\n", "hil.yaml")
+    with cosim.prepare(hardware) as prepared:
+        assert prepared.system.scenario.until_interrupted
+    with cosim.prepare(hardware, stop_time=5.0) as prepared:  # --stop-time over the file's
+        assert not prepared.system.scenario.until_interrupted and prepared.system.scenario.steps == 100
+    simulation = write_scenario(tmp_path, f"include: {cosim_root() / 'scenarios' / 'balance_from_5deg.yaml'}\n"
+                                          f"experiment: {{stop: .inf}}\n", "simulation.yaml")
+    code, _, err = cli("run", simulation, "-o", tmp_path / "out")
+    assert code == 1 and err.startswith(f"singletrack: {simulation}: no stop time") and err.count("\n") == 1, err
 
 
 def test_the_udev_rule_shipped_is_the_one_the_readme_installs():
