@@ -32,7 +32,7 @@ def summary(system: System, execution, *, wall: float, loop_seconds: float, rows
         "terminated_by": {"component": terminated.component, "time": terminated.time, "reached": terminated.reached,
                           "message": str(terminated)} if terminated else None,
         "algorithm": scenario.algorithm,
-        "start": scenario.start, "stop": None if scenario.until_interrupted else scenario.stop, "step": scenario.step,
+        "start": scenario.start, "stop": scenario.stop, "step": scenario.step,
         "simulated_time_s": simulated,
         "macro_steps": steps,
         "rows": rows,

@@ -410,11 +410,11 @@ class Scenario:
     document: dict  # the merged document, for the run summary
     overrun: str  # real-time runs: what a missed deadline does
     max_missed_deadlines: float  # real-time runs: the share of steps that may miss theirs
-    until_interrupted: bool = False  # no stop time (stop .inf): ``stop`` is MAX_STEPS away, the run ends when stopped
+    until_interrupted: bool = False  # no stop time (stop inf): the run makes up to MAX_STEPS, until stopped
 
     @property
     def steps(self) -> int:
-        return round((self.stop - self.start) / self.step)
+        return MAX_STEPS if self.until_interrupted else round((self.stop - self.start) / self.step)
 
     @property
     def origin(self) -> str:
@@ -448,17 +448,17 @@ def load_scenario(source, overrides: dict | None = None, folder: Path | None = N
     start = float(experiment["start"])
     stop = float(overrides.get("stop", experiment["stop"]))
     step = float(experiment["step"])
-    until_interrupted = overrides.get("until_interrupted", False) or stop == math.inf
-    if until_interrupted:  # no stop time: as far as a run may go
-        stop = start + MAX_STEPS * step
+    if overrides.get("until_interrupted"):
+        stop = math.inf
+    until_interrupted = stop == math.inf  # no stop time: the run goes on until it is stopped
     for key, value in (("start", start), ("stop", stop), ("step", step)):
-        if not math.isfinite(value):
+        if not math.isfinite(value) and not (key == "stop" and until_interrupted):
             raise ScenarioError(f"{where(experiment, key, f'experiment.{key}')}: {key} {value} must be a finite "
                                 f"number of seconds")
     if not stop > start:
         raise ScenarioError(f"{where(experiment, 'stop', 'experiment.stop')}: stop {stop} must be after "
                             f"start {start}")
-    steps = (stop - start) / step
+    steps = MAX_STEPS if until_interrupted else (stop - start) / step
     if steps > MAX_STEPS:
         raise ScenarioError(f"{where(experiment, 'step', 'experiment.step')}: {steps:.3g} macro steps of {step} s "
                             f"to {stop} s; a run makes at most {MAX_STEPS:.0e} (a longer step or an earlier stop)")

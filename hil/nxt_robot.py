@@ -37,8 +37,8 @@ VendorAnnotations).
 
 The end of a run is said ahead, in the log (the master shows a hardware component's messages
 as they come) and by the brick: at the start, when the run ends (the stop time the master
-gives in fmi2SetupExperiment) and that the robot falls then, its motors stopped, or, with no
-stop time, that it balances until Ctrl-C; in the last ``end_warning`` s a beep each second.
+gives in fmi2SetupExperiment) and that a balancing robot falls then, its motors stopped, or,
+with no stop time, that it goes on until Ctrl-C; in the last ``end_warning`` s a beep each second.
 """
 
 import logging
@@ -87,7 +87,7 @@ class NXTRobot(SingletrackSlave):
         self.boolean_parameter("check_period", True, "refuse at the start a step shorter than the cycle's "
                                "telegrams measured then (with the master's reserve); false: run late")
         self.parameter("end_warning", 3.0, "s", "the brick beeps once a second for this long before the stop time, "
-                       "the first beep with a message: the motors stop then and the robot falls (0: no warning)",
+                       "the first beep with a message: the motors stop then (0: no warning)",
                        minimum=0.0)
         self.boolean_parameter("read_late", True, "read the sensors as late as the step allows (a fifth of it "
                                "left to the master): the shortest measurement-to-actuation delay")
@@ -156,12 +156,12 @@ class NXTRobot(SingletrackSlave):
             return
         self._next_beep = self.end_warning
         if self._stop_time is None:
-            self.log("the run has no stop time: the robot balances until Ctrl-C or SIGTERM, which stop the motors "
-                     "(it falls then: catch it)")
+            self.log("the run has no stop time: it goes on until Ctrl-C or SIGTERM, which stop the motors (a "
+                     "balancing robot falls then: catch it)")
         else:
-            self.log(f"the run ends at t={self._stop_time:g} s: the motors stop then and the robot falls, catch it "
-                     f"(the brick beeps the last {self.end_warning:g} s; `singletrack run --until-interrupted` "
-                     f"balances until Ctrl-C)")
+            self.log(f"the run ends at t={self._stop_time:g} s: the motors stop then, and a balancing robot falls: "
+                     f"catch it (the brick beeps the last {self.end_warning:g} s; `singletrack run --until-interrupted` "
+                     f"goes on until Ctrl-C)")
 
     def advance(self, time_point, step):
         import nxt.error
@@ -206,8 +206,8 @@ class NXTRobot(SingletrackSlave):
         """A beep for a whole second left of the last ``end_warning`` s; the first says why."""
         left = self._stop_time - time_point
         if not self._warned:
-            self.log(f"t={time_point:g} s: the run ends in {left:.0f} s: the motors stop then and the robot falls, "
-                     f"catch it")
+            self.log(f"t={time_point:g} s: the run ends in {left:.0f} s: the motors stop then, and a balancing robot "
+                     f"falls: catch it")
             self._warned = True
         self._link.tone(*BEEP)
         self._next_beep = math.ceil(left) - 1

@@ -45,9 +45,9 @@ def test_a_run_with_a_stop_time_says_at_the_start_and_three_seconds_ahead_that_t
                          "--set", f"robot.server_port={twin.port}", "--set", "controller.calibration_time=1")
     assert code == 0, err
     lines = out.splitlines()
-    assert lines[0] == ("robot: the run ends at t=3 s: the motors stop then and the robot falls, catch it (the brick "
-                        "beeps the last 3 s; `singletrack run --until-interrupted` balances until Ctrl-C)")
-    assert lines[1] == "robot: t=0 s: the run ends in 3 s: the motors stop then and the robot falls, catch it"
+    assert lines[0] == ("robot: the run ends at t=3 s: the motors stop then, and a balancing robot falls: catch it "
+                        "(the brick beeps the last 3 s; `singletrack run --until-interrupted` goes on until Ctrl-C)")
+    assert lines[1] == "robot: t=0 s: the run ends in 3 s: the motors stop then, and a balancing robot falls: catch it"
     assert lines[2].startswith("61 rows in "), out
     assert [tone[1:] for tone in twin.tones] == [BEEP] * 3, "a beep at 3, 2 and 1 s left"
     assert motors_stopped(twin)
@@ -74,7 +74,7 @@ def test_a_run_until_interrupted_balances_streams_its_log_and_stops_the_motors_a
     assert process.returncode == 130, err
     assert re.fullmatch(r"singletrack: interrupted at t=\S+ s \(the \d+ rows up to t=\S+ s are kept in "
                         + re.escape(str(tmp_path / "interrupted")) + r"\)\n", err), err
-    assert out.startswith("robot: the run has no stop time: the robot balances until Ctrl-C or SIGTERM"), out
+    assert out.startswith("robot: the run has no stop time: it goes on until Ctrl-C or SIGTERM"), out
     assert motors_stopped(twin), "the adapter stopped the motors"
     assert twin.tones == [], "no end to count down to"
     summary = json.loads((tmp_path / "interrupted" / "summary.json").read_text())
