@@ -92,6 +92,9 @@ def _parser():
     run_parser.add_argument("--set", action="append", default=[], metavar="COMPONENT.VARIABLE=VALUE",
                             help="start value of a parameter, input or state (repeatable)")
     run_parser.add_argument("--stop-time", type=float, default=None, help="stop time in s")
+    run_parser.add_argument("--until-interrupted", action="store_true",
+                            help="no stop time (a run with hardware): it goes on, the log streaming to disk, until "
+                                 "Ctrl-C or SIGTERM stop it (and the motors)")
     run_parser.add_argument("--algorithm", choices=["jacobi", "gauss-seidel"], default=None)
     run_parser.add_argument("--no-plots", dest="plots", action="store_false",
                             help="draw no plots (matplotlib is not even imported)")
@@ -221,6 +224,8 @@ def _parser():
     twin.add_argument("--gyro-noise", type=float, help="gyro noise, counts (default: the robot's)")
     twin.add_argument("--gyro-drift", type=float, help="gyro offset random walk, counts after 1 s")
     twin.add_argument("--gyro-reversed", action="store_true", help="the gyro mounted the other way round")
+    twin.add_argument("--b-reversed", action="store_true",
+                      help="wheel motor B mounted mirrored to A (they fight): what `hil check` refuses")
     twin.add_argument("--battery", type=float, help="unloaded battery voltage, V")
     twin.add_argument("--idle-timeout", type=float, help="s of silence after which a client is closed")
     twin.add_argument("--keep-robot", action="store_true",
@@ -237,7 +242,8 @@ def _parser():
     link.add_argument("--brick-name", default="", help="the brick's name (socket and usb; default: any)")
     link.add_argument("--bluetooth-address", default="", help="the brick's address, 00:16:53:... (bluetooth)")
     link.add_argument("--timeout", type=float, default=2.0, help="s a reply may take (default 2)")
-    hil = commands.add_parser("hil", help="the robot's brick: install the on-brick watchdog, check the robot")
+    hil = commands.add_parser("hil", help="the robot's brick: install the on-brick watchdog, check the robot, "
+                          "its USB udev rule")
     actions = hil.add_subparsers(metavar="ACTION", required=True)
     watchdog = actions.add_parser("watchdog", parents=[link], help="upload the on-brick watchdog (hil/watchdog.rxe) "
                                   "and start it: the motors stop when the commands do")
@@ -249,6 +255,9 @@ def _parser():
     look.add_argument("--step", type=float, default=0.05, help="the run's step, s (default 0.05)")
     look.add_argument("--min-battery", type=float, default=6.5, help="V (default 6.5)")
     look.set_defaults(command=_hil_check)
+    udev = actions.add_parser("udev", help="print the udev rule that lets the logged-in user and the plugdev group "
+                              "use the brick on USB (hil/70-lego-nxt.rules; its install lines in its comments)")
+    udev.set_defaults(command=_hil_udev)
 
     sim = commands.add_parser("simulate", help="simulate one FMU alone with fmpy, writing a CSV and plots")
     sim.add_argument("fmu", metavar="FMU", help="an FMU name or the path of a .fmu file")
@@ -388,6 +397,12 @@ def _hil_check(args) -> int:
     return 0
 
 
+def _hil_udev(args) -> int:
+    from importlib.resources import files
+    print(files("hil").joinpath("70-lego-nxt.rules").read_text(), end="")
+    return 0
+
+
 @contextlib.contextmanager
 def _brick(args, place):
     """The brick ``args`` name, through nxt-python; its refusals and a lost link in one line."""
@@ -420,7 +435,7 @@ def _run(args) -> int:
     values = dict(_assignment(text) for text in args.set)
     out_dir = args.output or Path("results") / args.scenario.stem
     with prepare(args.scenario, stop_time=args.stop_time, algorithm=args.algorithm, output=args.output_variables,
-                 input=args.input_file) as prepared:
+                 input=args.input_file, until_interrupted=args.until_interrupted) as prepared:
         for warning in prepared.system.warnings:  # before anything moves
             print(f"warning: {warning}", file=sys.stderr)
         results = prepared.run(out_dir, set_values=values, mat=args.mat, plots=args.plots, timing=args.timing)
