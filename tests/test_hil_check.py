@@ -88,8 +88,10 @@ def test_the_flip_it_names_balances_the_reversed_robot(brick, tmp_path):
                         set_values={"robot.server_port": twin.port, "robot.gyro_reversed": True,
                                     "controller.calibration_time": 2.0})
     assert results["controller.fallen"][-1] == 0, "upright 4 s after the calibration"
-    with twin.plant.lock:
-        assert not twin.plant.value("body", "on_ground")
+    with twin.plant.lock:  # the brick's own truth, within the run (once its motors stop the robot falls)
+        start = twin.plant.release_time
+        balancing = [ground for t, _, ground in twin.plant.history if start <= t <= start + 3.0]
+    assert balancing and not any(balancing), "upright for the 3 s after the release"
 
 
 def test_a_gyro_on_another_port_is_named(brick):

@@ -14,7 +14,7 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from helpers import cli, console_script, cosim_root, scenario_file, wait_for, write_scenario
+from helpers import cli, console_script, cosim_root, on_a_loaded_machine, scenario_file, wait_for, write_scenario
 from hil.nxt_robot import BEEP
 from hil.twin import Twin, TwinSettings
 
@@ -39,8 +39,7 @@ def motors_stopped(brick) -> bool:
 
 @pytest.mark.realtime
 def test_a_run_with_a_stop_time_says_at_the_start_and_three_seconds_ahead_that_the_robot_falls(twin, tmp_path):
-    scenario = scenario_file(tmp_path, {"include": str(SCENARIO),  # a loaded machine's late steps are no question here
-                                        "experiment": {"max_missed_deadlines": 1.0}})
+    scenario = scenario_file(tmp_path, on_a_loaded_machine(SCENARIO))
     code, out, err = cli("run", scenario, "-o", tmp_path / "out", "--no-plots", "--stop-time", 3,
                          "--set", f"robot.server_port={twin.port}", "--set", "controller.calibration_time=1")
     assert code == 0, err
@@ -55,7 +54,8 @@ def test_a_run_with_a_stop_time_says_at_the_start_and_three_seconds_ahead_that_t
 
 @pytest.mark.realtime
 def test_a_run_until_interrupted_balances_streams_its_log_and_stops_the_motors_at_ctrl_c(twin, tmp_path):
-    command = [console_script("singletrack"), "run", str(SCENARIO), "-o", str(tmp_path), "--no-plots",
+    scenario = scenario_file(tmp_path, on_a_loaded_machine(SCENARIO))
+    command = [console_script("singletrack"), "run", str(scenario), "-o", str(tmp_path), "--no-plots",
                "--until-interrupted", "--set", f"robot.server_port={twin.port}",
                "--set", "controller.calibration_time=1"]
     process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
