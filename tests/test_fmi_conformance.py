@@ -173,16 +173,31 @@ def test_an_error_inside_the_fmu_does_not_crash_the_process(fmu_dir):
 
 
 HOST = """
-import sys
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
-model = read_model_description(sys.argv[1])
-fmu = FMU2Slave(guid=model.guid, unzipDirectory=extract(sys.argv[1]), instanceName="x",
-                modelIdentifier=model.coSimulation.modelIdentifier)
-fmu.instantiate(); fmu.setupExperiment(startTime=0.0)
-fmu.enterInitializationMode(); fmu.exitInitializationMode()
-fmu.doStep(0.0, 1e-3); fmu.terminate(); fmu.freeInstance()
-"""
+import ctypes, re, sys
+from pathlib import Path
+folder, identifier = Path(sys.argv[1]), sys.argv[2]
+guid = re.search(r'guid="([^"]+)"', (folder / "modelDescription.xml").read_text()).group(1)
+fmu = ctypes.CDLL(str(folder / "binaries" / "linux64" / f"{identifier}.so"))
+libc = ctypes.CDLL(None)
+libc.calloc.restype, libc.calloc.argtypes = ctypes.c_void_p, [ctypes.c_size_t, ctypes.c_size_t]
+libc.free.argtypes = [ctypes.c_void_p]
+LOGGER = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
+ALLOCATE = ctypes.CFUNCTYPE(ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t)
+FREE = ctypes.CFUNCTYPE(None, ctypes.c_void_p)
+class Callbacks(ctypes.Structure):
+    _fields_ = [("logger", LOGGER), ("allocateMemory", ALLOCATE), ("freeMemory", FREE),
+                ("stepFinished", ctypes.c_void_p), ("componentEnvironment", ctypes.c_void_p)]
+callbacks = Callbacks(LOGGER(lambda *message: None), ALLOCATE(libc.calloc), FREE(libc.free), None, None)
+fmu.fmi2Instantiate.restype = ctypes.c_void_p
+instance = ctypes.c_void_p(fmu.fmi2Instantiate(b"x", 1, guid.encode(), (folder / "resources").as_uri().encode(),
+                                               ctypes.byref(callbacks), 0, 0))
+double = ctypes.c_double
+for call, arguments in (("fmi2SetupExperiment", (0, double(0), double(0), 0, double(0))),
+                        ("fmi2EnterInitializationMode", ()), ("fmi2ExitInitializationMode", ()),
+                        ("fmi2DoStep", (double(0), double(1e-3), 1)), ("fmi2Terminate", ())):
+    assert getattr(fmu, call)(instance, *arguments) == 0, call
+fmu.fmi2FreeInstance(instance)
+"""  # an FMI 2.0 host in ctypes alone: under valgrind, fmpy's imports (numpy) would double its time
 
 
 @pytest.mark.crosstool
@@ -192,14 +207,14 @@ def test_exit_touches_no_freed_memory_under_valgrind(fmu_dir, tmp_path):
     it. The same FMU with the unrepaired binary shows that valgrind sees the fault. (One
     process each: all pythonfmu binaries share one soname, so a process loads only the first.)"""
     original = (Path(pythonfmu.__file__).parent / "resources/binaries/linux64/libpythonfmu-export.so").read_bytes()
-    unrepaired = tmp_path / "Encoder.fmu"
-    with zipfile.ZipFile(fmu_dir / "Encoder.fmu") as source, zipfile.ZipFile(unrepaired, "w") as target:
-        for entry in source.infolist():
-            linux = entry.filename == "binaries/linux64/Encoder.so"
-            target.writestr(entry, original if linux else source.read(entry))
-    hosts = [subprocess.Popen(["valgrind", "--error-limit=no", sys.executable, "-c", HOST, str(fmu)],
+    repaired, unrepaired = tmp_path / "repaired", tmp_path / "unrepaired"
+    for folder in (repaired, unrepaired):
+        with zipfile.ZipFile(fmu_dir / "Encoder.fmu") as fmu:
+            fmu.extractall(folder)
+    (unrepaired / "binaries" / "linux64" / "Encoder.so").write_bytes(original)
+    hosts = [subprocess.Popen(["valgrind", "--error-limit=no", sys.executable, "-c", HOST, str(folder), "Encoder"],
                               stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONMALLOC": "malloc"})
-             for fmu in (fmu_dir / "Encoder.fmu", unrepaired)]
+             for folder in (repaired, unrepaired)]
     faults = []
     for host in hosts:
         _, report = host.communicate(timeout=600)
