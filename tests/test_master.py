@@ -370,7 +370,16 @@ def test_cli_run_lists_runs_and_validates(tmp_path):
     assert (tmp_path / "lean.png").exists()
 
 
-def test_shipped_scenarios_validate_and_run(tmp_path):
+def _simulated_scenarios():
+    """The shipped scenarios that need no brick (tests/test_hil.py runs the others against the
+    simulated one)."""
+    from cosim.scenario import load_scenario
+    return [path for path in sorted((cosim_root() / "scenarios").glob("*.yaml"))
+            if all(c.fmu != "NXTRobot" for c in load_scenario(path).components.values())]
+
+
+@pytest.mark.parametrize("path", _simulated_scenarios(), ids=lambda path: path.stem)
+def test_shipped_scenarios_validate_and_run(tmp_path, path):
     """Every shipped scenario runs (the long drift study for its first 10 s; see test_controllers),
     within the motors' reach: a controller's torque reaches every body through a DCMotor, and
     no reaction wheel turns, relative to its body, as fast as eq. 42's no-load speed at U_max
@@ -378,29 +387,25 @@ def test_shipped_scenarios_validate_and_run(tmp_path):
     from cosim.scenario import load_scenario
     from cosim.system import build_system
     no_load_speed = 1.7793 * 8.17 - 0.1545  # eq. 42 at U_max, rad/s
-    for path in sorted((cosim_root() / "scenarios").glob("*.yaml")):
-        scenario = load_scenario(path)
-        if any(c.fmu == "NXTRobot" for c in scenario.components.values()):
-            continue  # it needs a brick: tests/test_hil.py runs it against the simulated one
-        system = build_system(scenario)
-        bodies = [name for name, c in system.components.items() if c.model.modelName == "ReactionWheelBody"]
-        for connection in system.connections:
-            (source, _), (target, variable) = connection.source, connection.target
-            if target in bodies and variable == "tau":
-                assert system.components[source].model.modelName == "DCMotor", (path.name, source, target)
-        fastest = dict.fromkeys(bodies, 0.0)
+    scenario = load_scenario(path)
+    system = build_system(scenario)
+    bodies = [name for name, c in system.components.items() if c.model.modelName == "ReactionWheelBody"]
+    for connection in system.connections:
+        (source, _), (target, variable) = connection.source, connection.target
+        if target in bodies and variable == "tau":
+            assert system.components[source].model.modelName == "DCMotor", (source, target)
+    fastest = dict.fromkeys(bodies, 0.0)
 
-        def track(time, execution):
-            for body in bodies:
-                if abs(execution.value(body, "phi_B")) < 0.5:
-                    fastest[body] = max(fastest[body], abs(execution.value(body, "omega_rel")))
-            return True
+    def track(time, execution):
+        for body in bodies:
+            if abs(execution.value(body, "phi_B")) < 0.5:
+                fastest[body] = max(fastest[body], abs(execution.value(body, "omega_rel")))
+        return True
 
-        results = cosim.run(path, tmp_path / path.stem, progress=False, stop_time=min(scenario.stop, 10.0),
-                            step_finished=track)
-        assert results.summary["status"] == "completed", path.name
-        assert results.plots and all(p.stat().st_size > 5000 for p in results.plots), path.name
-        assert all(speed < no_load_speed for speed in fastest.values()), (path.name, fastest)
+    results = cosim.run(path, tmp_path, progress=False, stop_time=min(scenario.stop, 10.0), step_finished=track)
+    assert results.summary["status"] == "completed"
+    assert results.plots and all(p.stat().st_size > 5000 for p in results.plots)
+    assert all(speed < no_load_speed for speed in fastest.values()), fastest
 
 
 def test_long_run_failure_keeps_every_row_before_it(tmp_path):
