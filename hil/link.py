@@ -38,6 +38,7 @@ from .protocol import ADC_MAX, ALL_PORTS, BATTERY_LEVEL, KEEP_ALIVE, WATCHDOG
 A, B, C = 0, 1, 2  # output ports
 PORTS_AB = 3  # set output state: the enhanced firmware's pair A+B (LEGO's refuses it)
 ON_BRAKE, IDLE_REGULATION, RUNNING = 0x03, 0x00, 0x20  # motor on with brake, no speed regulation
+FLOAT, IDLE = 0x00, 0x00  # motor off, no brake, run state idle: the windings open, the motor coasts
 ANGLE, RAW = 0x04, 0x00  # the gyro's sensor type (analog, angle) and mode (raw counts)
 RFCOMM_CHANNEL = 1  # the NXT's serial port profile
 BLUETOOTH_CONNECT = 10.0  # s: paging a brick takes seconds; every call after it has the link's timeout
@@ -182,6 +183,7 @@ class Link:
         self.pairs = False  # the firmware takes A+B in one command (see :meth:`start`)
         self._drive_power = None  # the power port C has, once sent
         self._heartbeat = 0  # the turn ratio the cycle's motor commands carry (1..HEARTBEATS)
+        self.coast = False  # power 0 lets the motors float (the free swing) instead of braking them
         self.cycle_time = 0.0  # s: a cycle's telegrams (median at the start)
         self.read_time = 0.0  # s: its two reads
 
@@ -204,8 +206,9 @@ class Link:
             self.brick._cmd_noreply(telegram)
 
     def _power(self, port: int, power: int, reply: bool | None = None):
-        self._command(Opcode.DIRECT_SET_OUT_STATE, struct.pack("<BbBBbBI", port, power, ON_BRAKE, IDLE_REGULATION,
-                                                               self._heartbeat, RUNNING, 0), reply)
+        mode, state = (FLOAT, IDLE) if self.coast and power == 0 else (ON_BRAKE, RUNNING)
+        self._command(Opcode.DIRECT_SET_OUT_STATE, struct.pack("<BbBBbBI", port, power, mode, IDLE_REGULATION,
+                                                               self._heartbeat, state, 0), reply)
 
     def _beat(self):
         """A new heartbeat for the cycle's motor commands."""

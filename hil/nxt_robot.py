@@ -34,6 +34,12 @@ The brick samples a request when it arrives and acts on a command when it arrive
 same one-way time both ways, the delay from its sample to its motors is this difference of
 send times. The master paces a run with this FMU to the wall clock (the FMU says so in its
 VendorAnnotations).
+
+A row's time is its step's end, not the moment its sensors were read: for identification
+each row also says what its step did, ``U_applied`` (the voltage the integer power sent puts on
+A and B at the battery last read) sent at ``command_time``, and when the tacho and the gyro
+were asked (``tacho_time``, ``gyro_time``), on the run's clock (0 at the first step's start,
+as the master's real-time schedule counts); ``singletrack identify --hil`` fits on these.
 """
 
 import logging
@@ -43,7 +49,7 @@ from pythonfmu import Boolean, Fmi2Variability, Integer
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from .protocol import UNPLUGGED_FROM, power_for
+from .protocol import UNPLUGGED_FROM, power_for, volts_for
 
 try:  # inside the built FMU the plumbing is bundled beside this module (see fmus/build.py)
     from .plumbing import SingletrackSlave
@@ -78,6 +84,8 @@ class NXTRobot(SingletrackSlave):
                                "runs (singletrack hil watchdog starts it); false: drive without it")
         self.boolean_parameter("check_period", True, "refuse at the start a step shorter than the cycle's "
                                "telegrams measured then (with the master's reserve); false: run late")
+        self.boolean_parameter("coast", False, "at power 0 the motors float, their windings open (the free "
+                               "swing: a braked wheel would swing with the body); false: braked. Every stop brakes")
         self.boolean_parameter("read_late", True, "read the sensors as late as the step allows (a fifth of it "
                                "left to the master): the shortest measurement-to-actuation delay")
         self.input("U", 0.0, "V", "voltage of the reaction-wheel motors (ports A and B)")
@@ -92,11 +100,21 @@ class NXTRobot(SingletrackSlave):
         self.output("sample_interval", "s", "time between the last two gyro readings' requests", start=0.0,
                     **discrete)
         self.output("link_ok", None, "false once the link is lost", kind=Boolean, start=True, **discrete)
+        # what identification needs of a real log (each row's describe the step that ended at its time)
+        self.output("U_applied", "V", "voltage the step put on motors A and B: the integer power sent times the "
+                    "battery voltage last read, over 100", start=0.0, **discrete)
+        self.output("command_time", "s", "when the step's motor command was sent, on the run's clock (0 at the "
+                    "first step's start)", start=0.0, **discrete)
+        self.output("tacho_time", "s", "when the tacho reading was requested, on the run's clock (0: at the "
+                    "start)", start=0.0, **discrete)
+        self.output("gyro_time", "s", "when the gyro reading was requested, on the run's clock (0: at the "
+                    "start)", start=0.0, **discrete)
         self._brick = None
         self._link = None  # how the cycle's telegrams go (hil.link)
         self._steps = 0
         self._read_time = 0.0  # s: how long reading the sensors takes, measured at the start and as it goes
         self._gyro_requested = 0.0  # perf_counter time of the last gyro read's request
+        self._clock_zero = None  # perf_counter time of the run's time 0: the first step's start
 
     def initialize(self):
         import nxt.error
@@ -114,6 +132,7 @@ class NXTRobot(SingletrackSlave):
         finally:
             quiet.setLevel(level)
         self._link = Link(self._brick)
+        self._link.coast = self.coast
         gyro = self.gyro_port - 1
         try:
             self._link.start(self.timeout)
@@ -147,10 +166,14 @@ class NXTRobot(SingletrackSlave):
                 self._stop(problem)
                 raise RuntimeError(problem)
         started = time.perf_counter()
+        if self._clock_zero is None:
+            self._clock_zero = started - time_point
         self.command_delay = started - self._gyro_requested
         try:
             battery = max(self.battery, 1.0)
-            self._link.drive(power_for(self.U, battery), power_for(self.U_drive, battery))
+            power = power_for(self.U, battery)
+            self._link.drive(power, power_for(self.U_drive, battery))
+            self.U_applied, self.command_time = volts_for(power, battery), started - self._clock_zero
             self._steps += 1
             if self._steps % self.battery_every == 0:  # before the sensors, which end the step
                 self.battery = self._link.battery()
@@ -160,6 +183,7 @@ class NXTRobot(SingletrackSlave):
                     time.sleep(wait)
             reading = time.perf_counter()
             self.encoder_count, raw, requested = self._link.read(self.gyro_port - 1)
+            self.tacho_time, self.gyro_time = reading - self._clock_zero, requested - self._clock_zero
             self.gyro_counts = gyro_counts(raw, self.gyro_reversed)
             self._read_time = 0.8 * self._read_time + 0.2 * (time.perf_counter() - reading)
         except nxt.error.ProtocolError as error:  # the brick answered, with an error status
@@ -189,6 +213,7 @@ class NXTRobot(SingletrackSlave):
             self._broken = reason
             self.log(reason, Fmi2Status.error)
         if self._brick is not None:
+            self._link.coast = False  # a stop brakes
             try:
                 self._link.drive(0, 0)
             except Exception:  # noqa: BLE001 (the link may be gone; nothing more to do)

@@ -14,6 +14,7 @@ PLAY_TONE, SET_OUTPUT_STATE, SET_INPUT_MODE, GET_OUTPUT_STATE, GET_INPUT_VALUES 
 RESET_POSITION, BATTERY_LEVEL, KEEP_ALIVE, VERSIONS, DEVICE_INFO = 0x0A, 0x0B, 0x0D, 0x88, 0x9B
 OPEN_WRITE, FILE_CLOSE, FILE_DELETE = 0x81, 0x84, 0x85
 ALL_PORTS = 0xFF  # set output state's port: all three (the firmware's; the enhanced one adds 3: A+B)
+BRAKE = 0x02  # set output state: the mode bit that brakes (without it power 0 floats)
 # Reply statuses
 UNKNOWN_OPCODE, INSANE_PACKET, OUT_OF_RANGE, BUS_ERROR, NO_PROGRAM, BAD_PORT = 0xBE, 0xBF, 0xC0, 0xDD, 0xEC, 0xF0
 FILE_NOT_FOUND, FILE_BUSY, FILE_EXISTS, ILLEGAL_HANDLE = 0x87, 0x8B, 0x8F, 0x93

@@ -10,7 +10,10 @@ plant FMUs run in real time: the reaction-wheel body, the two wheel motors on po
 B (geared together: the mean of their powers drives them), the HiTechnic gyro on sensor
 port 1 (analog, raw counts) and the wheel motor's tachometer. Port C (the drive motor)
 only draws current. Power p on a motor is the voltage p/100 of the battery's, which sags
-with the current drawn.
+with the current drawn. For identification it plays the thesis's experiments: the robot
+hanging upside down from its frame (``hanging``: no ground, the lean from pi), its body clamped
+on the stand throughout (``clamped``: the motor curves), and a robot unlike our defaults
+(``parameters``: any of the plant FMUs' parameters, ``{"body.J_B": 0.046}``).
 
 Direct commands: set/get output state, set input mode, get input values, reset motor
 position, battery level, keep alive, play tone, start/stop program, current program; system:
@@ -24,6 +27,7 @@ on, sensor reads with 0xDD (communication bus error).
 """
 
 import collections
+import math
 import random
 from pathlib import Path
 import socket
@@ -31,8 +35,9 @@ import struct
 import sys
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from cosim.errors import UserError
 from cosim.execution import Execution
 from cosim.scenario import load_scenario
 from cosim.system import build_system
@@ -41,8 +46,8 @@ from fmus.robot import GYRO, WHEEL_MOTORS
 
 from . import watchdog
 from .link import gyro_counts
-from .protocol import (ALL_PORTS, BAD_PORT, BATTERY_LEVEL, BUS_ERROR, CLOSE, CURRENT_PROGRAM, DEVICE_INFO, FILE_BUSY,
-                       FILE_CLOSE, FILE_DELETE, FILE_EXISTS, FILE_NOT_FOUND, FILE_WRITE, FILENAME, GET_INPUT_VALUES,
+from .protocol import (ALL_PORTS, BAD_PORT, BATTERY_LEVEL, BRAKE, BUS_ERROR, CLOSE, CURRENT_PROGRAM, DEVICE_INFO,
+                       FILE_BUSY, FILE_CLOSE, FILE_DELETE, FILE_EXISTS, FILE_NOT_FOUND, FILE_WRITE, FILENAME, GET_INPUT_VALUES,
                        GET_OUTPUT_STATE, ILLEGAL_HANDLE, INSANE_PACKET, KEEP_ALIVE, LINK_TYPE, MAX_POWER, NO_PROGRAM,
                        OPEN_WRITE, OUT_OF_RANGE, PLAY_TONE, RESET_POSITION, SET_INPUT_MODE, SET_OUTPUT_STATE,
                        START_PROGRAM, STOP_PROGRAM, TYPES, UNKNOWN_OPCODE, UNPLUGGED_COUNTS, VERSIONS, split_telegrams,
@@ -63,7 +68,10 @@ class TwinSettings:
     sensor_fault_at: float | None = None  # s after a session's first request: sensor reads fail (status 0xDD)
     release_at: float | None = None  # s after the first request the stand lets go; None: at the
     # first motor command, as a hand lets go when the robot starts balancing
-    phi0: float = 0.0  # rad, the lean on the stand
+    phi0: float = 0.0  # rad, the lean on the stand (hanging: from straight down)
+    hanging: bool = False  # the robot hangs upside down from its frame: no ground, the lean from pi
+    clamped: bool = False  # the body held on its stand throughout (the motor curves); the wheel spins
+    parameters: dict = field(default_factory=dict)  # {"body.J_B": 0.046, ...}: a robot unlike our defaults
     battery: float = 8.2  # V, unloaded
     internal_resistance: float = 0.5  # Ohm: the battery's sag per ampere
     gyro_offset: float = GYRO["offset"]
@@ -80,7 +88,8 @@ class TwinSettings:
 
 
 class Plant:
-    """The robot's FMUs on the master's execution, advanced with the wall clock by a thread:
+    """The robot's FMUs on the master's execution, advanced with the wall clock by a thread
+    and by each of the brick's commands and reads (:meth:`catch_up`):
     the reaction-wheel body, the wheel motors, the gyro and the tacho, connected as in
     ``scenarios/params/robot.yaml``; the brick's commands set the motors' voltage."""
 
@@ -92,6 +101,8 @@ class Plant:
         self.execution = Execution(system, observers=[self]).initialize()
         self.power = {0: 0, 1: 0, 2: 0}  # ports A, B, C: -100..100
         self.turn_ratio = {0: 0, 1: 0, 2: 0}  # as the last command set it (the adapter's heartbeat)
+        self.floating = {0: False, 1: False, 2: False}  # power 0 without brake: the windings open
+        self.back_emf = float(self.value("motor", "k_e"))  # V s/rad, the wheel motors' (geared 1:1)
         self.watchdog = None  # the WatchdogProgram, while the brick runs it
         self.tacho_zero = {0: 0, 1: 0, 2: 0}
         self.release_time = None  # plant time of the release: set at the client's first request
@@ -99,6 +110,7 @@ class Plant:
         self.current = 0.0
         self.failure = None  # why the plant stopped, if it did: the link then goes dead
         self._stop = threading.Event()
+        self._started = time.perf_counter()  # the wall clock's moment of the plant's time 0 (from start)
         self._thread = threading.Thread(target=self._run, name="twin-plant", daemon=True)
 
     @property
@@ -135,15 +147,23 @@ class Plant:
         return self.settings.battery - self.settings.internal_resistance * abs(self.current)
 
     def _run(self):
-        started = time.perf_counter()
+        self._started = time.perf_counter()
+        while not self._stop.is_set() and not self.failure:
+            behind = time.perf_counter() - self._started - self.time
+            if behind < STEP:
+                time.sleep(STEP - behind)
+                continue
+            with self.lock:  # a step at a time: the brick's requests wait for one step at most
+                self.catch_up(steps=1)
+
+    def catch_up(self, steps=None):
+        """Advance the plant to the wall clock (the caller holds the lock), by at most ``steps``.
+        The brick's commands and reads call it too, so each meets the robot as it is at that
+        moment even when a busy machine holds the plant's thread back."""
         try:
-            while not self._stop.is_set():
-                behind = (time.perf_counter() - started) - self.time
-                if behind < STEP:
-                    time.sleep(STEP - behind)
-                    continue
-                with self.lock:
-                    self._step()
+            while steps != 0 and not self.failure and time.perf_counter() - self._started - self.time >= STEP:
+                self._step()
+                steps = None if steps is None else steps - 1
         except Exception as error:  # noqa: BLE001 (the brick goes silent, as a crashed one does)
             self.failure = str(error)
             print(f"singletrack twin: the plant stopped at t={self.time:g} s: {error}", file=sys.stderr)
@@ -154,11 +174,15 @@ class Plant:
         execution = self.execution
         if self.watchdog is not None:
             self.watchdog.poll(self)
-        if self.release_time is not None and self.time >= self.release_time and self.value("body", "held"):
+        if self.release_time is not None and self.time >= self.release_time and self.value("body", "held") \
+                and not self.settings.clamped:
             execution.set("body", {"held": False})
             self.touched = True
         battery = self.battery_voltage()
-        execution.set("motor", {"U": volts_for((self.power[0] + self.power[1]) / 2, battery)})
+        if self.floating[0] and self.floating[1]:  # open windings carry no current: their voltage is the back-EMF
+            execution.set("motor", {"U": self.back_emf * self.value("body", "omega_rel")})
+        else:
+            execution.set("motor", {"U": volts_for((self.power[0] + self.power[1]) / 2, battery)})
         self.current = 2 * abs(self.value("motor", "i")) + 0.05 * abs(self.power[2])
         execution.set("gyro", {"load": self.current})
         execution.step()
@@ -186,16 +210,24 @@ class WatchdogProgram:
 
 def _plant_scenario(settings: TwinSettings) -> dict:
     """The plant as a scenario for the master: it runs until the twin stops."""
+    components = {
+        "motor": {"fmu": str(fmu_path("DCMotor")), "parameters": {"n_motors": WHEEL_MOTORS}},
+        "body": {"fmu": str(fmu_path("ReactionWheelBody")), "parameters": {"ground_contact": not settings.hanging},
+                 "start": {"phi_B": settings.phi0 + (math.pi if settings.hanging else 0.0),
+                           "held": settings.clamped or settings.release_at is None or settings.release_at > 0}},
+        "gyro": {"fmu": str(fmu_path("GyroSensor")), "parameters": {
+            "offset": settings.gyro_offset, "noise_std": settings.gyro_noise,
+            "bias_random_walk": settings.gyro_drift, "seed": settings.seed}},
+        "encoder": {"fmu": str(fmu_path("Encoder"))}}
+    for name, value in settings.parameters.items():
+        component, _, parameter = name.partition(".")
+        if component not in components or not parameter:
+            raise UserError(f"--set {name}={value}: name a parameter of one of the twin's components, "
+                             f"{', '.join(components)}: e.g. --set body.J_B=0.046")
+        components[component]["parameters"][parameter] = value
     return {
         "name": "twin",
-        "components": {
-            "motor": {"fmu": str(fmu_path("DCMotor")), "parameters": {"n_motors": WHEEL_MOTORS}},
-            "body": {"fmu": str(fmu_path("ReactionWheelBody")), "start": {
-                "phi_B": settings.phi0, "held": settings.release_at is None or settings.release_at > 0}},
-            "gyro": {"fmu": str(fmu_path("GyroSensor")), "parameters": {
-                "offset": settings.gyro_offset, "noise_std": settings.gyro_noise,
-                "bias_random_walk": settings.gyro_drift, "seed": settings.seed}},
-            "encoder": {"fmu": str(fmu_path("Encoder"))}},
+        "components": components,
         "connections": ["body.omega_rel -> motor.omega", "motor.tau -> body.tau", "body.omega_B -> gyro.omega",
                         "body.phi_rel -> encoder.phi"],
         "experiment": {"stop": 1e9 * STEP, "step": STEP},  # 11 days of plant time
@@ -342,6 +374,7 @@ class Twin:
         else:
             try:
                 with self.plant.lock:
+                    self.plant.catch_up()
                     status, payload = handler(self, body)
             except (struct.error, IndexError):
                 status, payload = INSANE_PACKET, b""
@@ -350,12 +383,13 @@ class Twin:
     # --- the commands -----------------------------------------------------------------
 
     def _set_output_state(self, body):
-        port, power, _, _, turn_ratio = struct.unpack_from("<BbBBb", body)
+        port, power, mode, _, turn_ratio = struct.unpack_from("<BbBBb", body)
         if port not in (0, 1, 2, ALL_PORTS):
             return BAD_PORT, b""
         for each in (0, 1, 2) if port == ALL_PORTS else (port,):
             self.plant.power[each] = max(-MAX_POWER, min(MAX_POWER, power))
             self.plant.turn_ratio[each] = turn_ratio
+            self.plant.floating[each] = power == 0 and not mode & BRAKE
         self.plant.touched |= power != 0
         if power and self.plant.release_time is None:  # the robot starts balancing: let go
             self.plant.release_time = self.plant.time

@@ -167,6 +167,9 @@ def _parser():
                                                "or rate; motor-stall: voltage; motor-no-load: speed)")
     ident.add_argument("--gyro", default="gyro.counts", help="greybox: the gyro's column, in counts")
     ident.add_argument("--tacho", default="encoder.count", help="greybox: the tacho's column, in counts")
+    ident.add_argument("--hil", metavar="COMPONENT", help="the data is a HIL log of this NXTRobot component (e.g. "
+                       "robot): each sample at the moment it was taken, the voltage as commanded (greybox, "
+                       "pendulum, motor-no-load, motor-stall)")
     ident.add_argument("--parameters", action="append", type=Path, metavar="FILE",
                        help="greybox, arx --physical: given parameters from a parameter file (what identify "
                             "writes, e.g. the motor curves' s1 and c1); repeatable, later files win")
@@ -216,7 +219,14 @@ def _parser():
     twin.add_argument("--sensor-fault-at", type=float, help="s after the first request: sensor reads fail (0xDD)")
     twin.add_argument("--release-at", type=float,
                       help="s after the first request the stand lets go (default: at the first motor command)")
-    twin.add_argument("--phi0", type=float, help="lean on the stand, rad")
+    twin.add_argument("--phi0", type=float, help="lean on the stand, rad (--hanging: from straight down)")
+    twin.add_argument("--hanging", action="store_true", help="the robot hangs upside down from its frame, no "
+                      "ground (identification)")
+    twin.add_argument("--clamped", action="store_true", help="the body held on its stand throughout, the wheel "
+                      "free (the motor curves)")
+    twin.add_argument("--set", action="append", dest="parameters", type=_twin_parameter, metavar="COMPONENT.NAME=VALUE",
+                      help="a plant parameter unlike our defaults, e.g. body.J_B=0.046 (components body, motor, "
+                           "gyro, encoder); repeatable")
     twin.add_argument("--gyro-offset", type=float, help="gyro reading at rest, counts (default: the robot's)")
     twin.add_argument("--gyro-noise", type=float, help="gyro noise, counts (default: the robot's)")
     twin.add_argument("--gyro-drift", type=float, help="gyro offset random walk, counts after 1 s")
@@ -338,6 +348,8 @@ def _twin(args) -> int:
     import time
     from hil.twin import Twin, TwinSettings
     given = vars(args)
+    if "parameters" in given:
+        given["parameters"] = dict(given["parameters"])
     settings = TwinSettings(**{f.name: given[f.name] for f in dataclasses.fields(TwinSettings) if f.name in given})
     try:
         twin = Twin(settings).start()
@@ -354,6 +366,15 @@ def _twin(args) -> int:
         twin.stop()
         if args.history:
             twin.write_history(args.history)
+
+
+def _twin_parameter(text: str) -> tuple:
+    """``COMPONENT.NAME=VALUE`` as (name, number)."""
+    name, _, value = text.partition("=")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: write COMPONENT.NAME=NUMBER, e.g. body.J_B=0.046") from None
 
 
 def _hil_watchdog(args) -> int:

@@ -71,3 +71,16 @@ def cli(*args):
         for stop, handler in handlers.items():
             signal.signal(stop, handler)
     return code, out.getvalue(), err.getvalue()
+
+
+def stop_brick(process):
+    """Ctrl-C to a simulated brick's process, as its owner stops it; killed if it has not ended
+    within 30 s (no brick outlives its test)."""
+    import signal
+    import subprocess
+    process.send_signal(signal.SIGINT)
+    try:
+        process.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.communicate()

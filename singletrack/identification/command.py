@@ -11,11 +11,11 @@ from cosim.errors import UserError
 from cosim.plotting import plot_comparison
 from cosim.result_folder import make_folder
 
-from . import arx, convert, physical
+from . import arx, convert, physical, steps
 from .analysis import bode_figure, whiteness, whiteness_figure
 from .arx import fit_percent
-from .data import load_columns, sample_period
-from .greybox import COMPONENT, FITTED, Experiment, defaults, fit
+from .data import load_columns, load_hil, sample_period
+from .greybox import COMPONENT, CONFIDENCE, FITTED, Experiment, defaults, fit
 from .physical import motor_from_curves
 
 MODELS = ("arx", "greybox", "pendulum", "motor-stall", "motor-no-load")
@@ -186,11 +186,9 @@ def _whiteness_line(analyses: dict, input_name: str) -> str:
 def _greybox(args, folder):
     """Output-error fit of body and motor to the voltage, gyro and tacho columns of the hanging
     experiment; with --validation, the fitted model against a second recording (the step)."""
-    _need(args, "input")
-    every = max(1, args.every)
-    data = {k: v[::every] for k, v in load_columns(args.data, [args.input, args.gyro, args.tacho]).items()}
+    data, experiment = _recording(args)
     start, free = given_parameters(args), _free(args)
-    with Experiment(data["time"], data[args.input], data[args.gyro], data[args.tacho]) as experiment:
+    with experiment:
         result = fit(experiment, start, free)
         steps = experiment.steps
     _write_parameters(folder, {
@@ -202,9 +200,9 @@ def _greybox(args, folder):
                                    for panel, key in signals.items()},
                     {"lean rate": "rad/s", "wheel angle to body": "rad"}, folder / "greybox_fit.png",
                     title="Grey-box fit: the sensors against the co-simulated model")
-    analyses = {panel: whiteness(result.measured[key] - result.fitted[key], data[args.input])
+    analyses = {panel: whiteness(result.measured[key] - result.fitted[key], data["input"])
                 for panel, key in signals.items()}
-    whiteness_figure(analyses, args.input, folder / "greybox_resid.png", "Grey-box fit: output errors")
+    whiteness_figure(analyses, data["input name"], folder / "greybox_resid.png", "Grey-box fit: output errors")
     fits = {panel: fit_percent(result.measured[key], result.fitted[key]) for panel, key in signals.items()}
     rows = [f"| {name} | {result.values[name]:.6g} | {error:.2g} | {low:.6g} .. {high:.6g} | "
             f"{result.naive_errors[name]:.2g} |"
@@ -222,11 +220,30 @@ def _greybox(args, folder):
     lines += [f"gyro (nuisance parameters): offset {result.gyro['offset']:.2f} counts, battery sag "
               f"{result.gyro['load']:.3g} counts per A of the motors' |current|",
               "fit (MATLAB's compare): " + ", ".join(f"{panel} {value:.1f} %" for panel, value in fits.items()),
-              _whiteness_line(analyses, args.input),
+              _whiteness_line(analyses, data["input name"]),
               f"written {folder / 'parameters.yaml'}, {folder / 'greybox_fit.png'} and {folder / 'greybox_resid.png'}"]
     if args.validation:
         lines.append(_step_validation(args, folder, result))
     return "\n".join(lines)
+
+
+def _recording(args):
+    """The grey box's data ({'time', 'input': the voltage by row, 'input name'}) and the
+    experiment that reproduces it: of the --input, --gyro and --tacho columns, or with
+    --hil of a HIL log, each sample at the moment it was taken and every command kept."""
+    every = max(1, args.every)
+    if args.hil and args.validation:
+        raise UserError("--validation takes the simulated step's log (step_validation.yaml); leave out --hil there")
+    if args.hil:
+        log = load_hil(args.data, args.hil)
+        rows = {key: values[::every] for key, values in log.items()}
+        moments = {"voltage": log["command_time"], "rate": rows["gyro_time"], "angle": rows["tacho_time"]}
+        experiment = Experiment(rows["time"], log["voltage"], rows["gyro"], rows["tacho"], moments=moments)
+        return {"time": rows["time"], "input": rows["voltage"], "input name": f"{args.hil}.U_applied"}, experiment
+    _need(args, "input")
+    data = {k: v[::every] for k, v in load_columns(args.data, [args.input, args.gyro, args.tacho]).items()}
+    experiment = Experiment(data["time"], data[args.input], data[args.gyro], data[args.tacho])
+    return {"time": data["time"], "input": data[args.input], "input name": args.input}, experiment
 
 
 def _free(args) -> list:
@@ -263,38 +280,68 @@ def _step_validation(args, folder, result):
 
 
 def _pendulum(args, folder):
-    _need(args, "output-column")
-    data = load_columns(args.data, [args.output_column])
-    fit = physical.swing(data["time"], data[args.output_column])
+    if args.hil:  # the gyro at the moments it was read; the free swing from its largest excursion on
+        log = load_hil(args.data, args.hil)
+        fit = physical.swing(*physical.free_part(log["gyro_time"], log["gyro"]))
+    else:
+        _need(args, "output-column")
+        data = load_columns(args.data, [args.output_column])
+        fit = physical.swing(data["time"], data[args.output_column])
     period = fit["period"]
     point_mass, pendulum = physical.centre_of_gravity(period, args.g, args.inertia, args.mass)
     parameters = {"l_1": pendulum if pendulum is not None else point_mass}
     _write_parameters(folder, {args.component: parameters})
-    lines = [f"undamped swing period {period:.5f} s (damped {fit['damped_period']:.5f} s, decay "
-             f"{fit['decay']:.4f} 1/s, residual rms {fit['rms_residual']:.2e})",
-             f"  l by eq. 37 (point mass): {point_mass:.5f} m"]
+    spread = 2 * CONFIDENCE * fit["period_error"] / period  # l goes with 1/T^2: twice T's relative error
+    lines = [f"undamped swing period {period:.5f} s +- {fit['period_error']:.5f} (damped "
+             f"{fit['damped_period']:.5f} s, decay {fit['decay']:.4f} 1/s, residual rms {fit['rms_residual']:.2e})",
+             f"  l by eq. 37 (point mass): {point_mass:.5f} m (95 %: {_within(point_mass, spread)})"]
     if pendulum is not None:
-        lines.append(f"  l of the physical pendulum (J_B = {args.inertia} kg m2, m = {args.mass} kg): {pendulum:.5f} m")
+        lines.append(f"  l of the physical pendulum (J_B = {args.inertia} kg m2, m = {args.mass} kg): {pendulum:.5f} m "
+                     f"(95 %: {_within(pendulum, spread)}, J_B and m taken as exact)")
     lines.append(f"  written {folder / 'parameters.yaml'}")
     return "\n".join(lines)
 
 
+def _within(value: float, relative: float) -> str:
+    """The interval value (1 +- relative), in m."""
+    return f"{value * (1 - relative):.5f} .. {value * (1 + relative):.5f} m"
+
+
 def _stall(args, folder):
-    return _motor_curve(args, folder, physical.stall_curve, "stall curve U = c3 tau^3 + c1 tau")
+    formula = "stall curve U = c3 tau^3 + c1 tau"
+    if not args.hil:
+        return _motor_curve(args, folder, physical.stall_curve, formula)
+    log = load_hil(args.data, args.hil)
+    wheel_inertia = given_parameters(args)["J_W"]
+    torque, voltage = steps.stall_points(steps.spin_ups(log, args.data), wheel_inertia)
+    points = ", ".join(f"{u:.2f} V: {t:.4f} N m" for u, t in zip(voltage, torque))
+    return _motor_curve(args, folder, physical.stall_curve, formula, torque, voltage,
+                        f"  each step's starting acceleration times J_W = {wheel_inertia:.5g} kg m2 (--set J_W=... "
+                        f"or --parameters; the torques scale with it), per motor: {points}")
 
 
 def _no_load(args, folder):
-    return _motor_curve(args, folder, physical.no_load_speed, "no-load speed omega = s1 U - s0")
+    formula = "no-load speed omega = s1 U - s0"
+    if not args.hil:
+        return _motor_curve(args, folder, physical.no_load_speed, formula)
+    log = load_hil(args.data, args.hil)
+    voltage, speed = steps.no_load_points(steps.spin_ups(log, args.data))
+    points = ", ".join(f"{u:.2f} V: {w:.2f} rad/s" for u, w in zip(voltage, speed))
+    return _motor_curve(args, folder, physical.no_load_speed, formula, voltage, speed,
+                        f"  the speed each step's spin-up tends to: {points}")
 
 
-def _motor_curve(args, folder, fit_curve, formula):
-    """Fit a motor curve to the input and output columns; write and report its coefficients."""
-    _need(args, "input", "output-column")
-    data = load_columns(args.data, [args.input, args.output_column], time_column=None)
-    fit = fit_curve(data[args.input], data[args.output_column])
+def _motor_curve(args, folder, fit_curve, formula, x=None, y=None, how=None):
+    """Fit a motor curve to ``x`` and ``y`` (default: the input and output columns); write and
+    report its coefficients."""
+    if x is None:
+        _need(args, "input", "output-column")
+        data = load_columns(args.data, [args.input, args.output_column], time_column=None)
+        x, y = data[args.input], data[args.output_column]
+    fit = fit_curve(x, y)
     _write_parameters(folder, {args.component: {k: v.value for k, v in fit.items()}})
     figures = ", ".join(f"{name} = {e.value:.4f} +- {e.standard_error:.4f}" for name, e in fit.items())
-    return f"{formula}: {figures}\n  written {folder / 'parameters.yaml'}"
+    return "\n".join([f"{formula}: {figures}", *([how] if how else []), f"  written {folder / 'parameters.yaml'}"])
 
 
 def _write_parameters(folder, components: dict):

@@ -90,22 +90,28 @@ class GreyBox:
 class Experiment:
     """One recording and the co-simulation that reproduces it for given parameters (the
     system prepared once; :meth:`close` or ``with`` releases it). ``gyro``: the sensor's
-    (offset in counts, load in counts per A) if known, else fitted at each evaluation."""
+    (offset in counts, load in counts per A) if known, else fitted at each evaluation.
+    ``moments``: for a log whose rows are not the moments of their samples (a HIL log), when
+    each row's voltage was applied and its gyro and tacho read ('voltage', 'rate', 'angle'),
+    s on the clock the robot rests from at 0; else every sample at its row's time, from the first."""
 
     def __init__(self, time, voltage, gyro_counts, tacho, *, phi0=math.pi, ground_contact=False, gyro=None,
                  n_motors=robot.WHEEL_MOTORS, sensitivity=robot.GYRO["sensitivity"],
-                 counts_per_revolution=robot.ENCODER_COUNTS):
+                 counts_per_revolution=robot.ENCODER_COUNTS, moments=None):
         self.recipe = ((time, voltage, gyro_counts, tacho),  # what a helper process makes it again from
                        {"phi0": phi0, "ground_contact": ground_contact, "gyro": gyro, "n_motors": n_motors,
-                        "sensitivity": sensitivity, "counts_per_revolution": counts_per_revolution})
+                        "sensitivity": sensitivity, "counts_per_revolution": counts_per_revolution,
+                        "moments": moments})
         self.time = np.asarray(time, float) - float(time[0])
+        self.moments = {name: np.asarray(moments[name], float) if moments else self.time
+                        for name in ("voltage", "rate", "angle")}
         self.counts, self.sensitivity = np.asarray(gyro_counts, float), sensitivity
         self.gyro, self.n_motors = gyro, n_motors
         tacho = np.asarray(tacho, float)
         self.angle = (tacho - tacho[0]) * 2 * math.pi / counts_per_revolution
         period = float(np.mean(np.diff(self.time)))
         step = period / math.ceil(period / MAX_STEP - 1e-9)
-        stop = round(self.time[-1] / step) * step
+        stop = math.ceil(max(times[-1] for times in self.moments.values()) / step - 1e-6) * step
         scenario = {
             "name": "greybox",
             "components": {  # the motor first: Gauss-Seidel hands the body the torque at the step's end
@@ -113,7 +119,7 @@ class Experiment:
                 "body": {"fmu": "ReactionWheelBody", "parameters": {"ground_contact": bool(ground_contact)},
                          "start": {"phi_B": float(phi0), "tau_ext": 0.0, "v": 0.0, "alpha": 0.0, "alpha_dot": 0.0}}},
             "connections": ["motor.tau -> body.tau", "body.omega_rel -> motor.omega"],
-            "inputs": {"motor.U": {"signal": "table", "times": self.time.tolist(),
+            "inputs": {"motor.U": {"signal": "table", "times": self.moments["voltage"].tolist(),
                                    "values": np.asarray(voltage, float).tolist(), "interpolation": "previous"}},
             "algorithm": "gauss-seidel",
             "record": {"variables": ["body.omega_B", "body.phi_rel", "motor.i", "body.on_ground"]}}
@@ -137,12 +143,15 @@ class Experiment:
         to the body from the start) and 'load' (A, the motors' summed |current|),
         Richardson-extrapolated over the communication step."""
         settings = {(COMPONENT[k], k): float(v) for k, v in values.items()}
-        coarse, fine = ({name: np.interp(self.time, data["time"], data[column]) for name, column in
-                         (("rate", "body.omega_B"), ("angle", "body.phi_rel"), ("current", "motor.i"),
-                          ("lying", "body.on_ground"))}
-                        for data in (model.run(set_values=settings, progress=False).data for model in self.models))
-        smooth = coarse.pop("lying") == fine.pop("lying")  # across the ground contact, an event, the fine run
-        signals = {name: np.where(smooth, 2 * fine[name] - coarse[name], fine[name]) for name in fine}
+        coarse, fine = (model.run(set_values=settings, progress=False).data for model in self.models)
+        signals = {}
+        for name, column, moments in (("rate", "body.omega_B", self.moments["rate"]),
+                                      ("angle", "body.phi_rel", self.moments["angle"]),
+                                      ("current", "motor.i", self.moments["rate"])):  # the gyro feels the current
+            low, high = (np.interp(moments, data["time"], data[column]) for data in (coarse, fine))
+            smooth = np.interp(moments, coarse["time"], coarse["body.on_ground"]) == \
+                np.interp(moments, fine["time"], fine["body.on_ground"])  # across the ground contact, an event: the fine run
+            signals[name] = np.where(smooth, 2 * high - low, high)
         signals["angle"] = signals["angle"] - signals["angle"][0]
         signals["load"] = self.n_motors * np.abs(signals.pop("current"))
         return signals

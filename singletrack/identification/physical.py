@@ -28,9 +28,10 @@ class Estimate:
 def swing(time, angle) -> dict:
     """A free, damped swing fitted by angle = c + A exp(-sigma t) cos(omega_d t + p).
 
-    Returns the damped and undamped periods (s) and the decay rate (1/s): the undamped
-    ``period`` = 2 pi / sqrt(omega_d^2 + sigma^2) is what eq. 37 needs; with the robot's
-    k_B of Table 4 the swing is damped too strongly (zeta near 0.7) to read it off crossings.
+    Returns the damped and undamped periods (s), the undamped one's standard error and the
+    decay rate (1/s): the undamped ``period`` = 2 pi / sqrt(omega_d^2 + sigma^2) is what eq. 37
+    needs; with the robot's k_B of Table 4 the swing is damped too strongly (zeta near 0.7) to
+    read it off crossings.
     """
     from scipy.optimize import curve_fit
 
@@ -49,12 +50,26 @@ def swing(time, angle) -> dict:
     start = [angle[-len(angle) // 4:].mean(), centred[0], 1.0, omega_guess, 0.0]
     try:
         with np.errstate(over="ignore", invalid="ignore"):  # trial steps of the fit may overflow
-            (c, amplitude, sigma, omega, phase), _ = curve_fit(model, time, angle, p0=start, maxfev=20000)
+            (c, amplitude, sigma, omega, phase), covariance = curve_fit(model, time, angle, p0=start, maxfev=20000)
     except RuntimeError:
         raise UserError("the swing does not look like a damped oscillation; record a free swing") from None
     natural = math.sqrt(omega ** 2 + sigma ** 2)
-    return {"period": 2 * math.pi / natural, "damped_period": 2 * math.pi / abs(omega), "decay": sigma,
+    gradient = -2 * math.pi / natural ** 3 * np.array([sigma, abs(omega)])  # of the period in (sigma, |omega|)
+    spread = covariance[2:4, 2:4] if np.all(np.isfinite(covariance)) else np.full((2, 2), np.inf)
+    return {"period": 2 * math.pi / natural, "period_error": float(math.sqrt(gradient @ spread @ gradient)),
+            "damped_period": 2 * math.pi / abs(omega), "decay": sigma,
             "rms_residual": float(np.sqrt(np.mean((angle - model(time, c, amplitude, sigma, omega, phase)) ** 2)))}
+
+
+def free_part(time, signal) -> tuple:
+    """(time, signal) from the swing's largest excursion on: before it a hand may hold or push
+    the robot, after it the swing is free."""
+    time, signal = np.asarray(time, float), np.asarray(signal, float)
+    excursion = np.abs(signal - np.median(signal[-len(signal) // 4:]))
+    start = int(np.argmax(excursion))
+    if len(signal) - start < 10:
+        raise UserError("the swing's largest excursion comes at its end: record the free swing after the push")
+    return time[start:], signal[start:]
 
 
 def centre_of_gravity(period: float, g: float, inertia: float | None = None, mass: float | None = None):
