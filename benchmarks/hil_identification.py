@@ -6,8 +6,9 @@ then ``singletrack identify --hil robot`` on their logs.
 
 Each round: the hanging robot under its PRBS (grey box, and the same log fitted as if each
 row's time were its samples' moment: --input robot.U --gyro robot.gyro_counts --tacho
-robot.encoder_count), the free swing (pendulum) and the motor staircase (no-load speed and
-stall curve), each brick in its own process. Printed: each estimate's error against the
+robot.encoder_count), the free swing (pendulum), the motor staircase (no-load speed and
+stall curve), then the hanging robot with that motor, fitted as README's walk does (the motor
+from the no-load curve, R fitted with the body), each brick in its own process. Printed: each estimate's error against the
 brick's value, in percent, and whether the 95 % interval holds the value.
 """
 
@@ -35,8 +36,12 @@ def singletrack(*args) -> str:
     return done.stdout
 
 
-def play(experiment, folder) -> Path:
-    brick = subprocess.Popen(["singletrack", "twin", "--port", "0", *BRICKS[experiment],
+#: The hanging robot with the motor of the motor curves' brick: the walk's whole chain.
+CHAIN = BRICKS["hanging"] + [option for option in BRICKS["motor"] if option.startswith("--set")]
+
+
+def play(experiment, folder, options=None) -> Path:
+    brick = subprocess.Popen(["singletrack", "twin", "--port", "0", *(options or BRICKS[experiment]),
                               *(f"--set=body.{k}={v}" for k, v in BODY.items())], stdout=subprocess.PIPE, text=True)
     try:
         port = re.search(r"127\.0\.0\.1:(\d+)", brick.stdout.readline()).group(1)
@@ -81,12 +86,17 @@ def round_(folder: Path):
     log = play("motor", folder)
     singletrack("identify", log, "--model", "motor-no-load", "--hil", "robot", "-o", folder / "no_load")
     curve = written(folder / "no_load")
-    singletrack("identify", log, "--model", "motor-stall", "--hil", "robot", "--set", f"J_W={BODY['J_W']}",
-                "-o", folder / "stall")
+    report = singletrack("identify", log, "--model", "motor-stall", "--hil", "robot", "--set", f"J_W={BODY['J_W']}",
+                         "-o", folder / "stall")
     stall = written(folder / "stall")
     k_e = robot.back_emf_constant(curve["s1"], curve["s0"], robot.MOTOR["U_max"])
+    c3 = float(re.search(r"c3 = (\S+)", report).group(1))
     print(f"motor:               k_e {error(k_e, MOTOR['k_e'])}; c1 = R/k_t {error(stall['c1'], MOTOR['R'] / MOTOR['k_t'])}; "
-          f"c3 {error(stall['c3'], robot.MOTOR['c3'])}")
+          f"c3 {error(c3, robot.MOTOR['c3'])}")
+    log = play("hanging", folder / "chain", CHAIN)
+    report = singletrack("identify", log, "--model", "greybox", "--hil", "robot", "--parameters",
+                         folder / "no_load" / "parameters.yaml", "--fit", "J_B,J_W,k_B,k_W,l_1,R", "-o", folder / "chain_fit")
+    print("hanging, our motor: ", "; ".join(greybox_row(report, name, true) for name, true in {**BODY, "R": MOTOR["R"]}.items()))
 
 
 def main():

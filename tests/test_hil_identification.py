@@ -61,8 +61,8 @@ def identify(log, folder, *options):
 def test_the_hanging_robot_driven_by_a_prbs_gives_the_brick_s_body_not_our_defaults(brick, tmp_path):
     log = play("hanging", brick("hanging"), tmp_path)
     report, found = identify(log, tmp_path, "--model", "greybox")
-    # measured 2026-12-16 (benchmarks/hil_identification.py, 3 rounds on a machine at load 2 to
-    # 6): J_B +3.7..+4.7 %, J_W +1.0..+2.6 %, k_B -1.0..+0.5 %, l_1 +2.6..+3.1 %. Of J_B's, +1.6 %
+    # measured 2026-12-16 (benchmarks/hil_identification.py, 6 rounds on a machine at load 2 to
+    # 6): J_B +3.3..+4.8 %, J_W +1.0..+2.7 %, k_B -1.0..+0.5 %, l_1 +1.2..+3.1 %. Of J_B's, +1.6 %
     # is the brick's own plant (a co-simulation at 1 ms: offline, sampled at the rows' times) and
     # about +2 % its battery sagging within a step (without the sag, measured); the same fit
     # taking the rows' times as the samples' moments is 35 % off in J_B.
@@ -78,7 +78,7 @@ def test_the_free_swing_gives_the_period_and_the_centre_of_gravity(brick, tmp_pa
     report, found = identify(log, tmp_path, "--model", "pendulum", "--inertia", BODY["J_B"], "--mass", MASS)
     period = float(re.search(r"undamped swing period (\S+) s", report).group(1))
     true_period = 2 * math.pi * math.sqrt(BODY["J_B"] / (MASS * robot.G * BODY["l_1"]))
-    # damped at zeta 0.76, seen by a gyro of 1-count steps every 40 ms: measured over 4 runs the
+    # damped at zeta 0.76, seen by a gyro of 1-count steps every 40 ms: measured over 10 runs the
     # period -1.2..+2.4 % (+1.0 % of it the swing's 0.5 rad, in the true lean), l -4.7..+2.4 %
     assert period == pytest.approx(true_period, rel=0.05)
     assert found["l_1"] == pytest.approx(BODY["l_1"], rel=0.09)
@@ -90,10 +90,11 @@ def test_the_motor_curves_come_from_voltage_steps_on_the_clamped_robot(brick, tm
     assert np.ptp(data["robot.gyro_counts"]) < 10, "the body stayed clamped"
     _, curve = identify(log, tmp_path / "no_load", "--model", "motor-no-load")
     k_e = robot.back_emf_constant(curve["s1"], curve["s0"], robot.MOTOR["U_max"])
-    assert k_e == pytest.approx(MOTOR["k_e"], rel=0.04)  # measured -1.0..-1.1 %
+    assert k_e == pytest.approx(MOTOR["k_e"], rel=0.04)  # measured -0.8..-1.1 %
     assert abs(k_e - MOTOR["k_e"]) < 0.5 * abs(robot.MOTOR["k_e"] - MOTOR["k_e"]), "not our default"
     _, stall = identify(log, tmp_path / "stall", "--model", "motor-stall", "--set", f"J_W={BODY['J_W']}")
-    assert stall["c1"] == pytest.approx(MOTOR["R"] / MOTOR["k_t"], rel=0.05)  # R / k_t; measured +0.4..+3.1 %
+    assert "c3" not in stall, "c3 from the spin-ups is reported, not written"
+    assert stall["c1"] == pytest.approx(MOTOR["R"] / MOTOR["k_t"], rel=0.05)  # R / k_t; measured -0.3..+3.1 %
 
 
 def test_a_log_without_the_adapter_s_timing_is_one_line(tmp_path):

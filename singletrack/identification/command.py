@@ -317,7 +317,8 @@ def _stall(args, folder):
     points = ", ".join(f"{u:.2f} V: {t:.4f} N m" for u, t in zip(voltage, torque))
     return _motor_curve(args, folder, physical.stall_curve, formula, torque, voltage,
                         f"  each step's starting acceleration times J_W = {wheel_inertia:.5g} kg m2 (--set J_W=... "
-                        f"or --parameters; the torques scale with it), per motor: {points}")
+                        f"or --parameters; the torques scale with it), per motor: {points}\n"
+                        f"  c3 not written: a first-order spin-up smooths the driver's drop over (README)", ("c1",))
 
 
 def _no_load(args, folder):
@@ -331,15 +332,15 @@ def _no_load(args, folder):
                         f"  the speed each step's spin-up tends to: {points}")
 
 
-def _motor_curve(args, folder, fit_curve, formula, x=None, y=None, how=None):
-    """Fit a motor curve to ``x`` and ``y`` (default: the input and output columns); write and
-    report its coefficients."""
+def _motor_curve(args, folder, fit_curve, formula, x=None, y=None, how=None, written=None):
+    """Fit a motor curve to ``x`` and ``y`` (default: the input and output columns); write
+    (those ``written``, default all) and report its coefficients."""
     if x is None:
         _need(args, "input", "output-column")
         data = load_columns(args.data, [args.input, args.output_column], time_column=None)
         x, y = data[args.input], data[args.output_column]
     fit = fit_curve(x, y)
-    _write_parameters(folder, {args.component: {k: v.value for k, v in fit.items()}})
+    _write_parameters(folder, {args.component: {k: v.value for k, v in fit.items() if k in (written or fit)}})
     figures = ", ".join(f"{name} = {e.value:.4f} +- {e.standard_error:.4f}" for name, e in fit.items())
     return "\n".join([f"{formula}: {figures}", *([how] if how else []), f"  written {folder / 'parameters.yaml'}"])
 
