@@ -55,6 +55,7 @@ from .protocol import (ALL_PORTS, BAD_PORT, BATTERY_LEVEL, BRAKE, BUS_ERROR, CLO
 
 STEP = 1e-3  # s, the plant's step
 HISTORY_EVERY = 10  # plant steps between two entries of the true lean's history
+CATCH_UP = 20  # plant steps a request may take to bring a lagging plant to the wall clock (about 5 ms)
 LATENCY = {"usb": 0.012, "bluetooth": 0.030}  # s per request, typical: USB 10-20 ms, Bluetooth about 30 ms
 
 
@@ -156,14 +157,16 @@ class Plant:
             with self.lock:  # a step at a time: the brick's requests wait for one step at most
                 self.catch_up(steps=1)
 
-    def catch_up(self, steps=None):
-        """Advance the plant to the wall clock (the caller holds the lock), by at most ``steps``.
-        The brick's commands and reads call it too, so each meets the robot as it is at that
-        moment even when a busy machine holds the plant's thread back."""
+    def catch_up(self, steps):
+        """Advance the plant towards the wall clock by at most ``steps`` steps (the caller holds
+        the lock). The brick's commands and reads call it too, so each meets the robot as it is
+        at that moment when a busy machine held the plant's thread back, at a bounded cost to
+        the reply."""
         try:
-            while steps != 0 and not self.failure and time.perf_counter() - self._started - self.time >= STEP:
+            for _ in range(steps):
+                if self.failure or time.perf_counter() - self._started - self.time < STEP:
+                    return
                 self._step()
-                steps = None if steps is None else steps - 1
         except Exception as error:  # noqa: BLE001 (the brick goes silent, as a crashed one does)
             self.failure = str(error)
             print(f"singletrack twin: the plant stopped at t={self.time:g} s: {error}", file=sys.stderr)
@@ -374,7 +377,7 @@ class Twin:
         else:
             try:
                 with self.plant.lock:
-                    self.plant.catch_up()
+                    self.plant.catch_up(CATCH_UP)
                     status, payload = handler(self, body)
             except (struct.error, IndexError):
                 status, payload = INSANE_PACKET, b""

@@ -22,8 +22,8 @@ BODY = {"J_B": 0.046, "J_W": 0.0104, "k_B": 0.46, "l_1": 0.096}  # +15, +13, +15
 MOTOR = {"k_e": 0.62, "k_t": 0.62, "R": 12.2}  # +9, +9, +15
 MASS = robot.BODY["m_B"] + robot.BODY["m_W"]
 #: The brick for each experiment: the robot hanging (and pushed: held at 0.5 rad from straight
-#: down, let go at 0.5 s), or its body clamped on the stand.
-BRICKS = {"hanging": ["--hanging"], "swing": ["--hanging", "--phi0", "0.5", "--release-at", "0.5"],
+#: down, let go 1 s after the run connects), or its body clamped on the stand.
+BRICKS = {"hanging": ["--hanging"], "swing": ["--hanging", "--phi0", "0.5", "--release-at", "1.0"],
           "motor": ["--clamped", *(f"--set=motor.{k}={v}" for k, v in MOTOR.items())]}
 
 
