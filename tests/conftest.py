@@ -1,6 +1,8 @@
 """Shared fixtures: the FMUs are built once per test session into a temporary folder.
 Helper functions live in ``helpers.py``."""
 
+import fcntl
+import os
 import sys
 from pathlib import Path
 
@@ -12,9 +14,16 @@ from fmus.build import build_all
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fmus")
-    build_all(out)
-    return out
+    """The FMUs, built once a session: in the folder all pytest-xdist workers of the session
+    share (their base temp's parent), by the first worker to take the lock; the others find
+    them up to date (build_all compares the sources' hash). The tests only read them."""
+    shared = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        shared = shared.parent
+    with open(shared / "fmus.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        build_all(shared / "fmus")
+    return shared / "fmus"
 
 
 @pytest.fixture

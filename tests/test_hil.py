@@ -28,6 +28,7 @@ BLUETOOTH = cosim_root() / "scenarios" / "hil_balance_bluetooth.yaml"
 ROBOT = cosim_root() / "scenarios" / "params" / "hil_robot.yaml"
 STRICT_BRICK = Path(__file__).parent / "strict_brick.py"
 LEAN = 0.0524  # 3 degrees
+CALIBRATION, BALANCING = 2.0, 6.0  # s of a balancing run: the gyro's calibration, then up from the release
 
 
 def install_watchdog(port):
@@ -104,9 +105,9 @@ def balance_against_a_brick_process(scenario, folder, brick_command, watchdog):
         port = int(re.search(r"127\.0\.0\.1:(\d+)", brick.stdout.readline()).group(1))
         if watchdog:
             install_watchdog(port)
-        results = cosim.run(on_a_loaded_machine(scenario), folder, stop_time=12.0, progress=False,
+        results = cosim.run(on_a_loaded_machine(scenario), folder, stop_time=CALIBRATION + BALANCING, progress=False,
                             set_values={"robot.server_port": port, "robot.require_watchdog": watchdog,
-                                        "controller.calibration_time": 2.0, "controller.phi_B_initial": LEAN})
+                                        "controller.calibration_time": CALIBRATION, "controller.phi_B_initial": LEAN})
     finally:
         brick.send_signal(signal.SIGINT)  # Ctrl-C, as its owner stops it
         try:
@@ -120,10 +121,11 @@ def balance_against_a_brick_process(scenario, folder, brick_command, watchdog):
     return results, true[true["released"] == 1]
 
 
-def assert_balanced_for_10_s(released):
-    """The true lean after the release: 10 s up, within bounds (then the run ends, the motors stop)."""
-    assert released.size and released["time"][-1] - released["time"][0] > 9.0, "10 s of balancing after the release"
-    released = released[released["time"] < released["time"][0] + 9.0]
+def assert_balanced(released):
+    """The true lean after the release: BALANCING s up, within bounds (then the run ends, the
+    motors stop). From 3 degrees the loop settles within about a second."""
+    assert released.size and released["time"][-1] - released["time"][0] > BALANCING - 1.0, "balancing after the release"
+    released = released[released["time"] < released["time"][0] + BALANCING - 1.0]
     assert not released["on_ground"].any(), "it never fell"
     # measured over runs on this machine: at most 0.053 rad (it leans on for one delay after the
     # release, then comes back), rms 0.007 (USB) and 0.008 (Bluetooth)
@@ -133,15 +135,15 @@ def assert_balanced_for_10_s(released):
 
 @pytest.mark.parametrize("link, scenario, step, latency", [
     ("usb", SCENARIO, 0.05, (20, 60)), ("bluetooth", BLUETOOTH, 0.1, (55, 100))])
-def test_the_delay_aware_design_balances_from_3_degrees_for_10_s(tmp_path, link, scenario, step, latency):
+def test_the_delay_aware_design_balances_from_3_degrees(tmp_path, link, scenario, step, latency):
     """With the on-brick watchdog running, as on the robot: it never stops a run that keeps its period."""
     results, released = balance_against_a_brick_process(scenario, tmp_path, twin_process(link), watchdog=True)
-    assert_balanced_for_10_s(released)
+    assert_balanced(released)
     figures = results.summary["real_time"]["components"]["robot"]
-    assert latency[0] < figures["latency_median_ms"] < latency[1] and figures["steps"] == round(12.0 / step)
+    assert latency[0] < figures["latency_median_ms"] < latency[1] and figures["steps"] == round((CALIBRATION + BALANCING) / step)
     assert figures["latency_median_ms"] <= figures["latency_p95_ms"] <= figures["latency_max_ms"]
     assert figures["command_delay_median_ms"] < 1000 * step, "the command acts within the period"
-    assert len(read_csv(str(results.csv))) == round(12.0 / step) + 1
+    assert len(read_csv(str(results.csv))) == round((CALIBRATION + BALANCING) / step) + 1
 
 
 def test_a_link_drop_stops_the_motors_reports_and_keeps_the_log(watched, tmp_path):
@@ -205,7 +207,7 @@ def test_a_signal_stops_the_motors_and_keeps_the_log(watched, tmp_path, stop_sig
 
 def test_a_fall_stops_the_motors(watched, tmp_path):
     robot = watched(phi0=0.35)
-    results = cosim.run(LOADED, tmp_path, stop_time=5.0, progress=False,
+    results = cosim.run(LOADED, tmp_path, stop_time=3.5, progress=False,  # released at 2 s, down within 0.5 s
                         set_values=values(robot, **{"controller.phi_B_initial": 0.35}))
     assert results["controller.fallen"][-1] == 1
     assert results["controller.U"][-1] == 0.0
@@ -313,7 +315,7 @@ def test_the_hil_scenario_balances_against_a_brick_that_takes_one_telegram_per_r
     counts = tmp_path / "counts.json"
     results, released = balance_against_a_brick_process(SCENARIO, tmp_path, strict_brick_process(0.010, "--counts",
                                                                                                   counts), watchdog=False)
-    assert_balanced_for_10_s(released)
+    assert_balanced(released)
     handled = json.loads(counts.read_text())
     assert handled["joined"] == 1, "only the adapter's probe joined two telegrams; no request was lost"
     steps = results.summary["real_time"]["components"]["robot"]["steps"]

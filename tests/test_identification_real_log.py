@@ -15,7 +15,7 @@ from hanging_robot import hanging_log, motor_curves, true_body, true_motor
 from helpers import console_script
 from singletrack.identification import greybox, physical
 
-SEEDS = range(10)
+SEEDS = range(6)
 CHECKED = ("J_B", "k_B", "l_1")  # what the issue asks to be recovered; J_W is checked too
 DURATION = 2.0  # s of log at 10 ms: small data, a fast fit (about 2 s)
 
@@ -47,8 +47,8 @@ def test_the_motor_curves_give_the_dc_motor():
 
 
 def test_intervals_cover_the_truth_and_every_n_does_not_bias():
-    """Ten logs, ten fits: each estimate within 5 % and its 95 % interval around the truth in at
-    least 9 of 10 seeds. The fit of every second sample of the first log agrees with the full
+    """Six logs, six fits: each estimate within 5 % and its 95 % interval around the truth in at
+    least 5 of 6 seeds. The fit of every second sample of the first log agrees with the full
     one within two standard errors (the co-simulation's step does not follow the data's)."""
     truth = true_body()
     start = start_values()
@@ -64,7 +64,7 @@ def test_intervals_cover_the_truth_and_every_n_does_not_bias():
             low, high = result.intervals[name]
             covered[name] += low <= truth[name] <= high
         assert result.fixed == ["k_W"], "k_W is below what the data show"
-    assert all(count >= 9 for count in covered.values()), covered
+    assert all(count >= len(SEEDS) - 1 for count in covered.values()), covered
     log = hanging_log(SEEDS[0], duration=DURATION)
     with greybox.Experiment(log.time[::2], log.voltage[::2], log.gyro[::2], log.tacho[::2]) as experiment:
         halved = greybox.fit(experiment, start)

@@ -450,9 +450,10 @@ def test_a_cut_off_record_keeps_its_complete_blocks(tmp_path):
     assert np.array_equal(recorder.data()["a"], data["a"])
 
 
-@pytest.mark.parametrize("rows", [100, 30_000])
+@pytest.mark.parametrize("rows", [100, 10_001], ids=["in the run", "by the writer process"])
 def test_a_record_of_many_columns_is_written_whole(tmp_path, rows):
-    """400 columns: a block's header is larger than numpy reads by default."""
+    """400 columns: a block's header is larger than numpy reads by default; from
+    WRITER_FROM_ROWS (10 000) rows on a second process writes the CSV."""
     from cosim.recording import Recorder
     columns = [f"c{i}.x" for i in range(400)]
     recorder = Recorder(columns, ["Real"] * 400, tmp_path, expected_rows=rows)
