@@ -60,7 +60,9 @@ from .protocol import (ALL_PORTS, BAD_PORT, BATTERY_LEVEL, BRAKE, BUS_ERROR, CLO
 
 STEP = 1e-3  # s, the plant's step
 HISTORY_EVERY = 10  # plant steps between two entries of the true lean's history
-CATCH_UP = 20  # plant steps a request may take to bring a lagging plant to the wall clock (about 5 ms)
+CATCH_UP = 100  # plant steps a request may take to bring a lagging plant to the wall clock: a busy machine's
+# scheduling gaps (tens of ms) are made up, so a command acts and a read samples when it arrives, at
+# about 0.2 ms a step of reply (with 20, one identification beside a busy test came out 7 % off in J_W)
 LATENCY = {"usb": 0.012, "bluetooth": 0.030}  # s per request, typical: USB 10-20 ms, Bluetooth about 30 ms
 
 

@@ -188,8 +188,8 @@ def _parser():
     ident.add_argument("--g", type=float, default=G, help="gravitational acceleration (pendulum)")
     ident.add_argument("--inertia", type=float, help="J_B about the pivot, for the physical pendulum")
     ident.add_argument("--mass", type=float, help="total mass, for the physical pendulum")
-    ident.add_argument("--component", default="body", help="component name in the parameter file (pendulum, "
-                                                           "motor curves)")
+    ident.add_argument("--component", help="component name in the parameter file (default: body for the pendulum, "
+                                           "motor for the motor curves)")
     ident.add_argument("-o", "--output-folder", dest="output_dir", type=Path, help="report folder")
     ident.set_defaults(command=_identify)
 

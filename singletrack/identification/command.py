@@ -290,7 +290,7 @@ def _pendulum(args, folder):
     period = fit["period"]
     point_mass, pendulum = physical.centre_of_gravity(period, args.g, args.inertia, args.mass)
     parameters = {"l_1": pendulum if pendulum is not None else point_mass}
-    _write_parameters(folder, {args.component: parameters})
+    _write_parameters(folder, {args.component or "body": parameters})
     spread = 2 * CONFIDENCE * fit["period_error"] / period  # l goes with 1/T^2: twice T's relative error
     lines = [f"undamped swing period {period:.5f} s +- {fit['period_error']:.5f} (damped "
              f"{fit['damped_period']:.5f} s, decay {fit['decay']:.4f} 1/s, residual rms {fit['rms_residual']:.2e})",
@@ -340,7 +340,7 @@ def _motor_curve(args, folder, fit_curve, formula, x=None, y=None, how=None, wri
         data = load_columns(args.data, [args.input, args.output_column], time_column=None)
         x, y = data[args.input], data[args.output_column]
     fit = fit_curve(x, y)
-    _write_parameters(folder, {args.component: {k: v.value for k, v in fit.items() if k in (written or fit)}})
+    _write_parameters(folder, {args.component or "motor": {k: v.value for k, v in fit.items() if k in (written or fit)}})
     figures = ", ".join(f"{name} = {e.value:.4f} +- {e.standard_error:.4f}" for name, e in fit.items())
     return "\n".join([f"{formula}: {figures}", *([how] if how else []), f"  written {folder / 'parameters.yaml'}"])
 
