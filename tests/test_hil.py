@@ -258,14 +258,14 @@ def test_the_overrun_policy_when_the_link_is_slower_than_the_step(watched, tmp_p
     scenario = {"include": SCENARIO, "experiment": {"stop": 2.0, "step": 0.05, "overrun": policy,
                                                     "max_missed_deadlines": 1.0}}
 
-    def run():
-        return cosim.run(scenario, tmp_path / "out", progress=False,
+    def run(stop_time=None):
+        return cosim.run(scenario, tmp_path / "out", progress=False, stop_time=stop_time,
                          set_values=values(robot, **{"robot.check_period": False}))
     if policy == "warn":  # by default, a run that misses more than 5 % of its deadlines fails
         scenario["experiment"].pop("max_missed_deadlines")
-        with pytest.raises(cosim.RunError, match=r"\d+ of 40 macro steps missed their deadline, more than the 5 %") \
+        with pytest.raises(cosim.RunError, match=r"\d+ of 20 macro steps missed their deadline, more than the 5 %") \
                 as raised:
-            run()
+            run(stop_time=1.0)
         assert raised.value.exit_status == 3 and robot.power == {0: 0, 1: 0, 2: 0}
         scenario["experiment"]["max_missed_deadlines"] = 1.0
     if policy == "abort":
