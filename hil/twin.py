@@ -247,7 +247,7 @@ def _plant_scenario(settings: TwinSettings) -> dict:
         if component not in components or not parameter:
             raise UserError(f"--set {name}={value}: name a parameter of one of the twin's components, "
                              f"{', '.join(components)}: e.g. --set body.J_B=0.046")
-        components[component]["parameters"][parameter] = value
+        components[component].setdefault("parameters", {})[parameter] = value
     return {
         "name": "twin",
         "components": components,
