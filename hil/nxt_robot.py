@@ -127,7 +127,6 @@ class NXTRobot(SingletrackSlave):
         self._gyro_requested = 0.0  # perf_counter time of the last gyro read's request
         self._stop_time = None  # s, the run's end (None: it has none, it runs until stopped)
         self._next_beep = 0.0  # s before the end at which the next beep is due
-        self._warned = False  # the end's message was logged
         self._clock_zero = None  # perf_counter time of the run's time 0: the first step's start
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
@@ -229,10 +228,9 @@ class NXTRobot(SingletrackSlave):
     def _count_down(self, time_point):
         """A beep for a whole second left of the last ``end_warning`` s; the first says why."""
         left = self._stop_time - time_point
-        if not self._warned:
+        if self._next_beep == self.end_warning:  # the first
             self.log(f"t={time_point:g} s: the run ends in {left:.0f} s: the motors stop then, and a balancing robot "
                      f"falls: catch it")
-            self._warned = True
         self._link.tone(*BEEP)
         self._next_beep = math.ceil(left) - 1
 

@@ -84,9 +84,18 @@ def cli(*args):
     return code, out.getvalue(), err.getvalue()
 
 
+def start_brick(command):
+    """A simulated brick started in its own process, as a real brick is, by ``command`` (which
+    asks for ``--port 0``): (the process, the port it says it serves)."""
+    import re
+    import subprocess
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, text=True)
+    return process, int(re.search(r"127\.0\.0\.1:(\d+)", process.stdout.readline()).group(1))
+
+
 def stop_brick(process):
-    """Ctrl-C to a simulated brick's process, as its owner stops it; killed if it has not ended
-    within 30 s (no brick outlives its test)."""
+    """Ctrl-C to a simulated brick's process, as its owner stops it; killed, and the test
+    failed, if it has not ended within 30 s (no brick outlives its test)."""
     import signal
     import subprocess
     process.send_signal(signal.SIGINT)
@@ -95,3 +104,4 @@ def stop_brick(process):
     except subprocess.TimeoutExpired:
         process.kill()
         process.communicate()
+        raise

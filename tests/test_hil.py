@@ -16,7 +16,8 @@ import pytest
 from fmpy.util import read_csv
 
 import cosim
-from helpers import cli, console_script, cosim_root, on_a_loaded_machine, scenario_file, wait_for
+from helpers import (cli, console_script, cosim_root, on_a_loaded_machine, scenario_file, start_brick, stop_brick,
+                     wait_for)
 from hil.twin import Twin, TwinSettings
 from hil.watchdog import TIMEOUT
 
@@ -99,23 +100,15 @@ def balance_against_a_brick_process(scenario, folder, brick_command, watchdog):
     robot's), the on-brick watchdog started first if ``watchdog``: (results, the brick's true
     history after the release)."""
     history = folder / "brick.csv"
-    brick = subprocess.Popen(brick_command + ["--port", "0", "--phi0", str(LEAN), "--history", str(history)],
-                             stdout=subprocess.PIPE, text=True)
+    brick, port = start_brick(brick_command + ["--port", "0", "--phi0", str(LEAN), "--history", str(history)])
     try:
-        port = int(re.search(r"127\.0\.0\.1:(\d+)", brick.stdout.readline()).group(1))
         if watchdog:
             install_watchdog(port)
         results = cosim.run(on_a_loaded_machine(scenario), folder, stop_time=CALIBRATION + BALANCING, progress=False,
                             set_values={"robot.server_port": port, "robot.require_watchdog": watchdog,
                                         "controller.calibration_time": CALIBRATION, "controller.phi_B_initial": LEAN})
     finally:
-        brick.send_signal(signal.SIGINT)  # Ctrl-C, as its owner stops it
-        try:
-            brick.communicate(timeout=30)
-        except subprocess.TimeoutExpired:
-            brick.kill()  # no brick outlives its test
-            brick.communicate()
-            raise
+        stop_brick(brick)
     true = np.genfromtxt(history, delimiter=",", names=True)
     assert (true["power_A"][-1], true["power_B"][-1]) == (0, 0), "the motors stopped at the end"
     return results, true[true["released"] == 1]

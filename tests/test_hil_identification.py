@@ -4,7 +4,6 @@ simulated brick in its own process whose robot is 10-15 % off our defaults, then
 
 import math
 import re
-import subprocess
 
 import numpy as np
 import pytest
@@ -12,7 +11,7 @@ import yaml
 
 import cosim
 from fmus import robot
-from helpers import cli, console_script, cosim_root, stop_brick
+from helpers import cli, console_script, cosim_root, start_brick, stop_brick
 
 pytestmark = pytest.mark.realtime
 
@@ -33,10 +32,10 @@ def brick():
     started = []
 
     def start(experiment):
-        started.append(subprocess.Popen([console_script("singletrack"), "twin", "--port", "0", *BRICKS[experiment],
-                                         *(f"--set=body.{k}={v}" for k, v in BODY.items())],
-                                        stdout=subprocess.PIPE, text=True))
-        return int(re.search(r"127\.0\.0\.1:(\d+)", started[-1].stdout.readline()).group(1))
+        process, port = start_brick([console_script("singletrack"), "twin", "--port", "0", *BRICKS[experiment],
+                                     *(f"--set=body.{k}={v}" for k, v in BODY.items())])
+        started.append(process)
+        return port
     yield start
     for process in started:
         stop_brick(process)
