@@ -180,7 +180,12 @@ def _parser():
                        "parameter (m_B, m_W, k_e, k_t, R, L, ...); repeatable, wins over --parameters")
     ident.add_argument("--fit", help="greybox: the parameters to fit, comma-separated (default J_B,J_W,k_B,k_W,l_1)")
     ident.add_argument("--validation", type=Path, help="greybox: a second recording (the step) to validate on")
-    ident.add_argument("--orders", help="ARX orders na,nb,nk (default: chosen by AIC)")
+    ident.add_argument("--orders", help="ARX orders na,nb,nk (default: chosen by --criterion)")
+    ident.add_argument("--criterion", default="mdl", help="arx: what chooses the orders, mdl (Rissanen's, the "
+                       "default) or aic (Akaike's), as MATLAB's selstruc")
+    ident.add_argument("--offset", action="store_true", help="arx: estimate the equation's constant c too (the "
+                       "offset that detrending by the means leaves where the record's operating point is not "
+                       "its means: without it, exact data need one order more)")
     ident.add_argument("--physical", help="arx: convert to J_B, J_W, k_B, l_1; the output measures "
                                           "wheel-speed or gyro-counts")
     ident.add_argument("--split", type=float, default=0.7, help="share of the data for identification")

@@ -3,6 +3,7 @@ validation data, the grey box and its step validation, the centre of gravity fro
 swing, the motor's curves; bad data refused. A real robot's log, from an independent
 generator, is tests/test_identification_real_log.py's."""
 
+import json
 import subprocess
 
 import numpy as np
@@ -10,7 +11,7 @@ import pytest
 
 import cosim
 from helpers import console_script, cosim_root
-from singletrack.identification import arx, physical
+from singletrack.identification import physical
 
 SCENARIOS = cosim_root() / "scenarios"
 
@@ -27,18 +28,43 @@ def hanging(tmp_path_factory):
     return cosim.run(SCENARIOS / "identification_hanging.yaml", folder, progress=False).csv
 
 
-def test_arx_recovers_a_known_difference_equation():
-    rng = np.random.default_rng(1)
-    u = np.sign(rng.standard_normal(2000))
+@pytest.fixture(scope="module")
+def exact_record(tmp_path_factory):
+    """An exact ARX(2,2,1) record as a CSV, at 17 digits."""
+    u = np.sign(np.random.RandomState(1).standard_normal(2000))
     y = np.zeros_like(u)
     for k in range(2, len(u)):
         y[k] = 1.5 * y[k - 1] - 0.7 * y[k - 2] + 0.5 * u[k - 1] + 0.25 * u[k - 2]
-    model = arx.estimate(u, y, 2, 2, 1, 0.01)
-    np.testing.assert_allclose(model.a, [-1.5, 0.7], atol=1e-10)
-    np.testing.assert_allclose(model.b, [0.5, 0.25], atol=1e-10)
-    chosen = arx.select(u, y, 0.01)
-    assert (chosen.na, chosen.nk) == (2, 1)
-    assert arx.fit_percent(y, model.simulate(u, y)) > 99.999
+    data = tmp_path_factory.mktemp("exact") / "exact.csv"
+    np.savetxt(data, np.column_stack([0.01 * np.arange(len(u)), u, y]), delimiter=",", header="time,u,y",
+               comments="", fmt="%.17g")
+    return data
+
+
+def identify_exact(record, folder, *options):
+    result = singletrack("identify", record, "--model", "arx", "--input", "u", "--output-column", "y", "-o", folder,
+                         *options)
+    assert result.returncode == 0, result.stderr
+    assert "the data look noise-free" in result.stdout
+    return json.loads((folder / "arx.json").read_text())
+
+
+def test_identify_on_noise_free_data_chooses_the_true_orders_and_says_so(exact_record, tmp_path):
+    """Every larger structure fits the record to round-off too: the report names the smallest."""
+    report = identify_exact(exact_record, tmp_path, "--offset")
+    assert (report["na"], report["nb"], report["nk"]) == (2, 2, 1) and report["chosen_by"] == "mdl"
+    np.testing.assert_allclose(report["a"] + report["b"], [-1.5, 0.7, 0.5, 0.25], atol=1e-9)
+    assert report["noise_free"] and report["relative_loss"] < 1e-25 and report["fit_simulated_percent"] > 99.999
+
+
+def test_detrended_exact_data_without_the_offset_need_an_integrator(exact_record, tmp_path):
+    """Detrending by the means leaves the operating point's constant in the equation; without
+    --offset the smallest exact structure absorbs it by a common factor (1 - q^-1) in A and B."""
+    report = identify_exact(exact_record, tmp_path)
+    assert (report["na"], report["nb"], report["nk"]) == (3, 3, 1) and report["c"] is None
+    quotient, remainder = np.polydiv([1.0, *report["a"]], [1.0, -1.0])
+    np.testing.assert_allclose(quotient, [1.0, -1.5, 0.7], atol=1e-9)
+    np.testing.assert_allclose(remainder, 0.0, atol=1e-9)
 
 
 # measured 96.6, 81.0 and 66.0 % (the motor's driver drop is a nonlinearity ARX cannot follow)
@@ -48,7 +74,6 @@ def test_arx_fits_the_hanging_robot_on_validation_data(hanging, tmp_path, output
     result = singletrack("identify", hanging, "--model", "arx", "--input", "motor.U", "--output-column", output,
                          "--every", 10, "-o", tmp_path)
     assert result.returncode == 0, result.stderr
-    import json
     report = json.loads((tmp_path / "arx.json").read_text())
     assert report["fit_simulated_percent"] > least_fit
     assert report["fit_one_step_percent"] > 95.0

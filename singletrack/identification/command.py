@@ -25,6 +25,8 @@ CURVES = ("s1", "s0", "c1", "c3")  # the motor curves' coefficients a parameter 
 def run_identify(args) -> int:
     if args.model not in MODELS:
         raise UserError(f"--model {args.model}: use one of {', '.join(MODELS)}")
+    if args.criterion not in arx.PENALTIES:
+        raise UserError(f"--criterion {args.criterion}: use one of {', '.join(arx.PENALTIES)}")
     data = Path(args.data).resolve()  # its folder named too: every run's file is result.csv
     folder = args.output_dir or Path("results") / f"identify_{data.parent.name}_{data.stem}_{args.model}"
     make_folder(folder)
@@ -112,9 +114,9 @@ def _arx(args, folder):
             na, nb, nk = (int(v) for v in args.orders.split(","))
         except ValueError:
             raise UserError(f"--orders {args.orders}: write na,nb,nk, e.g. 2,2,1") from None
-        model = arx.estimate(u[:split], y[:split], na, nb, nk, period)
+        model = arx.estimate(u[:split], y[:split], na, nb, nk, period, offset=args.offset)
     else:
-        model = arx.select(u[:split], y[:split], period)
+        model = arx.select(u[:split], y[:split], period, args.criterion, offset=args.offset)
     validation = slice(split, len(y))
     simulated = model.simulate(u[validation], y[validation])
     predicted = model.predict(u[validation], y[validation])
@@ -132,17 +134,23 @@ def _arx(args, folder):
                      f"ARX({model.na},{model.nb},{model.nk}): one-step prediction errors on validation data")
     outside = white.outside()
     result = {"model": "arx", "input": args.input, "output": output, "na": model.na, "nb": model.nb,
-              "nk": model.nk, "a": model.a.tolist(), "b": model.b.tolist(), "sample_period": period,
+              "nk": model.nk, "a": model.a.tolist(), "b": model.b.tolist(), "c": model.offset,
+              "sample_period": period,
               "input_mean": u_mean, "output_mean": y_mean,
               "fit_simulated_percent": fit_sim, "fit_one_step_percent": fit_pred,
-              "aic": model.aic(split), "identification_samples": split,
+              "chosen_by": "--orders" if args.orders else args.criterion,
+              "criteria": {name: model.criterion(name, split) for name in arx.PENALTIES},
+              "relative_loss": model.loss / model.output_variance, "noise_free": model.exact,
+              "identification_samples": split,
               "validation_samples": len(y) - split,
               "residuals": {"band": white.band, "autocorrelation": white.autocorrelation.tolist(),
                             "cross_correlation": white.cross_correlation.tolist(), "outside_band": outside}}
     text = (f"ARX({model.na},{model.nb},{model.nk}) of {output} from {args.input}, T = {period:g} s\n"
             f"  a = {np.array2string(model.a, precision=6)}\n  b = {np.array2string(model.b, precision=6)}\n"
+            + ("" if model.offset is None else f"  c = {model.offset:.6g}\n") +
             f"  validation fit: {fit_sim:.2f} % simulated, {fit_pred:.2f} % one step ahead\n"
             f"  {_whiteness_line({output: white}, args.input)}\n"
+            f"  {_orders_line(model, args)}\n"
             f"  written {folder / 'arx.json'}, {folder / 'arx_validation.png'} and {folder / 'arx_resid.png'}")
     if args.physical:
         text += "\n" + _arx_physical(args, folder, model, result)
@@ -173,6 +181,16 @@ def _arx_physical(args, folder, model, result):
     return ("  as the hanging robot's physical model (" + args.physical + "): " +
             ", ".join(f"{k} = {v:.5g}" for k, v in physical_values.items()) +
             f"\n  written {folder / 'parameters.yaml'}, {folder / 'bode.png'} and {folder / 'bode.csv'}")
+
+
+def _orders_line(model, args) -> str:
+    """Where the orders came from, and whether the data look noise-free."""
+    chosen = "given by --orders" if args.orders else f"chosen by {args.criterion.upper()}"
+    if not model.exact:
+        return f"orders {chosen}"
+    smallest = "" if args.orders else "; the smallest structure that does was chosen"
+    return (f"orders {chosen}; the data look noise-free: the model reproduces them to round-off (loss "
+            f"{model.loss / model.output_variance:.1e} of the output's variance){smallest}")
 
 
 def _whiteness_line(analyses: dict, input_name: str) -> str:

@@ -114,6 +114,8 @@ def test_study_bad_range(capsys):
 def test_identify_unknown_model(capsys, tmp_path):
     assert refused(capsys, "identify", str(tmp_path / "d.csv"), "--model", "neural").startswith(
         "--model neural: use one of arx, greybox")
+    assert refused(capsys, "identify", str(tmp_path / "d.csv"), "--model", "arx", "--criterion", "bic") == \
+        "--criterion bic: use one of mdl, aic"
     assert not (tmp_path / "results").exists(), "refused before making a report folder"
 
 
