@@ -30,6 +30,12 @@ def block(language: str, containing: str) -> str:
     return found[0]
 
 
+def test_ci_runs_the_readmes_test_command_at_the_locked_versions():
+    command = block("", "python -m pytest").strip()
+    assert "-c constraints.txt" in command
+    assert command in (cosim_root() / ".ci" / "run").read_text().splitlines()
+
+
 def test_the_scenario_example_runs_where_it_is_pasted(tmp_path):
     """Pasted into a file beside the shipped params/: it validates and runs."""
     shutil.copytree(cosim_root() / "scenarios" / "params", tmp_path / "params")
