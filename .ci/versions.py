@@ -73,7 +73,7 @@ def culprit(venv: str, newest_pins: str) -> int:
     named = []
     for name in changed:
         _pip(venv, f"{name}=={locked[name]}")
-        rerun = subprocess.run([venv / "bin" / "python", "-m", "pytest", "-q", "--lf", "-p", "no:randomly"],
+        rerun = subprocess.run([venv / "bin" / "python", "-m", "pytest", "-q", "--lf"],
                                cwd=ROOT, capture_output=True, text=True)
         _pip(venv, f"{name}=={found[name]}")
         if rerun.returncode == 0:
