@@ -6,7 +6,9 @@ type, 0x99 closes), so the real nxt-python client connects to it unchanged
 and is closed after ``idle_timeout`` s of silence; telegrams TCP joins in one read are each
 answered, one it cuts is completed by the next read; a client that resets or vanishes ends
 only its own session. A new session finds the robot back on its stand unless ``keep_robot``. Behind it the
-plant FMUs run in real time: the reaction-wheel body, the two wheel motors on ports A and
+plant FMUs run in real time, and each telegram is handled on the robot as it was when the telegram
+arrived (on Linux, by the kernel's stamp), however late a busy machine lets the brick read it, as a
+brick with its own processor would: the reaction-wheel body, the two wheel motors on ports A and
 B (geared together: the mean of their powers drives them), the HiTechnic gyro on sensor
 port 1 (analog, raw counts) and the wheel motor's tachometer: B's tacho counts as A's, its
 shaft back-driven through the gears (``b_reversed``: B mounted mirrored, its power and its
@@ -35,6 +37,7 @@ import collections
 import math
 import random
 from pathlib import Path
+import select
 import socket
 import struct
 import sys
@@ -60,9 +63,14 @@ from .protocol import (ALL_PORTS, BAD_PORT, BATTERY_LEVEL, BRAKE, BUS_ERROR, CLO
 
 STEP = 1e-3  # s, the plant's step
 HISTORY_EVERY = 10  # plant steps between two entries of the true lean's history
-CATCH_UP = 100  # plant steps a request may take to bring a lagging plant to the wall clock: a busy machine's
+CATCH_UP = 100  # plant steps a request may take to bring a lagging plant to its arrival: a busy machine's
 # scheduling gaps (tens of ms) are made up, so a command acts and a read samples when it arrives, at
 # about 0.2 ms a step of reply (with 20, one identification beside a busy test came out 7 % off in J_W)
+#: Linux's SO_TIMESTAMPNS (Python's socket module lacks the name): the kernel stamps each read with
+#: the moment its data arrived, which a busy machine may let us read tens of ms later (accepted
+#: clients inherit it from the listening socket)
+SO_TIMESTAMPNS = 35 if sys.platform == "linux" else None
+END = object()  # a session's end, in place of a reply
 LATENCY = {"usb": 0.012, "bluetooth": 0.030}  # s per request, typical: USB 10-20 ms, Bluetooth about 30 ms
 
 
@@ -100,10 +108,13 @@ class Plant:
     """The robot's FMUs on the master's execution, advanced with the wall clock by a thread
     and by each of the brick's commands and reads (:meth:`catch_up`):
     the reaction-wheel body, the wheel motors, the gyro and the tacho, connected as in
-    ``scenarios/params/robot.yaml``; the brick's commands set the motors' voltage."""
+    ``scenarios/params/robot.yaml``; the brick's commands set the motors' voltage. While
+    ``request_waiting()`` says a request has arrived and is not yet read, the thread holds the
+    plant where it is, so the request meets the robot as it was when it arrived."""
 
-    def __init__(self, settings: TwinSettings):
+    def __init__(self, settings: TwinSettings, request_waiting=lambda: False):
         self.settings = settings
+        self.request_waiting = request_waiting
         self.lock = threading.Lock()
         self.history = collections.deque(maxlen=200_000)  # (time, phi_B, on_ground) every 10 ms
         system = build_system(load_scenario(_plant_scenario(settings)))
@@ -160,6 +171,9 @@ class Plant:
     def _run(self):
         self._started = time.perf_counter()
         while not self._stop.is_set() and not self.failure:
+            if self.request_waiting():  # its session catches the plant up to its arrival
+                time.sleep(STEP / 5)
+                continue
             behind = time.perf_counter() - self._started - self.time
             if behind < STEP:
                 time.sleep(STEP - behind)
@@ -167,14 +181,15 @@ class Plant:
             with self.lock:  # a step at a time: the brick's requests wait for one step at most
                 self.catch_up(steps=1)
 
-    def catch_up(self, steps):
-        """Advance the plant towards the wall clock by at most ``steps`` steps (the caller holds
-        the lock). The brick's commands and reads call it too, so each meets the robot as it is
-        at that moment when a busy machine held the plant's thread back, at a bounded cost to
-        the reply."""
+    def catch_up(self, steps, until=None):
+        """Advance the plant towards the perf_counter moment ``until`` (None: now) by at most
+        ``steps`` steps (the caller holds the lock). The brick's commands and reads call it
+        with their arrival, so each meets the robot as it was then when a busy machine held the
+        plant's thread back, at a bounded cost to the reply."""
         try:
             for _ in range(steps):
-                if self.failure or time.perf_counter() - self._started - self.time < STEP:
+                moment = time.perf_counter() if until is None else until
+                if self.failure or moment - self._started - self.time < STEP:
                     return
                 self._step()
         except Exception as error:  # noqa: BLE001 (the brick goes silent, as a crashed one does)
@@ -261,8 +276,8 @@ def _plant_scenario(settings: TwinSettings) -> dict:
 
 class Twin:
     """The server: each client in its own thread, closed after ``idle_timeout`` s of silence or
-    when it goes away (no client takes another down), each telegram answered after the link's
-    latency, in order, however TCP joins or cuts them. A new session (a client connecting
+    when it goes away (no client takes another down), each telegram answered the link's
+    latency after it arrived, in order, however TCP joins or cuts them. A new session (a client connecting
     while no other is) gets the robot back on its stand, as it was at the start, once the
     last one moved it, unless ``keep_robot``; the brick's files and program stay."""
 
@@ -273,8 +288,10 @@ class Twin:
         except OSError as error:
             raise OSError(f"cannot serve on 127.0.0.1:{settings.port}: {error.strerror}; pick another "
                           f"--port") from None
+        if SO_TIMESTAMPNS is not None:  # set before a client connects, its first telegram is stamped too
+            self.server.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
         self.port = self.server.getsockname()[1]
-        self.plant = Plant(settings)
+        self.plant = Plant(settings, self._request_waiting)
         self.rng = random.Random(settings.seed)
         self.requests = 0
         self.sessions = 0  # clients served since the start
@@ -337,11 +354,19 @@ class Twin:
 
     def _reset_robot(self):
         """The robot back on its stand at the start's lean, its motors and counts at 0."""
-        used, self.plant = self.plant, Plant(self.settings)
+        used, self.plant = self.plant, Plant(self.settings, self._request_waiting)
         if used.watchdog is not None:  # the brick's program runs on
             self.plant.watchdog = WatchdogProgram(self.plant)
         self.plant.start()
         used.stop()
+
+    def _request_waiting(self) -> bool:
+        """Whether a client's telegram has arrived that its session has not yet read."""
+        clients = list(self._clients)  # atomic under the GIL; not the lock, held while _reset_robot stops a plant
+        try:
+            return bool(clients and select.select(clients, [], [], 0)[0])
+        except (OSError, ValueError):  # a client closed meanwhile: its session is ending
+            return False
 
     def _session(self, client):
         try:
@@ -359,35 +384,51 @@ class Twin:
         client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         client.settimeout(self.settings.idle_timeout)
         cut = b""  # the start of a telegram TCP cut, completed by the next read
-        while True:
-            data = client.recv(1024)
-            if not data:
-                return
-            requests, cut = split_telegrams(cut + data)
-            for request in requests:
-                if request == bytes((CLOSE,)):
+        while client.recv(1, socket.MSG_PEEK):  # b"": the client closed
+            with self.plant.lock:  # read under the lock: till then the plant's thread holds still (request_waiting)
+                data, arrival = _receive(client)
+                requests, cut = split_telegrams(cut + data)
+                replies = []
+                for request in requests:
+                    replies.append(self._reply(request, arrival))
+                    if replies[-1] is END:
+                        break  # what followed is not handled
+            due = arrival  # each reply a link's latency after the one before: the time taken to read is in it
+            for reply in replies:
+                if reply is END:
                     return
-                if self._connected_at is None:
-                    self._connected_at = time.perf_counter()
-                    if self.settings.release_at is not None:
-                        with self.plant.lock:
-                            self.plant.release_time = self.plant.time + self.settings.release_at
-                if self.plant.failure or self.settings.drop_at is not None and \
-                        time.perf_counter() - self._connected_at >= self.settings.drop_at:
-                    return  # the link is gone: no answer, the connection closes
-                if request == bytes((LINK_TYPE,)):
-                    client.sendall(self.settings.link.encode("ascii"))
-                    continue
-                if request[0] not in TYPES:
-                    continue  # a byte that starts no telegram
-                self.requests += 1
-                reply = self.answer(request)
-                if reply is not None:  # a command without reply costs the client no wait
-                    time.sleep(self.settings.latency + self.rng.uniform(0.0, self.settings.jitter))
-                    client.sendall(reply)
+                if reply is not None:
+                    telegram, delayed = reply
+                    if delayed:
+                        due += self.settings.latency + self.rng.uniform(0.0, self.settings.jitter)
+                        time.sleep(max(0.0, due - time.perf_counter()))
+                    client.sendall(telegram)
 
-    def answer(self, request: bytes) -> bytes | None:
-        """The reply telegram to ``request`` (None when no reply is asked for)."""
+    def _reply(self, request: bytes, arrival: float):
+        """What the session sends for ``request``: (bytes, whether after the link's latency),
+        None for nothing, END when the session ends (the client closes, the link is gone).
+        The caller holds the plant's lock."""
+        if request == bytes((CLOSE,)):
+            return END
+        if self._connected_at is None:
+            self._connected_at = time.perf_counter()
+            if self.settings.release_at is not None:
+                self.plant.release_time = self.plant.time + self.settings.release_at
+        if self.plant.failure or self.settings.drop_at is not None and \
+                time.perf_counter() - self._connected_at >= self.settings.drop_at:
+            return END  # the link is gone: no answer, the connection closes
+        if request == bytes((LINK_TYPE,)):
+            return self.settings.link.encode("ascii"), False
+        if request[0] not in TYPES:
+            return None  # a byte that starts no telegram
+        self.requests += 1
+        reply = self.answer(request, arrival)
+        return None if reply is None else (reply, True)  # a command without reply costs the client no wait
+
+    def answer(self, request: bytes, arrival: float | None = None) -> bytes | None:
+        """The reply telegram to ``request``, handled on the robot as it was at the perf_counter
+        moment ``arrival`` (None: now); None when no reply is asked for. The caller holds the
+        plant's lock."""
         if len(request) < 2:
             return bytes((0x02, 0x00, INSANE_PACKET))
         kind, opcode, body = request[0], request[1], request[2:]
@@ -397,9 +438,8 @@ class Twin:
             status, payload = UNKNOWN_OPCODE, b""
         else:
             try:
-                with self.plant.lock:
-                    self.plant.catch_up(CATCH_UP)
-                    status, payload = handler(self, body)
+                self.plant.catch_up(CATCH_UP, arrival)
+                status, payload = handler(self, body)
             except (struct.error, IndexError):
                 status, payload = INSANE_PACKET, b""
         return bytes((0x02, opcode, status)) + payload if wants_reply else None
@@ -521,6 +561,20 @@ class Twin:
         if self.program is None:
             return NO_PROGRAM, bytes(FILENAME)
         return 0, self.program.encode("ascii").ljust(FILENAME, b"\x00")
+
+
+def _receive(client) -> tuple[bytes, float]:
+    """The next bytes from ``client`` and the perf_counter moment they arrived: the kernel's
+    stamp where it gives one (SO_TIMESTAMPNS set), else the moment they were read."""
+    if SO_TIMESTAMPNS is None:
+        return client.recv(1024), time.perf_counter()
+    data, ancillary, _, _ = client.recvmsg(1024, socket.CMSG_SPACE(16))
+    now, wall = time.perf_counter(), time.time()
+    for level, kind, stamp in ancillary:
+        if (level, kind) == (socket.SOL_SOCKET, SO_TIMESTAMPNS):
+            seconds, nanoseconds = struct.unpack("qq", stamp)
+            return data, now - (wall - seconds - nanoseconds * 1e-9)
+    return data, now
 
 
 def _filename(body: bytes) -> str:

@@ -65,9 +65,11 @@ def test_the_hanging_robot_driven_by_a_prbs_gives_the_brick_s_body_not_our_defau
     # is the brick's own plant (a co-simulation at 1 ms: offline, sampled at the rows' times) and
     # about +2 % its battery sagging within a step (without the sag, measured); the same fit
     # taking the rows' times as the samples' moments is 35 % off in J_B.
-    # Beside a busy test (two CPU hogs, or the real-log fits' two processes) the brick's replies
-    # come late by its scheduling, which no timestamp of ours sees: J_B +7.5 %, J_W +6.8 % seen.
-    for name, tolerance in {"J_B": 0.10, "J_W": 0.09, "k_B": 0.03, "l_1": 0.05}.items():
+    # The brick handles each telegram as the robot was when it arrived (hil/twin.py), so a busy
+    # machine that reads it late no longer shifts the samples: beside two to four CPU hogs,
+    # measured 2026-12-25 over 14 runs, J_B +1.9..+5.0 %, J_W +1.2..+3.5 %, k_B -1.1..+0.9 %,
+    # l_1 +0.3..+4.2 % (before: up to J_B +7.5 %, J_W +6.8 %, l_1 +5.7 %).
+    for name, tolerance in {"J_B": 0.08, "J_W": 0.06, "k_B": 0.03, "l_1": 0.06}.items():
         assert found[name] == pytest.approx(BODY[name], rel=tolerance), name
         assert abs(found[name] - BODY[name]) < abs(found[name] - robot.BODY[name]), f"{name}: nearer our default"
     # Its 95 % intervals (+-1 to +-3 %) cover the gyro's noise and drift, not these few percent

@@ -82,9 +82,10 @@ def test_error_statuses_for_bad_requests(twin):
     brick = connect(twin)
     with pytest.raises(nxt.error.DirectProtocolError, match="bad input or output"):
         brick._cmd(_get_input_values(9))  # a port the NXT does not have
-    assert twin.answer(bytes((0x00, 0x77))) == bytes((0x02, 0x77, 0xBE)), "unknown opcode"
-    assert twin.answer(bytes((0x00,))) == bytes((0x02, 0x00, 0xBF)), "insane packet"
-    assert twin.answer(bytes((0x00, 0x07))) == bytes((0x02, 0x07, 0xBF)), "a telegram cut short"
+    with twin.plant.lock:
+        assert twin.answer(bytes((0x00, 0x77))) == bytes((0x02, 0x77, 0xBE)), "unknown opcode"
+        assert twin.answer(bytes((0x00,))) == bytes((0x02, 0x00, 0xBF)), "insane packet"
+        assert twin.answer(bytes((0x00, 0x07))) == bytes((0x02, 0x07, 0xBF)), "a telegram cut short"
     brick.close()
 
 
@@ -96,6 +97,29 @@ def test_latency_per_request(twin):
     per_request = (time.perf_counter() - start) / 20
     assert 0.005 <= per_request < 0.05
     brick.close()
+
+
+def test_a_request_meets_the_robot_as_it_was_when_it_arrived_however_late_it_is_read(twin):
+    """A busy machine may let the brick read a request tens of ms after it arrived (here its
+    threads are held for 80 ms): the request is handled on the plant at its arrival, which the
+    plant's own thread does not step past while the request waits."""
+    handled_at = []  # the plant's time when each request was handled
+    answer = twin.answer
+
+    def answer_noting_the_plant_s_time(request, arrival=None):
+        reply = answer(request, arrival)
+        handled_at.append(twin.plant.time)
+        return reply
+    twin.answer = answer_noting_the_plant_s_time
+    with raw_client(twin) as client:
+        with twin.plant.lock:
+            sent = time.perf_counter() - twin.plant._started  # on the plant's time axis
+            client.sendall(BATTERY)
+            time.sleep(0.08)
+        assert receive(client, 5)[:3] == bytes((0x02, 0x0B, 0x00))
+    # the plant's thread may take one step (1 ms) it began before the request came; read at
+    # its reading, the request would meet the plant 80 ms later
+    assert sent - 0.02 < handled_at[0] < sent + 0.003
 
 
 def test_link_drop_leaves_the_client_without_an_answer():
