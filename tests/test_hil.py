@@ -343,23 +343,28 @@ def test_a_brick_too_slow_for_the_period_is_refused_at_the_start(strict, tmp_pat
     with pytest.raises(cosim.RunError) as refused:
         cosim.run(SCENARIO, tmp_path, stop_time=5.0, progress=False, set_values=strict_values(brick))
     message = str(refused.value)
-    assert re.search(r"robot: .*a cycle's 3 telegrams take (7[5-9]|[89]\d) ms on this link \(measured at the start\), "
-                     r"more than the 40 ms a 0.05 s step leaves them; use a step of at least 0.\d+ s "
-                     r"\(experiment.step\), a faster link, or robot.check_period=false to run late", message), message
+    # at least the 75 ms the telegrams take; a loaded machine adds to it (measured 2026-12-25 at a
+    # load of 9 on 2 cores: 78 to 88 ms), so no upper limit
+    assert re.search(r"robot: .*a cycle's 3 telegrams take (7[5-9]|[89]\d|[1-9]\d\d+) ms on this link "
+                     r"\(measured at the start\), more than the 40 ms a 0.05 s step leaves them; use a step of at "
+                     r"least 0.\d+ s \(experiment.step\), a faster link, or robot.check_period=false to run late",
+                     message), message
     assert "\n" not in message
     assert all(args[1] == 0 for opcode, args in brick.telegrams if opcode == 0x04), "no motor ever ran"
     assert brick.plant.release_time is None
 
 
 def test_a_fast_brick_leaves_the_master_its_reserve(strict, tmp_path):
-    """2 ms per telegram: the reads end a fifth of the step before its end, so the run keeps
-    its deadlines (the master fails a run that misses more than 5 %) and the command follows
-    its gyro reading by about that fifth."""
+    """2 ms per telegram: the reads end a fifth of the step before its end, leaving the master
+    that fifth to keep its deadlines, and the command follows its gyro reading by about that fifth."""
     brick = strict(per_telegram=0.002)
-    results = cosim.run(SCENARIO, tmp_path, stop_time=3.0, progress=False, set_values=strict_values(brick))
-    figures = results.summary["real_time"]
-    assert figures["missed_deadlines"] <= 0.05 * 60
-    assert 5 < figures["components"]["robot"]["command_delay_median_ms"] < 25
+    results = cosim.run(LOADED, tmp_path, stop_time=3.0, progress=False, set_values=strict_values(brick))
+    robot = results.summary["real_time"]["components"]["robot"]
+    # the adapter's own timing, not the deadlines the machine's load makes the master miss (measured
+    # 2026-12-25 at a load of 10 on 2 cores, four runs: 4 to 37 of 60 missed; the step's median 38.4
+    # to 41.4 ms of 50, the command's delay 7.7 to 13.6 ms)
+    assert 0.7 * 50 < robot["step_time_median_ms"] < 0.9 * 50
+    assert 5 < robot["command_delay_median_ms"] < 25
 
 
 @pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])

@@ -5,6 +5,7 @@ import random
 import shutil
 import signal
 import socket
+import statistics
 import struct
 import subprocess
 import time
@@ -90,11 +91,15 @@ def test_error_statuses_for_bad_requests(twin):
 
 def test_latency_per_request(twin):
     brick = connect(twin)
-    start = time.perf_counter()
+    durations = []
     for _ in range(20):
+        started = time.perf_counter()
         brick.get_battery_level()
-    per_request = (time.perf_counter() - start) / 20
-    assert 0.005 <= per_request < 0.05
+        durations.append(time.perf_counter() - started)
+    assert min(durations) >= 0.005, "every reply waits the latency"
+    # the median, as a loaded machine stalls single requests (measured 2026-12-25 at a load of 9
+    # on 2 cores: medians 6 to 16 ms, means up to 23 ms, the slowest request 160 ms)
+    assert statistics.median(durations) < 0.05
     brick.close()
 
 
