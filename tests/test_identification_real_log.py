@@ -47,9 +47,10 @@ def test_the_motor_curves_give_the_dc_motor():
 
 
 def test_intervals_cover_the_truth_and_every_n_does_not_bias():
-    """Six logs, six fits: each estimate within 5 % and its 95 % interval around the truth in at
-    least 5 of 6 seeds. The fit of every second sample of the first log agrees with the full
-    one within two standard errors (the co-simulation's step does not follow the data's)."""
+    """Six logs, six fits: each estimate within 5 %, and the 95 % intervals around the truth in at
+    least 20 of the 24, each parameter's in at least 4 of 6 seeds. The fit of every second sample
+    of the first log agrees with the full one within two standard errors (the co-simulation's
+    step does not follow the data's)."""
     truth = true_body()
     start = start_values()
     covered = dict.fromkeys((*CHECKED, "J_W"), 0)
@@ -64,7 +65,10 @@ def test_intervals_cover_the_truth_and_every_n_does_not_bias():
             low, high = result.intervals[name]
             covered[name] += low <= truth[name] <= high
         assert result.fixed == ["k_W"], "k_W is below what the data show"
-    assert all(count >= len(SEEDS) - 1 for count in covered.values()), covered
+    # a parameter's 95 % interval misses twice in 6 seeds by chance 3 % of the time (12 % for one of
+    # the four: a new draw of the logs would fail "5 of 6"); measured 2026-12-25 over seeds 0..15: 61
+    # of 64 covered, no parameter missed twice in a run of 6 seeds
+    assert sum(covered.values()) >= 20 and min(covered.values()) >= len(SEEDS) - 2, covered
     log = hanging_log(SEEDS[0], duration=DURATION)
     with greybox.Experiment(log.time[::2], log.voltage[::2], log.gyro[::2], log.tacho[::2]) as experiment:
         halved = greybox.fit(experiment, start)

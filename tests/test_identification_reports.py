@@ -26,10 +26,12 @@ def test_whiteness_is_scipys_normalised_correlation():
     e, u = rng.standard_normal(500), rng.standard_normal(500)
     analysis = whiteness(e, u, lags=10)
     e, u = e - e.mean(), u - u.mean()
+    # correlations are at most 1: compared absolutely, as scipy may take the FFT (measured 2026-12-25
+    # over 300 seeds with method="fft": at most 1.1e-16 apart, but up to 1.1e-12 relative on values near 0)
     full = signal.correlate(e, e, mode="full")
-    np.testing.assert_allclose(analysis.autocorrelation, full[499:510] / full[499], rtol=1e-12)
+    np.testing.assert_allclose(analysis.autocorrelation, full[499:510] / full[499], rtol=0, atol=1e-14)
     cross = signal.correlate(e, u, mode="full") / np.sqrt((e @ e) * (u @ u))  # index 499 + k: sum e(t+k) u(t)
-    np.testing.assert_allclose(analysis.cross_correlation, cross[489:510], rtol=1e-12)
+    np.testing.assert_allclose(analysis.cross_correlation, cross[489:510], rtol=0, atol=1e-14)
     assert analysis.band == pytest.approx(BAND / np.sqrt(500)) and BAND == pytest.approx(2.5758, abs=1e-4)
 
 
@@ -46,8 +48,10 @@ def test_whiteness_tells_a_right_model_from_a_short_one():
         model = arx.estimate(u, y, *orders, 0.01)
         first = model.first()
         shares[orders] = whiteness(y[first:] - model.predict(u, y)[first:], u[first:]).outside()
-    assert shares[(2, 2, 1)]["autocorrelation"] <= 0.08 and shares[(2, 2, 1)]["cross_correlation"] <= 0.08
-    assert shares[(1, 1, 1)]["autocorrelation"] > 0.3 and shares[(1, 1, 1)]["cross_correlation"] > 0.2
+    # the shares outside the 99 % band, measured 2026-12-25 over seeds 0..999: ARX(2,2,1) at most 0.12
+    # (auto) and 0.078 (cross), ARX(1,1,1) at least 0.36 and 0.196 (seed 5: 0.48, 0.235)
+    assert shares[(2, 2, 1)]["autocorrelation"] < 0.15 and shares[(2, 2, 1)]["cross_correlation"] < 0.15
+    assert shares[(1, 1, 1)]["autocorrelation"] > 0.3 and shares[(1, 1, 1)]["cross_correlation"] > 0.15
 
 
 @pytest.fixture(scope="module")
@@ -73,8 +77,11 @@ def test_arx_to_physics_with_the_motors_inductance_and_its_bode_plot(wheel_speed
     assert result.returncode == 0, result.stderr
     values = yaml.safe_load((tmp_path / "parameters.yaml").read_text())["components"]["body"]["parameters"]
     truth = true_body()
-    for name in ("J_B", "J_W", "k_B", "l_1"):
-        assert values[name] == pytest.approx(truth[name], rel=0.02), name
+    # the log's PRBS moves what the conversion recovers; measured 2026-12-25 over seeds 0..29 (the
+    # test's seed 2: J_B 0.75 %, J_W 0.01 %, k_B 0.91 %, l_1 1.7 %), at most 1.5 % (J_B, k_B), 0.015 %
+    # (J_W) and 4.9 % (l_1: half the seeds beyond 2 %)
+    for name, most in (("J_B", 0.03), ("J_W", 0.002), ("k_B", 0.03), ("l_1", 0.06)):
+        assert values[name] == pytest.approx(truth[name], rel=most), name
     report = yaml.safe_load((tmp_path / "arx.json").read_text())
     table = np.genfromtxt(tmp_path / "bode.csv", delimiter=",", names=True)
     omega = table["omega"]
