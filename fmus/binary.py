@@ -1,18 +1,18 @@
 """Repair of pythonfmu 0.7.0's Linux binary, applied to every FMU we build: its link to
 libpython, its statuses, and its exit.
 
-**Its link to libpython and its statuses.** The binary calls the Python C API but does not
-name libpython among the libraries it needs: it loads only into a process that has
-libpython already (a Python program, fmpy), and a host that is not one (ecos, OMSimulator,
-a C program) crashes at its first call. And it answers a refused step with fmi2Discard and
-fmi2Terminated (to a host: "end the run here", not "I failed"), and a failed initialisation
-with fmi2OK. :func:`fronted` makes it the FMU's *core* (``<id>_core.so``), needing the
-libpython of the Python that builds it (found where that Python keeps it, else on the
-system's library path), and puts in front of it, as the FMU's binary ``<id>.so``, a small
-library of ours (``front.c``, compiled with the system's C compiler) that makes libpython's
-symbols global (the extension modules Python loads later need them) and returns fmi2Error
-for both failures. A host machine then needs that Python installed (libpython and its
-standard library).
+**Its runtime and its statuses.** The binary calls the Python C API but does not name
+libpython among the libraries it needs: it loads only into a process that has libpython
+already (a Python program, fmpy), and a host that is not one (ecos, OMSimulator, a C program)
+crashes at its first call; an interpreter it starts takes its home from the host's PATH. And
+it answers a refused step with fmi2Discard and fmi2Terminated (to a host: "end the run here",
+not "I failed"), and a failed initialisation with fmi2OK. :func:`fronted` makes it the FMU's
+*core* (``<id>_core.so``) and puts in front of it, as the FMU's binary ``<id>.so``, a small
+library of ours (``front.c``, compiled with the system's C compiler) that finds a libpython
+of the builder's Python version, starts the interpreter with its home where that library
+lives, loads the core and returns fmi2Error for both failures; a failure to find any of it
+is an error the host is told, not a crash. A host machine then needs that Python version
+installed (libpython and its standard library), at any path.
 
 **Its exit.**
 
@@ -95,19 +95,19 @@ def repaired(elf: bytes) -> bytes:
     return elf[:patch_at] + RET + elf[patch_at + 1:]
 
 
-def libpython() -> tuple[str, str | None]:
-    """(soname, folder) of this Python's shared library; for a Python built without one, the
-    soname a distribution's libpython package installs, and no folder."""
-    soname = sysconfig.get_config_var("INSTSONAME") or ""
-    if sysconfig.get_config_var("Py_ENABLE_SHARED") and soname.startswith("libpython"):
-        return soname, sysconfig.get_config_var("LIBDIR")
-    return f"libpython{sys.version_info.major}.{sys.version_info.minor}.so.1.0", None
+def python_build() -> dict:
+    """What the front needs of the Python that builds: its version (with and without the dot),
+    the folder of its shared library ("" for a Python built without one) and its C headers."""
+    folder = sysconfig.get_config_var("LIBDIR") if sysconfig.get_config_var("Py_ENABLE_SHARED") else ""
+    return {"version": f"{sys.version_info.major}.{sys.version_info.minor}",
+            "nodot": f"{sys.version_info.major}{sys.version_info.minor}",
+            "libdir": folder or "", "include": sysconfig.get_paths()["include"]}
 
 
 def fronted(elf: bytes, identifier: str) -> dict:
     """The FMU's Linux binaries for pythonfmu's ``elf`` (repaired): {file name: content}, the
-    front as ``<identifier>.so`` and pythonfmu's as its core, needing libpython."""
-    soname, folder = libpython()
+    front as ``<identifier>.so`` and pythonfmu's as its core, which the front loads."""
+    python = python_build()
     core = f"{identifier}_core.so"
     compiler = (sysconfig.get_config_var("CC") or "cc").split()[0]
     if shutil.which(compiler) is None:
@@ -116,17 +116,13 @@ def fronted(elf: bytes, identifier: str) -> dict:
         core_path, front_path = Path(scratch) / core, Path(scratch) / f"{identifier}.so"
         core_path.write_bytes(elf)
         _patchelf("--set-soname", core, core_path)
-        if soname not in _patchelf("--print-needed", core_path).split():
-            _patchelf("--add-needed", soname, core_path)
-        if folder and folder not in _patchelf("--print-rpath", core_path).strip().split(":"):
-            _patchelf("--add-rpath", folder, core_path)
         headers = Path(fmpy.__file__).parent / "c-code"  # the FMI 2.0 headers fmpy ships
-        result = subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-Wall", f"-I{headers}",
-                                 f'-DLIBPYTHON="{soname}"', f'-DCORE="{core}"', "-o", str(front_path),
-                                 str(FRONT_SOURCE), f"-L{scratch}", "-Wl,--no-as-needed", f"-l:{core}", "-Wl,-rpath,$ORIGIN",
-                                 "-ldl", "-lpthread"], capture_output=True, text=True)
+        result = subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-Wall", f"-I{headers}", f"-I{python['include']}",
+                                 f'-DPYTHON_VERSION="{python["version"]}"', f'-DPYTHON_VERSION_NODOT="{python["nodot"]}"',
+                                 f'-DBUILDER_LIBDIR="{python["libdir"]}"', f'-DCORE="{core}"', "-o", str(front_path),
+                                 str(FRONT_SOURCE), "-ldl", "-lpthread"], capture_output=True, text=True)
         if result.returncode != 0:
-            raise BinaryError(f"compiling {FRONT_SOURCE.name} failed: {result.stderr.strip().splitlines()[-1:]}")
+            raise BinaryError(f"compiling {FRONT_SOURCE.name} failed: {result.stderr.strip().splitlines()[-3:]}")
         return {front_path.name: front_path.read_bytes(), core: core_path.read_bytes()}
 
 

@@ -13,13 +13,14 @@ import hashlib
 import importlib.util
 import os
 import shutil
+import stat
 import sys
 import tempfile
 import zipfile
 from importlib.metadata import distribution, version
 from pathlib import Path
 
-from . import FMU_EXTRA_MODULES, FMU_MODULES, binary
+from . import FMU_EXTRA_MODULES, FMU_MODULES, FMU_PACKAGES, binary
 
 SOURCE_DIR = Path(__file__).resolve().parent
 SHARED_MODULES = ("plumbing.py", "nxt_motor.py", "robot.py")  # bundled into every FMU
@@ -55,9 +56,10 @@ def source_hash(name: str) -> str:
     """Hash of everything an FMU is built from."""
     digest = hashlib.sha256(PYTHONFMU_VERSION.encode())
     digest.update(ENTRY_SCRIPT.encode())
+    digest.update(Path(__file__).read_bytes())  # how the archive is laid out
     digest.update(Path(binary.__file__).read_bytes())
     digest.update(binary.FRONT_SOURCE.read_bytes())
-    for path in _bundled(name) + [source_file(name)]:
+    for path in _bundled(name) + [source_file(name)] + _package_files(name):
         digest.update(path.read_bytes())
     return digest.hexdigest()
 
@@ -75,6 +77,22 @@ def _bundled(name: str) -> list[Path]:
     """The modules bundled beside the FMU's class: the shared ones and its own extras."""
     return [SOURCE_DIR / shared for shared in SHARED_MODULES] + \
         [_module_file(module) for module in FMU_EXTRA_MODULES.get(name, ())]
+
+
+def _package_folders(name: str) -> list[Path]:
+    """The folders of the installed packages the FMU ``name`` bundles (FMU_PACKAGES)."""
+    folders = []
+    for package in FMU_PACKAGES.get(name, ()):
+        spec = importlib.util.find_spec(package)
+        if spec is None or not spec.submodule_search_locations:
+            raise BuildError(f"{name}.fmu needs the package {package!r}, which is not installed; "
+                             f"pip install singletrack again")
+        folders.append(Path(spec.submodule_search_locations[0]))
+    return folders
+
+
+def _package_files(name: str) -> list[Path]:
+    return sorted(path for folder in _package_folders(name) for path in folder.rglob("*.py"))
 
 
 def fmu_path(name: str, out_dir: Path | None = None) -> Path:
@@ -140,7 +158,7 @@ def _write_repaired(built: Path, target: str) -> None:
                 identifier = Path(entry.filename).stem
                 try:
                     for name, content in binary.fronted(data, identifier).items():
-                        archive.writestr(f"binaries/linux64/{name}", content, zipfile.ZIP_DEFLATED)
+                        archive.writestr(_member(f"binaries/linux64/{name}", entry), content)
                     continue
                 except binary.NoCompiler as missing:
                     print(f"warning: {missing}: {identifier}.fmu loads into Python hosts only (fmpy, this "
@@ -148,7 +166,16 @@ def _write_repaired(built: Path, target: str) -> None:
                           file=sys.stderr)
                 except binary.BinaryError as error:
                     raise BuildError(f"cannot put our front before {entry.filename}: {error}") from None
-            archive.writestr(entry, data, zipfile.ZIP_DEFLATED)
+            archive.writestr(_member(entry.filename, entry), data)
+
+
+def _member(name: str, built: zipfile.ZipInfo) -> zipfile.ZipInfo:
+    """An archive member dated as pythonfmu's ``built``: compressed, a binary executable
+    (rwxr-xr-x), the rest rw-r--r--."""
+    member = zipfile.ZipInfo(name, date_time=built.date_time)
+    member.compress_type = zipfile.ZIP_DEFLATED
+    member.external_attr = (stat.S_IFREG | (0o755 if name.startswith("binaries/") else 0o644)) << 16
+    return member
 
 
 def _can_roll_back(name: str) -> bool:
@@ -191,6 +218,8 @@ def _stage_sources(name: str, staging: Path, digest: str, source: Path | None = 
     (package_dir / "__init__.py").write_text(f'"""Model of the singletrack {name} FMU."""\n')
     for path in (_bundled(name) if bundled is None else bundled) + [source]:
         shutil.copyfile(path, package_dir / path.name)
+    for folder in _package_folders(name):
+        shutil.copytree(folder, staging / "project" / folder.name, ignore=shutil.ignore_patterns("__pycache__"))
     (staging / "project" / HASH_FILE).write_text(digest + "\n")
     for file_name, text in (resources or {}).items():
         (staging / "project" / file_name).write_text(text)
