@@ -66,6 +66,19 @@ UNITS = {
     "1/s": {"s": -1},
 }
 
+#: The physical quantity of each unit the FMUs use but "1" (each a SimpleType of the FMU's
+#: TypeDefinitions, which its variables of that unit declare), named as Modelica's SI types
+#: where one exists, by which tools match and show variables.
+QUANTITIES = {
+    "s": "Time", "m": "Length", "kg": "Mass", "rad": "Angle", "rad/s": "AngularVelocity",
+    "rad/s2": "AngularAcceleration", "m/s": "Velocity", "m/s2": "Acceleration", "kg.m2": "MomentOfInertia",
+    "N.m": "Torque", "N.m.s/rad": "RotationalDampingConstant", "N.m/A": "ElectricalTorqueConstant",
+    "N.m/rad": "RotationalSpringConstant", "kg.m": "MassMoment", "V": "Voltage", "V.s/rad": "BackEMFConstant",
+    "V/(N.m)": "VoltagePerTorque", "V/(N.m)3": "VoltagePerCubedTorque", "rad/(s.V)": "SpeedPerVoltage",
+    "A": "Current", "Ohm": "Resistance", "H": "Inductance", "s/rad": "ReciprocalAngularVelocity",
+    "1/A": "ReciprocalCurrent", "1/s": "Frequency",
+}
+
 #: Display units offered to tools (name, factor from the SI unit).
 DISPLAY_UNITS = {
     "rad": ("deg", 180.0 / math.pi),
@@ -449,6 +462,8 @@ class SingletrackSlave(Fmi2Slave):
             if info.unit is not None:
                 typed.set("unit", info.unit)
                 used_units.add(info.unit)
+                if typed.tag == "Real" and info.unit in QUANTITIES:
+                    typed.set("declaredType", QUANTITIES[info.unit])
                 if info.unit in DISPLAY_UNITS:
                     typed.set("displayUnit", DISPLAY_UNITS[info.unit][0])
             lower = info.minimum if info.minimum is not None else info.above
@@ -458,8 +473,9 @@ class SingletrackSlave(Fmi2Slave):
                 typed.set("max", _number(info.maximum))
         if used_units:
             root.insert(1, _unit_definitions(sorted(used_units), self.unit_definitions))
-        if selectors:
-            root.insert(2 if used_units else 1, _type_definitions(selectors.values()))
+        quantities = sorted(unit for unit in used_units if unit in QUANTITIES)
+        if selectors or quantities:
+            root.insert(2 if used_units else 1, _type_definitions(selectors.values(), quantities))
         annotations = Element("VendorAnnotations")  # what cosim.system reads of ours
         tool = SubElement(annotations, "Tool", {"name": "org.singletrack"})
         ours = SubElement(tool, "FMU", {"honoursDeclaredStarts": "true",  # see _declared_start_values
@@ -553,8 +569,14 @@ def _unit_definitions(names, units: dict):
     return definitions
 
 
-def _type_definitions(selectors):
+def _type_definitions(selectors, units):
+    """The SimpleTypes: each selector's Enumeration, each unit's quantity (a Real)."""
     definitions = Element("TypeDefinitions")
+    for unit in units:
+        simple = SubElement(definitions, "SimpleType", {"name": QUANTITIES[unit]})
+        real = SubElement(simple, "Real", {"quantity": QUANTITIES[unit], "unit": unit})
+        if unit in DISPLAY_UNITS:
+            real.set("displayUnit", DISPLAY_UNITS[unit][0])
     for selector in selectors:
         simple = SubElement(definitions, "SimpleType", {"name": selector.name, "description": selector.description})
         enumeration = SubElement(simple, "Enumeration")

@@ -58,6 +58,9 @@ def test_units_descriptions_and_dependencies(fmu_dir, name):
         assert variable.description, f"{variable.name} has no description"
         if variable.type == "Real":
             assert variable.unit, f"{variable.name} has no unit"
+            if variable.unit != "1":  # tools match and show variables by their quantity
+                assert variable.declaredType and variable.declaredType.quantity, f"{variable.name} has no quantity"
+                assert variable.declaredType.unit == variable.unit, variable.name
     declared = {unknown.variable.name: {v.name for v in unknown.dependencies}
                 for unknown in model.outputs}
     outputs = {v.name for v in model.modelVariables if v.causality == "output"}
