@@ -120,3 +120,25 @@ def test_where_no_python_can_be_found_the_fmu_says_so_and_the_host_goes_on(tmp_p
                           capture_output=True, text=True, timeout=120)
     assert done.returncode >= 0, f"ecos died of signal {-done.returncode}"
     assert f"no libpython{PYTHON}.so.1.0" in done.stderr
+
+
+LIBCOSIM_RUN = """
+import sys
+from libcosimpy.CosimExecution import CosimExecution
+from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+from libcosimpy.CosimSlave import CosimLocalSlave
+log_output_level(CosimLogLevel.WARNING)
+execution = CosimExecution.from_step_size(step_size=10_000_000)
+execution.add_local_slave(local_slave=CosimLocalSlave(fmu_path=sys.argv[1], instance_name="robot"))
+print("ran:", execution.simulate_until(target_time=100_000_000), flush=True)
+"""
+
+
+def test_the_robot_without_a_brick_leaves_its_reason_in_libcosim_s_log(tmp_path, fmu_dir):
+    """libcosim gives up on an FMU's error in initialisation by ending the whole process
+    (SIGABRT, its own choice): the reason is in its log and in its last words."""
+    done = subprocess.run([sys.executable, "-c", LIBCOSIM_RUN, str(fmu_dir / "NXTRobot.fmu")], cwd=tmp_path,
+                          env=clean_shell(tmp_path), capture_output=True, text=True, timeout=120)
+    said = done.stdout + done.stderr
+    assert "[FMI status=error" in said and "no NXT brick found" in said, said[-800:]
+    assert "ran: True" not in said
