@@ -20,7 +20,7 @@ import zipfile
 from importlib.metadata import distribution, version
 from pathlib import Path
 
-from . import FMU_EXTRA_MODULES, FMU_MODULES, FMU_PACKAGES, binary
+from . import FMU_EXTRA_MODULES, FMU_MODULES, FMU_PACKAGES, binary, standalone
 
 SOURCE_DIR = Path(__file__).resolve().parent
 SHARED_MODULES = ("plumbing.py", "nxt_motor.py", "robot.py")  # bundled into every FMU
@@ -100,10 +100,21 @@ def fmu_path(name: str, out_dir: Path | None = None) -> Path:
     return build_fmu(name, out_dir or default_build_dir())
 
 
-def build_all(out_dir: Path | None = None, force: bool = False) -> list[Path]:
-    """Build every FMU into ``out_dir`` (default :func:`default_build_dir`)."""
+def build_all(out_dir: Path | None = None, force: bool = False, carry_python: bool = False) -> list[Path]:
+    """Build every FMU into ``out_dir`` (default :func:`default_build_dir`); with
+    ``carry_python``, standalone ones (:mod:`fmus.standalone`), written anew every time."""
     out_dir = Path(out_dir or default_build_dir())
-    return [build_fmu(name, out_dir, force) for name in FMU_MODULES]
+    if not carry_python:
+        return [build_fmu(name, out_dir, force) for name in FMU_MODULES]
+    _writable_dir(out_dir)
+    with tempfile.TemporaryDirectory(prefix="singletrack_fmus_") as scratch:
+        built = tuple(build_fmu(name, Path(scratch), force) for name in FMU_MODULES)
+        try:
+            for fmu in built:
+                standalone.write(fmu, out_dir / fmu.name, built, _member)
+        except standalone.StandaloneError as error:
+            raise BuildError(str(error)) from None
+    return [out_dir / fmu.name for fmu in built]
 
 
 def build_fmu(name: str, out_dir: Path, force: bool = False) -> Path:

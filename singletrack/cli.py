@@ -77,6 +77,9 @@ def _parser():
     build.add_argument("-o", "--output", type=Path, default=None,
                        help=f"folder for the FMUs (default: {default_build_dir()})")
     build.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    build.add_argument("--standalone", action="store_true",
+                       help="FMUs that carry their Python (libpython, the standard library they use): for a "
+                            "machine without Python")
     build.set_defaults(command=_build_fmus)
 
     listing = commands.add_parser("fmus", help="list the FMUs with their variables")
@@ -288,7 +291,7 @@ def _parser():
 
 
 def _build_fmus(args) -> int:
-    for path in build_all(args.output, force=args.force):
+    for path in build_all(args.output, force=args.force, carry_python=args.standalone):
         print(path)
     return 0
 

@@ -17,6 +17,7 @@ from fmpy import read_model_description
 import cosim
 from crosstool import ecos_csv, ecos_program
 from fmus import FMU_NAMES
+from helpers import console_script
 
 pytestmark = pytest.mark.crosstool
 
@@ -101,16 +102,28 @@ def test_a_c_host_started_from_a_clean_shell_computes_what_our_master_does(tmp_p
     assert rows[0, 1] > 0.1, "the voltage set before initialisation drives a current (the shaft held)"
 
 
-@pytest.mark.skipif(os.geteuid() != 0, reason="hiding libpython takes a mount namespace: root, as in CI")
+def without_python() -> list:
+    """A command prefix that runs its command where no Python can be found: in a mount
+    namespace of its own, every libpython the front looks for has /dev/null mounted over it and
+    every Python installation (this one, its venv, Debian's, /usr/local's) an empty tmpfs."""
+    libraries = sorted({str(path) for folder in LIBPYTHON_FOLDERS if folder
+                        for path in Path(folder).glob(f"libpython{PYTHON}.so*") if path.resolve().is_file()})
+    installations = sorted({folder for folder in (sys.base_prefix, sys.prefix, f"/usr/lib/python{PYTHON}",
+                                                  f"/usr/local/lib/python{PYTHON}") if Path(folder).is_dir()})
+    assert libraries, "a libpython to hide"
+    hide = "".join(f"mount --bind /dev/null {path} && " for path in libraries) + \
+        "".join(f"mount -t tmpfs none {folder} && " for folder in installations)
+    return ["unshare", "-m", "sh", "-c", hide + 'exec "$@"', "hide"]
+
+
+needs_root = pytest.mark.skipif(os.geteuid() != 0, reason="hiding Python takes a mount namespace: root, as in CI")
+
+
+@needs_root
 def test_where_no_python_can_be_found_the_fmu_says_so_and_the_host_goes_on(tmp_path, fmu_dir, c_host):
-    """Every libpython the front could find is hidden (/dev/null mounted over it, in a mount
-    namespace of the child's own): instantiation fails with the reason, and no host crashes."""
-    hidden = sorted({str(path) for folder in LIBPYTHON_FOLDERS if folder
-                     for path in Path(folder).glob(f"libpython{PYTHON}.so*")})
-    assert hidden, "a libpython to hide"
-    hide = "".join(f"mount --bind /dev/null {path} && " for path in hidden)
+    """Instantiation fails with the reason, and no host crashes."""
     command = host_command(c_host, fmu_dir / "DCMotor.fmu", tmp_path / "fmu", 0.1, 0.01, {}, ["i"])
-    shell = ["unshare", "-m", "sh", "-c", hide + 'exec "$@"', "hide"]
+    shell = without_python()
     done = subprocess.run(shell + command, env=clean_shell(tmp_path), capture_output=True, text=True, timeout=120)
     assert done.returncode == 3, done.stderr
     assert f"no libpython{PYTHON}.so.1.0" in done.stderr and "libpython" + PYTHON in done.stderr.split("install")[-1]
@@ -142,3 +155,52 @@ def test_the_robot_without_a_brick_leaves_its_reason_in_libcosim_s_log(tmp_path,
     said = done.stdout + done.stderr
     assert "[FMI status=error" in said and "no NXT brick found" in said, said[-800:]
     assert "ran: True" not in said
+
+
+@pytest.fixture(scope="module")
+def standalone_dir(tmp_path_factory, fmu_dir):
+    """``singletrack build-fmus --standalone``'s FMUs (the FMUs' sources are fmu_dir's)."""
+    folder = tmp_path_factory.mktemp("standalone")
+    done = subprocess.run([console_script("singletrack"), "-q", "build-fmus", "--standalone", "-o", str(folder)],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    return folder
+
+
+@needs_root
+def test_standalone_fmus_run_where_no_python_is_installed(tmp_path, standalone_dir, fmu_dir, c_host):
+    """In ecos and in our C host, with every Python hidden: the numbers of our master (which
+    runs the ordinary FMUs), and the robot's clear error (its nxt-python is in it too)."""
+    hidden = without_python()
+    ecos = ecos_program(tmp_path)
+    for name in ("DCMotor", "ReactionWheelBody", "GyroSensor", "NXTRobot"):
+        done = subprocess.run(hidden + [ecos, "simulate", "--path", str(standalone_dir / f"{name}.fmu"), "--stopTime",
+                                        "0.1", "--stepSize", "0.01"], cwd=tmp_path, env=clean_shell(tmp_path),
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 0, done.stdout[-500:] + done.stderr[-500:]
+        if name == "NXTRobot":
+            assert "no NXT brick found" in done.stderr, done.stderr[-500:]
+            continue
+        assert "did not start" not in done.stderr and "no libpython" not in done.stderr, done.stderr[-500:]
+        theirs, mine = ecos_csv(tmp_path / f"{name}.csv"), ours(fmu_dir / f"{name}.fmu", 0.1, 0.01)
+        for column in (c for c in mine.dtype.names if c.startswith("unit.")):
+            np.testing.assert_allclose(theirs[column.replace("unit.", "instance::")], mine[column][:len(theirs["time"])],
+                                       rtol=1e-6, atol=5e-7, err_msg=f"{name} {column}")
+    outputs = ["i", "tau", "U_applied"]
+    command = host_command(c_host, standalone_dir / "DCMotor.fmu", tmp_path / "fmu", 0.2, 0.001, {"U": 6.0}, outputs)
+    done = subprocess.run(hidden + command, env=clean_shell(tmp_path), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    rows = np.array([[float(value) for value in line.split(",")] for line in done.stdout.split()])
+    mine = ours(fmu_dir / "DCMotor.fmu", 0.2, 0.001, {"U": 6.0})
+    for column, name in enumerate(outputs, start=1):
+        np.testing.assert_allclose(rows[:, column], mine[f"unit.{name}"][1:], rtol=1e-12, atol=0, err_msg=name)
+
+
+def test_a_standalone_fmu_carries_its_runtime_within_the_size_budget(standalone_dir):
+    for fmu in sorted(standalone_dir.glob("*.fmu")):
+        assert fmu.stat().st_size < 10e6, f"{fmu.name}: {fmu.stat().st_size / 1e6:.1f} MB"  # measured 4.2 MB
+        with zipfile.ZipFile(fmu) as archive:
+            names = set(archive.namelist())
+            modes = {info.filename: info.external_attr >> 16 for info in archive.infolist()}
+        assert {f"binaries/linux64/libpython{PYTHON}.so.1.0", f"binaries/linux64/lib/python{PYTHON.replace('.', '')}.zip"} <= names
+        assert all(mode & 0o111 for name, mode in modes.items() if name.endswith(".so")), "executable binaries"
