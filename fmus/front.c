@@ -206,8 +206,9 @@ static void start_interpreter(void) {
 static void make_ready(void) {
     const char *(*version)(void) = dlsym(RTLD_DEFAULT, "Py_GetVersion");
     if (version && strncmp(version(), PYTHON_VERSION ".", strlen(PYTHON_VERSION ".")) != 0) {
-        fail("this FMU runs in Python " PYTHON_VERSION ", and the host process runs Python %.10s: run it in a "
-             "host without Python (ecos, a C program) or in a Python " PYTHON_VERSION " process", version());
+        fail("this FMU runs in Python " PYTHON_VERSION ", and a Python %.10s is loaded in this process already (the "
+             "host's, or another FMU's): run it in a Python " PYTHON_VERSION " process or beside FMUs of that "
+             "Python only", version());
         return;
     }
     if (!version) {
@@ -316,7 +317,13 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     self->host = self->ours = *callbacks;
     self->ours.logger = logger;
     self->ours.componentEnvironment = self;
+    if (!self->ours.allocateMemory || !self->ours.freeMemory) { /* pythonfmu allocates through them */
+        self->ours.allocateMemory = calloc;
+        self->ours.freeMemory = free;
+    }
     self->name = strdup(name ? name : "");
+    if (!self->name)
+        return free(self), NULL;
     self->logging = logging;
     self->core = core_fmi2Instantiate(name, type, guid, resources, &self->ours, visible, fmi2True);
     if (!self->core) {

@@ -9,8 +9,8 @@ The front starts the interpreter with its home in that folder. Every codec of
 host's locale (ASCII in a clean shell's C locale), not UTF-8 as the python program does. Which modules are needed is
 found by tracing: a fresh interpreter, isolated as the front starts one, imports and runs
 every FMU's class (:data:`TRACER`) and reports what it imported. The system libraries
-that libpython and the extension modules name (libc, libm, libz, libbz2, liblzma, libuuid)
-and the core's libstdc++ are expected on the host.
+that libpython and the extension modules name (libc, libm, libz, libbz2, liblzma, libuuid,
+libffi; libssl and libcrypto for ssl) and the core's libstdc++ are expected on the host.
 """
 
 import functools
@@ -25,24 +25,37 @@ import tempfile
 import zipfile
 from pathlib import Path
 
+from . import FMU_PACKAGES
+
 VERSION = f"{sys.version_info.major}.{sys.version_info.minor}"
 NODOT = f"{sys.version_info.major}{sys.version_info.minor}"
 FOLDER = "binaries/linux64"
 
-#: Run in a fresh interpreter with the FMUs' resources folders as arguments: imports and runs
-#: each FMU's class as pythonfmu does (instantiate, initialise, step, roll back), then prints
-#: the files of the modules imported from the standard library, as JSON.
+#: Run in a fresh interpreter with the bundled packages' names (JSON) and the FMUs' resources
+#: folders as arguments: imports every module of those packages, and runs each FMU's class as
+#: pythonfmu does (instantiate, initialise, step, roll back), then prints the files of the
+#: modules imported from the standard library, as JSON.
 TRACER = """
-import json, sys, sysconfig, importlib
+import json, sys, sysconfig, importlib, pkgutil
 from pathlib import Path
-for resources in sys.argv[1:]:
+packages = json.loads(sys.argv[1])
+for resources in sys.argv[2:]:
     sys.path.insert(0, resources)
     module_name = (Path(resources) / "slavemodule.txt").read_text().strip()
     module = importlib.import_module(module_name)
     from pythonfmu import Fmi2Slave
     classes = [c for c in vars(module).values() if isinstance(c, type) and issubclass(c, Fmi2Slave) and c is not Fmi2Slave]
+    for package in packages:  # every submodule of a bundled package: the paths a run may not take (USB)
+        if (Path(resources) / package).is_dir():
+            for found in pkgutil.walk_packages([str(Path(resources) / package)], package + "."):
+                try:
+                    importlib.import_module(found.name)
+                except ImportError:  # an optional library of its own (nxt's bluetooth: pybluez)
+                    pass
     for cls in classes:
         slave = cls(instance_name="trace", resources=resources, visible=False, logger=None)
+        if hasattr(slave, "server_port"):  # the robot: no brick to find, whatever runs on this machine
+            slave.server_port = 1
         slave.setup_experiment(0.0, None, None)
         slave.enter_initialization_mode()
         slave.exit_initialization_mode()
@@ -78,7 +91,9 @@ def libpython() -> Path:
 
 def traced_modules(resources: list[Path]) -> list[Path]:
     """The standard library's files that the FMUs unpacked at ``resources`` import when run."""
-    done = subprocess.run([sys.executable, "-I", "-c", TRACER, *map(str, resources)], capture_output=True,
+    packages = sorted({package for names in FMU_PACKAGES.values() for package in names})
+    done = subprocess.run([sys.executable, "-I", "-c", TRACER, json.dumps(packages), *map(str, resources)],
+                          capture_output=True,
                           text=True, timeout=600)
     if done.returncode != 0:
         raise StandaloneError(f"tracing the FMUs' imports failed: {done.stderr.strip().splitlines()[-1:]}")
@@ -125,7 +140,10 @@ def write(built: Path, target: Path, all_built: tuple[Path, ...], member) -> Non
     (``member(name, like)`` makes each archive entry)."""
     runtime = _runtime(all_built)
     with zipfile.ZipFile(built) as source, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as archive:
-        core = next(entry for entry in source.infolist() if entry.filename.endswith("_core.so"))
+        core = next((entry for entry in source.infolist() if entry.filename.endswith("_core.so")), None)
+        if core is None:
+            raise StandaloneError(f"{built.name} was built without our front (no C compiler): a standalone FMU "
+                                  f"needs one; install gcc")
         for entry in source.infolist():
             archive.writestr(member(entry.filename, entry), source.read(entry))
         for name, content in runtime.items():

@@ -70,6 +70,7 @@ CATCH_UP = 100  # plant steps a request may take to bring a lagging plant to its
 #: the moment its data arrived, which a busy machine may let us read tens of ms later (accepted
 #: clients inherit it from the listening socket)
 SO_TIMESTAMPNS = 35 if sys.platform == "linux" else None
+MAX_WAIT = 0.5  # s a telegram may have waited to be read, as its stamp says (more: the wall clock was set)
 END = object()  # a session's end, in place of a reply
 LATENCY = {"usb": 0.012, "bluetooth": 0.030}  # s per request, typical: USB 10-20 ms, Bluetooth about 30 ms
 
@@ -572,8 +573,9 @@ def _receive(client) -> tuple[bytes, float]:
     now, wall = time.perf_counter(), time.time()
     for level, kind, stamp in ancillary:
         if (level, kind) == (socket.SOL_SOCKET, SO_TIMESTAMPNS):
-            seconds, nanoseconds = struct.unpack("qq", stamp)
-            return data, now - (wall - seconds - nanoseconds * 1e-9)
+            seconds, nanoseconds = struct.unpack("qq" if len(stamp) == 16 else "ii", stamp)  # 32-bit: 8 bytes
+            waited = wall - seconds - nanoseconds * 1e-9  # the stamp is the wall clock's: a clock step moves it
+            return data, now - min(max(waited, 0.0), MAX_WAIT)
     return data, now
 
 

@@ -198,9 +198,24 @@ def test_standalone_fmus_run_where_no_python_is_installed(tmp_path, standalone_d
 
 def test_a_standalone_fmu_carries_its_runtime_within_the_size_budget(standalone_dir):
     for fmu in sorted(standalone_dir.glob("*.fmu")):
-        assert fmu.stat().st_size < 10e6, f"{fmu.name}: {fmu.stat().st_size / 1e6:.1f} MB"  # measured 4.2 MB
+        assert fmu.stat().st_size < 10e6, f"{fmu.name}: {fmu.stat().st_size / 1e6:.1f} MB"  # measured 5.3 to 5.5 MB
         with zipfile.ZipFile(fmu) as archive:
             names = set(archive.namelist())
             modes = {info.filename: info.external_attr >> 16 for info in archive.infolist()}
         assert {f"binaries/linux64/libpython{PYTHON}.so.1.0", f"binaries/linux64/lib/python{PYTHON.replace('.', '')}.zip"} <= names
         assert all(mode & 0o111 for name, mode in modes.items() if name.endswith(".so")), "executable binaries"
+
+
+def test_the_standalone_robot_carries_every_backend_s_standard_library(tmp_path, standalone_dir):
+    """The brick's USB and device-file links take paths a run without a brick does not (ctypes
+    for libusb, glob and tty): the carried standard library alone imports all of them."""
+    with zipfile.ZipFile(standalone_dir / "NXTRobot.fmu") as archive:
+        archive.extractall(tmp_path)
+    script = ("import sys; sys.path.insert(0, sys.argv[1]); "
+              "import usb.backend.libusb1, nxt.backend.usb, nxt.backend.devfile, nxt.backend.socket; "
+              "print(sys.modules['ctypes'].__file__)")
+    done = subprocess.run([sys.executable, "-S", "-c", script, str(tmp_path / "resources")],
+                          env={"PYTHONHOME": str(tmp_path / "binaries" / "linux64")}, capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 0, done.stderr[-500:]
+    assert done.stdout.strip().startswith(str(tmp_path / "binaries" / "linux64" / f"lib/python{PYTHON.replace('.', '')}.zip"))
