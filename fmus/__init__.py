@@ -22,7 +22,8 @@ FMU_MODULES = {
 #: Modules an FMU's class imports besides the plumbing (bundled beside it, see fmus.build).
 FMU_EXTRA_MODULES = {"NXTRobot": ("hil.protocol", "hil.link")}
 #: Installed packages an FMU's class imports, bundled whole under their own names (nxt-python
-#: and pyusb, which the brick's USB link needs), so that the FMU needs nothing but Python's own.
-FMU_PACKAGES = {"NXTRobot": ("nxt", "usb")}
+#: and pyusb, which the brick's USB link needs), so that the FMU needs nothing but Python's own:
+#: FMU name -> {package: the distribution that installs it}.
+FMU_PACKAGES = {"NXTRobot": {"nxt": "nxt-python", "usb": "pyusb"}}
 
 FMU_NAMES = tuple(FMU_MODULES)

@@ -17,7 +17,7 @@ import stat
 import sys
 import tempfile
 import zipfile
-from importlib.metadata import distribution, version
+from importlib.metadata import PackageNotFoundError, distribution, version
 from pathlib import Path
 
 from . import FMU_EXTRA_MODULES, FMU_MODULES, FMU_PACKAGES, binary, standalone
@@ -80,14 +80,18 @@ def _bundled(name: str) -> list[Path]:
 
 
 def _package_folders(name: str) -> list[Path]:
-    """The folders of the installed packages the FMU ``name`` bundles (FMU_PACKAGES)."""
+    """The folders of the installed packages the FMU ``name`` bundles (FMU_PACKAGES): where
+    their distributions put them, not what this process imports by the name (an FMU's copy)."""
     folders = []
-    for package in FMU_PACKAGES.get(name, ()):
-        spec = importlib.util.find_spec(package)
-        if spec is None or not spec.submodule_search_locations:
-            raise BuildError(f"{name}.fmu needs the package {package!r}, which is not installed; "
+    for package, installer in FMU_PACKAGES.get(name, {}).items():
+        try:
+            folder = Path(distribution(installer).locate_file(package))
+        except PackageNotFoundError:
+            folder = None
+        if folder is None or not (folder / "__init__.py").is_file():
+            raise BuildError(f"{name}.fmu needs the package {package!r} ({installer}), which is not installed; "
                              f"pip install singletrack again")
-        folders.append(Path(spec.submodule_search_locations[0]))
+        folders.append(folder)
     return folders
 
 

@@ -21,9 +21,14 @@ BODY = {"J_B": 0.046, "J_W": 0.0104, "k_B": 0.46, "l_1": 0.096}  # +15, +13, +15
 MOTOR = {"k_e": 0.62, "k_t": 0.62, "R": 12.2}  # +9, +9, +15
 MASS = robot.BODY["m_B"] + robot.BODY["m_W"]
 #: The brick for each experiment: the robot hanging (and pushed: held at 0.5 rad from straight
-#: down, let go 1 s after the run connects), or its body clamped on the stand.
-BRICKS = {"hanging": ["--hanging"], "swing": ["--hanging", "--phi0", "0.5", "--release-at", "1.0"],
-          "motor": ["--clamped", *(f"--set=motor.{k}={v}" for k, v in MOTOR.items())]}
+#: down, let go 1 s after the run connects), or its body clamped on the stand. Each on a USB
+#: link without jitter (12 ms a request, not 12 to 15): the swing's 40 ms step leaves its two
+#: replies 32 ms, which a loaded machine's late wake-ups took from the jittered link (32.5 ms
+#: measured beside two busy loops and another suite). (On an 8 ms link the swing's period came
+#: out 5.4 % long, not understood yet.)
+LINK = ["--jitter", "0"]
+BRICKS = {"hanging": [*LINK, "--hanging"], "swing": [*LINK, "--hanging", "--phi0", "0.5", "--release-at", "1.0"],
+          "motor": [*LINK, "--clamped", *(f"--set=motor.{k}={v}" for k, v in MOTOR.items())]}
 
 
 @pytest.fixture
@@ -82,7 +87,8 @@ def test_the_free_swing_gives_the_period_and_the_centre_of_gravity(brick, tmp_pa
     period = float(re.search(r"undamped swing period (\S+) s", report).group(1))
     true_period = 2 * math.pi * math.sqrt(BODY["J_B"] / (MASS * robot.G * BODY["l_1"]))
     # damped at zeta 0.76, seen by a gyro of 1-count steps every 40 ms: measured over 10 runs the
-    # period -1.2..+2.4 % (+1.0 % of it the swing's 0.5 rad, in the true lean), l -4.7..+2.4 %
+    # period -1.2..+2.4 % (+1.0 % of it the swing's 0.5 rad, in the true lean), l -4.7..+2.4 %;
+    # without the link's jitter beside two busy loops (2026-12-25) +1.9, +3.6 % and -3.7, -6.9 %
     assert period == pytest.approx(true_period, rel=0.05)
     assert found["l_1"] == pytest.approx(BODY["l_1"], rel=0.09)
 

@@ -1,5 +1,6 @@
 """The repair of pythonfmu 0.7.0's Linux binary (fmus/binary.py) on the binary pythonfmu ships."""
 
+import sys
 from pathlib import Path
 
 import pythonfmu
@@ -32,3 +33,18 @@ def test_another_build_is_refused_not_patched_blindly():
         repaired(b"MZ" + ORIGINAL[2:])
     with pytest.raises(BinaryError, match="no exported function nowhere"):
         function_offset(ORIGINAL, "nowhere")
+
+
+def test_the_robot_bundles_the_installed_nxt_python_not_a_loaded_fmu_s_copy(monkeypatch, tmp_path):
+    """A process that ran an NXTRobot FMU has imported the FMU's copy of nxt from its unpacked
+    folder, removed since: a build then takes the installed package, not that copy."""
+    import importlib.util
+    import types
+    from fmus import build
+    gone = tmp_path / "unpacked" / "resources" / "nxt" / "__init__.py"
+    copy = types.ModuleType("nxt")
+    copy.__spec__ = importlib.util.spec_from_file_location("nxt", gone, submodule_search_locations=[str(gone.parent)])
+    monkeypatch.setitem(sys.modules, "nxt", copy)
+    folders = build._package_folders("NXTRobot")
+    assert [folder.name for folder in folders] == ["nxt", "usb"]
+    assert all((folder / "__init__.py").is_file() and tmp_path not in folder.parents for folder in folders)
