@@ -26,9 +26,8 @@ import zipfile
 from pathlib import Path
 
 from . import FMU_PACKAGES
+from .binary import python_build  # the version the front is compiled for
 
-VERSION = f"{sys.version_info.major}.{sys.version_info.minor}"
-NODOT = f"{sys.version_info.major}{sys.version_info.minor}"
 FOLDER = "binaries/linux64"
 
 #: Run in a fresh interpreter with the bundled packages' names (JSON) and the FMUs' resources
@@ -103,7 +102,7 @@ def traced_modules(resources: list[Path]) -> list[Path]:
 @functools.cache
 def _runtime(fmus: tuple[Path, ...]) -> dict:
     """{archive name: bytes}: the runtime for the FMUs ``fmus`` (built alike), the same for each."""
-    stdlib = Path(sysconfig.get_paths()["stdlib"]).resolve()
+    stdlib, python = Path(sysconfig.get_paths()["stdlib"]).resolve(), python_build()
     with tempfile.TemporaryDirectory(prefix="singletrack_trace_") as scratch:
         folders = []
         for fmu in fmus:
@@ -122,8 +121,8 @@ def _runtime(fmus: tuple[Path, ...]) -> dict:
                     py_compile.compile(str(file), cfile=str(compiled), dfile=str(relative), doraise=True)
                     zipped.write(compiled, str(relative.with_suffix(".pyc")))
                 elif file.suffix == ".so":
-                    runtime[f"{FOLDER}/lib/python{VERSION}/{relative}"] = _stripped(file, Path(scratch))
-        runtime[f"{FOLDER}/lib/python{NODOT}.zip"] = library.getvalue()
+                    runtime[f"{FOLDER}/lib/python{python['version']}/{relative}"] = _stripped(file, Path(scratch))
+        runtime[f"{FOLDER}/lib/python{python['nodot']}.zip"] = library.getvalue()
     return runtime
 
 
